@@ -1,0 +1,51 @@
+# The two commands a fresh machine needs: `make demo` and `make test` (only python3 required).
+# Both create .venv, install the pinned requirements, colcon-build src/, then do their job;
+# a second run skips what is already done.
+
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+INSTALLED := $(VENV)/.installed
+BUILT := install/.built
+SOURCES := $(shell find src -type f \( -name '*.py' -o -name '*.xml' -o -name '*.cfg' -o -name '*.yaml' -o -name '*.csv' \) -not -path '*/__pycache__/*' 2>/dev/null) $(wildcard src/*/resource/*)
+ENV := source $(VENV)/bin/activate && source install/setup.bash &&
+PYTEST_ARGS ?=
+
+.PHONY: all venv build demo test bench lint clean distclean
+
+all: build
+
+venv: $(INSTALLED)
+
+$(INSTALLED): requirements.txt constraints.txt
+	@echo "==> creating $(VENV) and installing pinned requirements (first run only)"
+	$(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install --quiet --disable-pip-version-check --upgrade pip==25.3
+	$(VPY) -m pip install --quiet --disable-pip-version-check -r requirements.txt -c constraints.txt
+	@touch $@
+
+build: $(BUILT)
+
+$(BUILT): $(INSTALLED) $(SOURCES)
+	@echo "==> colcon build"
+	source $(VENV)/bin/activate && colcon build --base-paths src
+	@touch $@
+
+demo: $(BUILT)
+	$(ENV) python tools/demo.py
+
+test: $(BUILT)
+	$(ENV) python -m pytest test $(PYTEST_ARGS)
+
+bench: $(BUILT)
+	$(ENV) python bench/bench.py
+
+lint: $(BUILT)
+	$(ENV) python -m ruff check src test bench tools
+
+clean:
+	rm -rf build install log runs
+
+distclean: clean
+	rm -rf $(VENV)

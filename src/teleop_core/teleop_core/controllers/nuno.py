@@ -1,0 +1,58 @@
+"""Nuno's P+d controller [24] (Nuno, Ortega, Barabanov, Basanez 2008), the reference law.
+
+    tau = -K qdot - P (q - q_remote) + g_c G(q)      [N m]
+
+with ``g_c = 1`` for exact (model-based) gravity compensation and 0 without compensation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..arm import _k_gravity
+from ..schema import param
+from .base import Controller, register
+
+__all__ = ['NunoGains', 'NunoController']
+
+
+@dataclass(frozen=True)
+class NunoGains:
+    """Gains of the P+d law; the proposed law's K and P as defaults, for a fair comparison."""
+
+    damping: tuple[float, ...] = param((10.0, 10.0), 'N m s/rad', 'K: joint damping (diagonal)',
+                                       lo=0.0, min_length=1)
+    stiffness: tuple[float, ...] = param((5.0, 5.0), 'N m/rad', 'P: proportional gain on '
+                                         'q - q_remote (diagonal)', lo=0.0, min_length=1)
+    gravity_compensation: bool = param(True, '', 'add the exact model gravity G(q)')
+
+
+# p layout: [g_c, K (n), P (n)]; no state
+@njit(cache=True)
+def _k_nuno_step(p, masses, lengths, gravity, q, qd, qr, tau):
+    n = q.shape[0]
+    gc = p[0]
+    gq = _k_gravity(masses, lengths, gravity, q)
+    for i in range(n):
+        tau[i] = -p[1 + i] * qd[i] - p[1 + n + i] * (q[i] - qr[i]) + gc * gq[i]
+
+
+@register
+class NunoController(Controller):
+    """Nuno's P+d [24], with or without exact gravity compensation."""
+
+    name = 'nuno'
+    kind = 1
+    gains_type = NunoGains
+    estimate_labels = ()
+
+    def _pack(self, g: NunoGains) -> np.ndarray:
+        return np.concatenate([[1.0 if g.gravity_compensation else 0.0],
+                               self._joint_vec('damping', g.damping),
+                               self._joint_vec('stiffness', g.stiffness)])
+
+    def _state_size(self, g: NunoGains) -> int:
+        return 0

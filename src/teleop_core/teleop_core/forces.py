@@ -1,0 +1,65 @@
+"""Operator and environment force models (section 4).
+
+Operator on the master end point:  ``F_h = f_h(t) + b_h Xdot_m + k_h (X_m - x_m0)``  [N]
+Environment on the slave end point: ``F_e = b_e Xdot_s + k_e (X_s - x_s0)``          [N]
+
+The paper prints ``b_h X_m``; damping acts on velocity, so ``Xdot_m`` is used. Both forces enter
+the dynamics (1) as ``tau - J^T F``. ``f_h`` is the paper's trapezoid (Figure 4 is missing):
+0 before 2 s, a linear ramp to the amplitude at 3 s, held to 7 s, back to 0 at 8 s, on x and y.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import ScenarioError
+
+__all__ = ['Trapezoid', 'SpringDamper']
+
+Arr = npt.NDArray[np.float64]
+
+
+class Trapezoid:
+    """Trapezoidal force profile f(t) (2,) [N] with corners t0 < t1 <= t2 < t3 [s]."""
+
+    def __init__(self, amplitude_n: npt.ArrayLike, t0: float, t1: float, t2: float,
+                 t3: float) -> None:
+        if not (t0 <= t1 <= t2 <= t3):
+            raise ScenarioError('operator.force', [t0, t1, t2, t3],
+                                'corner times t_rise_start <= t_rise_end <= t_fall_start <= t_fall_end')
+        self.amp = np.asarray(amplitude_n, dtype=np.float64).reshape(2)
+        self.t0, self.t1, self.t2, self.t3 = float(t0), float(t1), float(t2), float(t3)
+
+    def shape(self, t: npt.ArrayLike) -> Arr:
+        """Dimensionless envelope in [0, 1]."""
+        t = np.asarray(t, dtype=np.float64)
+        up = np.clip((t - self.t0) / (self.t1 - self.t0), 0.0, 1.0) if self.t1 > self.t0 \
+            else (t >= self.t0).astype(np.float64)
+        down = np.clip((self.t3 - t) / (self.t3 - self.t2), 0.0, 1.0) if self.t3 > self.t2 \
+            else (t < self.t3).astype(np.float64)
+        return np.minimum(up, down)
+
+    def __call__(self, t: npt.ArrayLike) -> Arr:
+        """f(t): shape (2,) for scalar t, (len(t), 2) for an array [N]."""
+        env = self.shape(t)
+        return env[..., None] * self.amp
+
+
+class SpringDamper:
+    """``F = f_ext(t) + b Xdot + k (X - x0)`` [N]; b [N s/m], k [N/m], x0 [m]."""
+
+    def __init__(self, damping: float, stiffness: float, rest_point: npt.ArrayLike,
+                 external: Trapezoid | None = None) -> None:
+        self.b, self.k = float(damping), float(stiffness)
+        self.x0 = np.asarray(rest_point, dtype=np.float64).reshape(2)
+        self.external = external
+
+    def external_force(self, t: npt.ArrayLike) -> Arr:
+        t = np.asarray(t, dtype=np.float64)
+        if self.external is None:
+            return np.zeros(t.shape + (2,))
+        return self.external(t)
+
+    def force(self, t: float, x: Arr, xd: Arr) -> Arr:
+        return self.external_force(t) + self.b * xd + self.k * (x - self.x0)

@@ -1,0 +1,72 @@
+"""Everything a run writes: metrics.json, timeseries.csv, scenario.yaml and the figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .metrics import compute_metrics, task_positions, write_metrics
+from .plots import plot_run
+from .scenario import build, dump_scenario
+from .simulation import SimResult
+
+__all__ = ['result_metrics', 'write_timeseries', 'write_run', 'timeseries_columns']
+
+
+def result_metrics(res: SimResult) -> dict[str, Any]:
+    scn = res.scenario
+    setup = build(scn)
+    x_m = task_positions(setup.master_arm, res.q_m)
+    x_s = task_positions(setup.slave_arm, res.q_s)
+    m = compute_metrics(res.t, res.q_m, res.q_s, res.tau_m, res.tau_s, x_m, x_s, res.norms,
+                        controller=res.controller, band_rad=scn.metrics.settling_band_rad,
+                        band_m=scn.metrics.settling_band_m,
+                        window_s=scn.metrics.steady_state_window_s,
+                        estimate_labels=res.estimate_labels)
+    m['scenario'] = scn.name
+    m['torque_saturations'] = list(res.saturations)
+    m['wall_time_s'] = res.wall_time_s
+    return m
+
+
+def timeseries_columns(n: int) -> list[str]:
+    cols = ['t_s']
+    for side in ('m', 's'):
+        cols += [f'q_{side}{i + 1}_rad' for i in range(n)]
+        cols += [f'qd_{side}{i + 1}_rad_s' for i in range(n)]
+        cols += [f'tau_{side}{i + 1}_nm' for i in range(n)]
+    cols += ['d_m_s', 'd_s_s', 'applied_d_m_s', 'applied_d_s_s',
+             'f_h_x_n', 'f_h_y_n', 'f_e_x_n', 'f_e_y_n',
+             'norm_W_m', 'norm_w_m', 'norm_W_s', 'norm_w_s']
+    return cols
+
+
+def write_timeseries(res: SimResult, path: Path) -> None:
+    n = res.q_m.shape[1]
+    data = np.column_stack([res.t, res.q_m, res.qd_m, res.tau_m, res.q_s, res.qd_s, res.tau_s,
+                            res.d_m, res.d_s, res.applied_forward, res.applied_backward,
+                            res.f_h, res.f_e, res.norms])
+    np.savetxt(path, data, delimiter=',', header=','.join(timeseries_columns(n)), comments='',
+               fmt='%.10g')
+
+
+def write_run(res: SimResult, out: str | Path, title: str | None = None) -> dict[str, Any]:
+    """Write the run into ``out``; returns the metrics (also in metrics.json)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    metrics = result_metrics(res)
+    write_metrics(metrics, out / 'metrics.json')
+    write_timeseries(res, out / 'timeseries.csv')
+    dump_scenario(res.scenario, out / 'scenario.yaml')
+    setup = build(res.scenario)
+    x_m = task_positions(setup.master_arm, res.q_m)
+    x_s = task_positions(setup.slave_arm, res.q_s)
+    links_m = (setup.master_arm.link_points(res.q_m[0]), setup.master_arm.link_points(res.q_m[-1]))
+    links_s = (setup.slave_arm.link_points(res.q_s[0]), setup.slave_arm.link_points(res.q_s[-1]))
+    f_ext = setup.operator.external_force(res.t)
+    plot_run(out, title or f'{res.scenario.name} / {res.controller}', res.t, res.q_m, res.q_s,
+             x_m, x_s, links_m, links_s, res.d_m, res.d_s, res.applied_forward,
+             res.applied_backward, f_ext, res.f_h, res.norms, res.estimate_labels)
+    return metrics

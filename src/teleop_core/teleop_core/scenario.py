@@ -1,0 +1,384 @@
+"""Scenarios: every parameter of a run, with its unit, loadable from YAML and checked.
+
+``paper`` (the default) is section 4 of the paper with the resolutions of REPRODUCTION.md.
+A scenario file holds any subset of the keys below; what it leaves out keeps the default.
+Unknown keys and invalid values raise :class:`ScenarioError` naming the key, the value and
+what was expected. ``--set a.b=value`` overrides (value parsed as YAML) go through the same
+checks.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .arm import ArmParams, PlanarArm
+from .controllers import CONTROLLERS, Controller, NunoGains, ProposedGains
+from .delay import ConstantDelay, DelayProfile, JitterDelay, SinusoidDelay, TraceDelay
+from .errors import ScenarioError
+from .forces import SpringDamper, Trapezoid
+from .schema import from_dict, param, section, to_dict
+
+__all__ = ['Scenario', 'load_scenario', 'apply_overrides', 'scenario_names', 'dump_scenario',
+           'Setup', 'build', 'SCENARIO_DIR']
+
+SCENARIO_DIR = Path(__file__).resolve().parent / 'scenarios'
+PI = math.pi
+
+
+@dataclass(frozen=True)
+class ArmConfig:
+    masses_kg: tuple[float, ...] = param((4.0, 0.5), 'kg', 'point mass at the end of each link',
+                                         lo=0.0, lo_open=True, min_length=1)
+    lengths_m: tuple[float, ...] = param((1.0, 1.0), 'm', 'link lengths', lo=0.0, lo_open=True,
+                                         min_length=1)
+    viscous_friction: tuple[float, ...] = param((0.5, 0.5), 'N m s/rad', 'viscous friction per '
+                                                'joint', lo=0.0, min_length=1)
+    coulomb_friction: tuple[float, ...] = param((0.2, 0.2), 'N m', 'Coulomb friction per joint',
+                                                lo=0.0, min_length=1)
+    q0_rad: tuple[float, ...] = param((PI / 4, PI / 4), 'rad', 'initial joint positions',
+                                      min_length=1)
+    qd0_rad_s: tuple[float, ...] = param((0.0, 0.0), 'rad/s', 'initial joint velocities',
+                                         min_length=1)
+    torque_limit_nm: tuple[float, ...] = param((), 'N m', 'per-joint torque limit; empty: none',
+                                               lo=0.0, lo_open=True)
+
+
+def _slave_arm() -> ArmConfig:
+    return ArmConfig(masses_kg=(3.4, 0.25), q0_rad=(PI / 3, PI / 4))
+
+
+@dataclass(frozen=True)
+class TrapezoidConfig:
+    amplitude_n: tuple[float, ...] = param((1.0, 1.0), 'N', 'plateau of f_h on x and y',
+                                           length=2)
+    t_rise_start_s: float = param(2.0, 's', 'f_h starts rising', lo=0.0)
+    t_rise_end_s: float = param(3.0, 's', 'f_h reaches the plateau', lo=0.0)
+    t_fall_start_s: float = param(7.0, 's', 'f_h starts falling', lo=0.0)
+    t_fall_end_s: float = param(8.0, 's', 'f_h is back to zero', lo=0.0)
+
+
+@dataclass(frozen=True)
+class OperatorConfig:
+    stiffness_n_per_m: float = param(10.0, 'N/m', 'k_h', lo=0.0)
+    damping_n_s_per_m: float = param(2.0, 'N s/m', 'b_h (acts on Xdot_m)', lo=0.0)
+    rest_point_m: tuple[float, ...] = param((0.707, 1.707), 'm', 'x_m0', length=2)
+    force: TrapezoidConfig = section(TrapezoidConfig, 'external operator force f_h(t)')
+
+
+@dataclass(frozen=True)
+class EnvironmentConfig:
+    stiffness_n_per_m: float = param(10.0, 'N/m', 'k_e', lo=0.0)
+    damping_n_s_per_m: float = param(2.5, 'N s/m', 'b_e', lo=0.0)
+    rest_point_m: tuple[float, ...] = param((0.5, 0.866), 'm', 'x_s0 (as printed; the end of '
+                                            "the slave's link 1, not its initial end point)",
+                                            length=2)
+
+
+DELAY_KINDS = ('constant', 'sinusoid', 'trace', 'jitter')
+
+
+@dataclass(frozen=True)
+class DelayProfileConfig:
+    kind: str = param('sinusoid', '', 'profile: constant (offset_s), sinusoid (offset_s + '
+                      'sum A sin(w t + phi)), trace (trace_file), jitter (sinusoid + seeded '
+                      'jitter)', choices=DELAY_KINDS)
+    offset_s: float = param(0.3, 's', 'constant part', lo=0.0)
+    amplitudes_s: tuple[float, ...] = param((0.1,), 's', 'sinusoid amplitudes A_i')
+    frequencies_rad_s: tuple[float, ...] = param((1.0,), 'rad/s', 'sinusoid frequencies w_i')
+    phases_rad: tuple[float, ...] = param((0.0,), 'rad', 'sinusoid phases phi_i')
+    trace_file: str = param('', '', 'CSV of t_s, delay_s (kind trace), relative to the scenario')
+    jitter_amplitude_s: float = param(0.0, 's', 'jitter bound (kind jitter)', lo=0.0)
+    jitter_correlation_s: float = param(0.05, 's', 'jitter knot spacing (kind jitter)', lo=0.0,
+                                        lo_open=True)
+    seed: int = param(0, '1', 'jitter seed (kind jitter)', lo=0)
+
+
+def _backward_delay() -> DelayProfileConfig:
+    return DelayProfileConfig(offset_s=0.2, frequencies_rad_s=(1.5,), phases_rad=(1.0,))
+
+
+@dataclass(frozen=True)
+class PacketConfig:
+    loss_probability: float = param(0.0, '1', 'probability a message is lost', lo=0.0, hi=0.99)
+    ordering: str = param('fifo', '', 'fifo: no overtaking; reorder: delivered as they arrive',
+                          choices=('fifo', 'reorder'))
+    seed: int = param(0, '1', 'loss seed', lo=0)
+
+
+@dataclass(frozen=True)
+class DelayConfig:
+    forward: DelayProfileConfig = section(DelayProfileConfig, 'd_m(t), master -> slave')
+    backward: DelayProfileConfig = section(_backward_delay, 'd_s(t), slave -> master')
+    semantics: str = param('sample', '', "sample: q_sd(t) = q_m(t - d_m(t)) on the sample grid "
+                           "(the paper's); packet: each message arrives at s + d(s)",
+                           choices=('sample', 'packet'))
+    packet: PacketConfig = section(PacketConfig, 'packet semantics options')
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    name: str = param('proposed', '', 'control law run on both sides',
+                      choices=('proposed', 'nuno'))
+    proposed: ProposedGains = section(ProposedGains, 'gains of the proposed law (7), (10)')
+    nuno: NunoGains = section(NunoGains, "gains of Nuno's P+d [24]")
+    master: dict = param({}, '', 'per-side overrides of the selected law\'s gains (master)')
+    slave: dict = param({}, '', 'per-side overrides of the selected law\'s gains (slave)')
+
+
+@dataclass(frozen=True)
+class MetricsConfig:
+    settling_band_rad: float = param(0.01, 'rad', 'joint settling band', lo=0.0, lo_open=True)
+    settling_band_m: float = param(0.01, 'm', 'task-space settling band', lo=0.0, lo_open=True)
+    steady_state_window_s: float = param(5.0, 's', 'steady-state window at the end of the run',
+                                         lo=0.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str = param('paper', '', 'scenario name')
+    description: str = param('Bao et al. 2022, section 4, with the defaults of REPRODUCTION.md',
+                             '', 'free text')
+    duration_s: float = param(20.0, 's', 'simulated time', lo=0.0, lo_open=True)
+    plant_dt_s: float = param(1e-3, 's', 'RK4 step of the plant', lo=0.0, lo_open=True, hi=0.1)
+    control_period_s: float = param(1e-3, 's', 'controller sample period (a multiple of '
+                                    'plant_dt_s); torque held in between', lo=0.0, lo_open=True,
+                                    hi=1.0)
+    gravity_m_s2: float = param(9.81, 'm/s^2', 'gravitational acceleration', lo=0.0)
+    master: ArmConfig = section(ArmConfig, 'master arm (Table 1)')
+    slave: ArmConfig = section(_slave_arm, 'slave arm (Table 1)')
+    operator: OperatorConfig = section(OperatorConfig, 'operator force on the master')
+    environment: EnvironmentConfig = section(EnvironmentConfig, 'environment force on the slave')
+    delay: DelayConfig = section(DelayConfig, 'communication delays')
+    controller: ControllerConfig = section(ControllerConfig, 'control law and gains')
+    metrics: MetricsConfig = section(MetricsConfig, 'metric settings')
+    base_dir: str = field(default='', metadata={'info': None, 'internal': True}, repr=False,
+                          compare=False)
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration_s / self.plant_dt_s))
+
+    @property
+    def substeps(self) -> int:
+        return int(round(self.control_period_s / self.plant_dt_s))
+
+
+def _public(d: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in d.items() if k != 'base_dir'}
+
+
+def scenario_names() -> list[str]:
+    return sorted(p.stem for p in SCENARIO_DIR.glob('*.yaml'))
+
+
+def _read_yaml(path: Path) -> Any:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ScenarioError('scenario', str(path), f'a readable file ({exc.strerror})') from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        raise ScenarioError('scenario', str(path), f'valid YAML (parse error{where})') from None
+
+
+def load_scenario(name_or_path: str | Path = 'paper', overrides: list[str] | None = None) -> Scenario:
+    """A scenario by built-in name (``paper``, ...) or YAML path, then ``key=value`` overrides."""
+    p = Path(name_or_path)
+    if not p.suffix and not p.exists():
+        p = SCENARIO_DIR / f'{name_or_path}.yaml'
+        if not p.exists():
+            raise ScenarioError('scenario', str(name_or_path),
+                                'a YAML file or one of: ' + ', '.join(scenario_names()))
+    elif not p.is_file():
+        raise ScenarioError('scenario', str(name_or_path), 'an existing YAML file')
+    data = _read_yaml(p)
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ScenarioError('scenario', str(p), 'a YAML mapping at the top level')
+    if 'base_dir' in data:
+        raise ScenarioError('base_dir', data['base_dir'], 'no such key in a scenario file')
+    scn = from_dict(Scenario, data)
+    scn = dataclasses.replace(scn, base_dir=str(p.resolve().parent))
+    if overrides:
+        scn = apply_overrides(scn, overrides)
+    validate(scn)
+    return scn
+
+
+def _nested(key: str, value: Any) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    cur = out
+    parts = key.split('.')
+    for part in parts[:-1]:
+        cur[part] = {}
+        cur = cur[part]
+    cur[parts[-1]] = value
+    return out
+
+
+def _numeric(value: Any) -> Any:
+    """YAML 1.1 reads 1e9 as a string; on the command line it means the number."""
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    if isinstance(value, list):
+        return [_numeric(v) for v in value]
+    return value
+
+
+def apply_overrides(scn: Scenario, overrides: list[str]) -> Scenario:
+    """Apply ``dotted.key=value`` strings (value parsed as YAML, e.g. ``[1, 2]`` or ``0.5``)."""
+    for item in overrides:
+        if '=' not in item:
+            raise ScenarioError('--set', item, 'key=value')
+        key, raw = item.split('=', 1)
+        key = key.strip()
+        if not key or any(not part for part in key.split('.')) or key == 'base_dir':
+            raise ScenarioError('--set', item, 'a dotted key such as delay.forward.offset_s')
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError:
+            raise ScenarioError(key, raw, 'a YAML value') from None
+        value = _numeric(value)
+        scn = from_dict(Scenario, _nested(key, value), base=scn)
+    validate(scn)
+    return scn
+
+
+def _check_len(key: str, value: tuple[float, ...], n: int, allow_one: bool = False,
+               allow_empty: bool = False) -> None:
+    ok = len(value) == n or (allow_one and len(value) == 1) or (allow_empty and not value)
+    if not ok:
+        raise ScenarioError(key, list(value), f'a list of {n} numbers (one per joint)')
+
+
+def validate(scn: Scenario) -> None:
+    """Checks that span several keys (joint counts, time grid, delay profiles)."""
+    ratio = scn.control_period_s / scn.plant_dt_s
+    if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        raise ScenarioError('control_period_s', scn.control_period_s,
+                            f'a whole multiple of plant_dt_s = {scn.plant_dt_s:g} s')
+    if scn.duration_s < scn.control_period_s:
+        raise ScenarioError('duration_s', scn.duration_s, '>= control_period_s')
+    for side in ('master', 'slave'):
+        arm: ArmConfig = getattr(scn, side)
+        n = len(arm.masses_kg)
+        for fname in ('lengths_m', 'viscous_friction', 'coulomb_friction', 'q0_rad',
+                      'qd0_rad_s'):
+            _check_len(f'{side}.{fname}', getattr(arm, fname), n)
+        _check_len(f'{side}.torque_limit_nm', arm.torque_limit_nm, n, allow_empty=True)
+    if len(scn.master.masses_kg) != len(scn.slave.masses_kg):
+        raise ScenarioError('slave.masses_kg', list(scn.slave.masses_kg),
+                            f'as many joints as the master ({len(scn.master.masses_kg)})')
+    n = len(scn.master.masses_kg)
+    for side in ('master', 'slave'):
+        gains = controller_gains(scn, side)
+        for f in dataclasses.fields(gains):
+            v = getattr(gains, f.name)
+            if isinstance(v, tuple):
+                _check_len(f'controller.{scn.controller.name}.{f.name}', v, n, allow_one=True)
+    for direction in ('forward', 'backward'):
+        make_profile(scn, direction)  # raises on an inconsistent profile
+
+
+def controller_gains(scn: Scenario, side: str) -> Any:
+    """Gains of the selected law for one side, with that side's overrides applied."""
+    name = scn.controller.name
+    base = getattr(scn.controller, name)
+    overrides = getattr(scn.controller, side)
+    return from_dict(type(base), overrides, f'controller.{side}', base=base)
+
+
+def make_profile(scn: Scenario, direction: str) -> DelayProfile:
+    cfg: DelayProfileConfig = getattr(scn.delay, direction)
+    key = f'delay.{direction}'
+    if cfg.kind == 'constant':
+        return ConstantDelay(cfg.offset_s)
+    if cfg.kind == 'trace':
+        if not cfg.trace_file:
+            raise ScenarioError(f'{key}.trace_file', cfg.trace_file, 'a CSV path (kind trace)')
+        path = Path(cfg.trace_file)
+        if not path.is_absolute() and scn.base_dir:
+            path = Path(scn.base_dir) / path
+        return TraceDelay.from_csv(path)
+    if not (len(cfg.amplitudes_s) == len(cfg.frequencies_rad_s) == len(cfg.phases_rad)):
+        raise ScenarioError(f'{key}.amplitudes_s', list(cfg.amplitudes_s),
+                            'as many amplitudes as frequencies_rad_s and phases_rad')
+    total = sum(abs(a) for a in cfg.amplitudes_s)
+    if cfg.offset_s < total:
+        raise ScenarioError(f'{key}.offset_s', cfg.offset_s,
+                            f'>= sum of |amplitudes_s| = {total:g} s, so that the delay is >= 0')
+    base = SinusoidDelay(cfg.offset_s, cfg.amplitudes_s, cfg.frequencies_rad_s, cfg.phases_rad)
+    if cfg.kind == 'jitter':
+        return JitterDelay(base, cfg.jitter_amplitude_s, cfg.jitter_correlation_s, cfg.seed)
+    return base
+
+
+def scenario_dict(scn: Scenario) -> dict[str, Any]:
+    """The fully resolved scenario as a plain dict (trace paths made absolute)."""
+    d = _public(to_dict(scn))
+    for direction in ('forward', 'backward'):
+        tf = d['delay'][direction]['trace_file']
+        if tf and not Path(tf).is_absolute() and scn.base_dir:
+            d['delay'][direction]['trace_file'] = str((Path(scn.base_dir) / tf).resolve())
+    return d
+
+
+def dump_scenario(scn: Scenario, path: str | Path) -> None:
+    """Write the resolved scenario, loadable again with :func:`load_scenario`."""
+    Path(path).write_text(yaml.safe_dump(scenario_dict(scn), sort_keys=False))
+
+
+@dataclass
+class Setup:
+    """The core objects a scenario describes: what the simulation and the nodes are made of."""
+
+    scenario: Scenario
+    master_arm: PlanarArm
+    slave_arm: PlanarArm
+    master_controller: Controller
+    slave_controller: Controller
+    forward_delay: DelayProfile
+    backward_delay: DelayProfile
+    operator: SpringDamper
+    environment: SpringDamper
+
+
+def make_arm(scn: Scenario, side: str) -> PlanarArm:
+    a: ArmConfig = getattr(scn, side)
+    return PlanarArm(ArmParams(a.masses_kg, a.lengths_m, a.viscous_friction, a.coulomb_friction,
+                               scn.gravity_m_s2))
+
+
+def make_side_controller(scn: Scenario, side: str, arm: PlanarArm) -> Controller:
+    a: ArmConfig = getattr(scn, side)
+    cls = CONTROLLERS[scn.controller.name]
+    return cls(arm, controller_gains(scn, side), control_period_s=scn.control_period_s,
+               torque_limit_nm=a.torque_limit_nm or None)
+
+
+def build(scn: Scenario) -> Setup:
+    validate(scn)
+    m_arm, s_arm = make_arm(scn, 'master'), make_arm(scn, 'slave')
+    f = scn.operator.force
+    op = SpringDamper(scn.operator.damping_n_s_per_m, scn.operator.stiffness_n_per_m,
+                      scn.operator.rest_point_m,
+                      Trapezoid(f.amplitude_n, f.t_rise_start_s, f.t_rise_end_s,
+                                f.t_fall_start_s, f.t_fall_end_s))
+    env = SpringDamper(scn.environment.damping_n_s_per_m, scn.environment.stiffness_n_per_m,
+                       scn.environment.rest_point_m)
+    return Setup(scn, m_arm, s_arm, make_side_controller(scn, 'master', m_arm),
+                 make_side_controller(scn, 'slave', s_arm), make_profile(scn, 'forward'),
+                 make_profile(scn, 'backward'), op, env)

@@ -1,0 +1,359 @@
+"""Monolithic simulation of the delayed bilateral teleoperator, with the ROS graph's semantics.
+
+Time grid: the plant integrates both arms with RK4 at ``plant_dt_s``; every ``control_period_s``
+(a whole multiple) the plant's state is sampled, the forces are measured, each side's
+controller gets the remote state the delay line delivers, and its torque is held (zero-order
+hold) until the next sample. Operator and environment forces act continuously inside the RK4
+stages; the controllers see them sampled.
+
+Two paths compute exactly the same thing from the same compiled kernels:
+
+* :class:`Plant` + :class:`~teleop_core.controllers.Controller` + :class:`~teleop_core.delay.DelayLine`,
+  stepped one control period at a time: what the ROS nodes do (:func:`simulate_stepwise`);
+* :func:`simulate`, the same loop fused into one compiled kernel (about 100x faster), with the
+  delay lines' choices computed up front by :func:`~teleop_core.delay.visible_indices`.
+
+A test proves the two agree to the last bit on the paper scenario.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+import numpy.typing as npt
+from numba import njit
+
+from .arm import _k_accel, _k_fk, _k_jacobian
+from .controllers import _dispatch
+from .delay import DelayLine, visible_indices
+from .errors import SimulationDiverged
+from .scenario import Scenario, Setup, build
+
+__all__ = ['Plant', 'SimResult', 'simulate', 'simulate_stepwise']
+
+Arr = npt.NDArray[np.float64]
+Progress = Callable[[float, float], None]
+
+
+@njit(cache=True)
+def _k_force(lengths, q, qd, b, k, x0, fext):
+    """F = f_ext + b Xdot + k (X - x0) at the end point [N]."""
+    x = _k_fk(lengths, q)
+    jac = _k_jacobian(lengths, q)
+    xd = jac @ qd
+    f = np.empty(2)
+    for a in range(2):
+        f[a] = fext[a] + b * xd[a] + k * (x[a] - x0[a])
+    return f
+
+
+@njit(cache=True)
+def _k_deriv(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, fext):
+    f = _k_force(lengths, q, qd, b, k, x0, fext)
+    jac = _k_jacobian(lengths, q)
+    return _k_accel(masses, lengths, g, visc, coul, q, qd, tau - jac.T @ f)
+
+
+@njit(cache=True)
+def _k_rk4_arm(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0, fh, f1, dt):
+    """One RK4 step of one arm under held torque; f0, fh, f1: external force at t, t + dt/2,
+    t + dt. Updates q, qd in place."""
+    a1 = _k_deriv(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0)
+    v1 = qd
+    q2 = q + 0.5 * dt * v1
+    v2 = qd + 0.5 * dt * a1
+    a2 = _k_deriv(masses, lengths, g, visc, coul, q2, v2, tau, b, k, x0, fh)
+    q3 = q + 0.5 * dt * v2
+    v3 = qd + 0.5 * dt * a2
+    a3 = _k_deriv(masses, lengths, g, visc, coul, q3, v3, tau, b, k, x0, fh)
+    q4 = q + dt * v3
+    v4 = qd + dt * a3
+    a4 = _k_deriv(masses, lengths, g, visc, coul, q4, v4, tau, b, k, x0, f1)
+    for i in range(q.shape[0]):
+        q[i] += dt / 6.0 * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
+        qd[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
+
+
+@njit(cache=True)
+def _k_finite(*arrays):
+    for arr in arrays:
+        for v in arr.ravel():
+            if not math.isfinite(v):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx_b,
+           state, rec, k0, k1, k_last):
+    """Control steps k0 .. k1-1 (and the final record at k_last). Returns -1, or the control
+    step at which a value stopped being finite."""
+    m_mass, m_len, m_visc, m_coul = arm_m
+    s_mass, s_len, s_visc, s_coul = arm_s
+    bh, kh, x0h = op
+    be, ke, x0e = env
+    kind_m, p_m, st_m, lim_m = ctrl_m
+    kind_s, p_s, st_s, lim_s = ctrl_s
+    qm, qdm, qs, qds = state
+    r_qm, r_qdm, r_taum, r_qs, r_qds, r_taus, r_fh, r_fe, r_norm, r_sat = rec
+    n = qm.shape[0]
+    zero2 = np.zeros(2)
+    norms = np.zeros(2)
+    tau_m = np.empty(n)
+    tau_s = np.empty(n)
+    for k in range(k0, k1):
+        r_qm[k] = qm
+        r_qdm[k] = qdm
+        r_qs[k] = qs
+        r_qds[k] = qds
+        i0 = (k - k0) * sub  # plant step index within this chunk
+        f_h = _k_force(m_len, qm, qdm, bh, kh, x0h, fh[2 * i0])
+        f_e = _k_force(s_len, qs, qds, be, ke, x0e, zero2)
+        r_fh[k] = f_h
+        r_fe[k] = f_e
+        jf = idx_f[k] if idx_f[k] >= 0 else 0
+        jb = idx_b[k] if idx_b[k] >= 0 else 0
+        _dispatch._k_estimate_norms(kind_m, p_m, st_m, n, norms)
+        r_norm[k, 0] = norms[0]
+        r_norm[k, 1] = norms[1]
+        _dispatch._k_estimate_norms(kind_s, p_s, st_s, n, norms)
+        r_norm[k, 2] = norms[0]
+        r_norm[k, 3] = norms[1]
+        r_sat[0] += _dispatch._k_control(kind_m, p_m, st_m, m_mass, m_len, g, qm, qdm,
+                                         r_qs[jb], r_qds[jb], f_h, tc, lim_m, tau_m)
+        r_sat[1] += _dispatch._k_control(kind_s, p_s, st_s, s_mass, s_len, g, qs, qds,
+                                         r_qm[jf], r_qdm[jf], f_e, tc, lim_s, tau_s)
+        r_taum[k] = tau_m
+        r_taus[k] = tau_s
+        if not _k_finite(tau_m, tau_s):
+            return k
+        if k == k_last:
+            break
+        for j in range(sub):
+            i = i0 + j
+            _k_rk4_arm(m_mass, m_len, g, m_visc, m_coul, qm, qdm, tau_m, bh, kh, x0h,
+                       fh[2 * i], fh[2 * i + 1], fh[2 * i + 2], dt)
+            _k_rk4_arm(s_mass, s_len, g, s_visc, s_coul, qs, qds, tau_s, be, ke, x0e,
+                       zero2, zero2, zero2, dt)
+        if not _k_finite(qm, qdm, qs, qds):
+            return k + 1
+    return -1
+
+
+class Plant:
+    """Both arms with their force models, stepped one control period at a time (plant_sim)."""
+
+    def __init__(self, setup: Setup) -> None:
+        scn = setup.scenario
+        self.setup = setup
+        self.dt, self.sub = scn.plant_dt_s, scn.substeps
+        self.tc = scn.control_period_s
+        self.qm = np.array(scn.master.q0_rad, dtype=np.float64)
+        self.qdm = np.array(scn.master.qd0_rad_s, dtype=np.float64)
+        self.qs = np.array(scn.slave.q0_rad, dtype=np.float64)
+        self.qds = np.array(scn.slave.qd0_rad_s, dtype=np.float64)
+        self.k = 0
+
+    @property
+    def t(self) -> float:
+        return self.k * self.tc
+
+    def forces(self) -> tuple[Arr, Arr]:
+        """Operator force on the master and environment force on the slave now, (2,) each [N]."""
+        s = self.setup
+        f_h = _k_force(s.master_arm.lengths, self.qm, self.qdm, s.operator.b, s.operator.k,
+                       s.operator.x0, s.operator.external_force(self.t))
+        f_e = _k_force(s.slave_arm.lengths, self.qs, self.qds, s.environment.b,
+                       s.environment.k, s.environment.x0, np.zeros(2))
+        return f_h, f_e
+
+    def advance(self, tau_m: Arr, tau_s: Arr) -> None:
+        """Hold the torques [N m] for one control period (``sub`` RK4 steps)."""
+        s, m, sl = self.setup, self.setup.master_arm, self.setup.slave_arm
+        zero = np.zeros(2)
+        i0 = self.k * self.sub
+        times = (i0 + np.arange(2 * self.sub + 1) * 0.5) * self.dt
+        fh = s.operator.external_force(times)
+        tm = np.asarray(tau_m, dtype=np.float64)
+        ts = np.asarray(tau_s, dtype=np.float64)
+        for j in range(self.sub):
+            _k_rk4_arm(m.masses, m.lengths, m.gravity, m.viscous, m.coulomb, self.qm, self.qdm,
+                       tm, s.operator.b, s.operator.k, s.operator.x0, fh[2 * j], fh[2 * j + 1],
+                       fh[2 * j + 2], self.dt)
+            _k_rk4_arm(sl.masses, sl.lengths, sl.gravity, sl.viscous, sl.coulomb, self.qs,
+                       self.qds, ts, s.environment.b, s.environment.k, s.environment.x0, zero,
+                       zero, zero, self.dt)
+        self.k += 1
+
+
+@dataclass
+class SimResult:
+    """Time series of a run, one row per control instant t_k = k T_c (k = 0 .. K)."""
+
+    scenario: Scenario
+    controller: str
+    t: Arr
+    q_m: Arr
+    qd_m: Arr
+    tau_m: Arr
+    q_s: Arr
+    qd_s: Arr
+    tau_s: Arr
+    f_h: Arr
+    f_e: Arr
+    d_m: Arr          # requested forward delay d_m(t_k) [s]
+    d_s: Arr          # requested backward delay d_s(t_k) [s]
+    idx_f: npt.NDArray[np.int64]  # master sample seen by the slave at t_k (-1: initial)
+    idx_b: npt.NDArray[np.int64]  # slave sample seen by the master at t_k
+    norms: Arr        # |W_m|, |w_m|, |W_s|, |w_s|
+    saturations: tuple[int, int] = (0, 0)
+    wall_time_s: float = 0.0
+    estimate_labels: tuple[str, ...] = ()
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def applied_forward(self) -> Arr:
+        """Age of the master sample the slave used, t_k - stamp [s] (the delay applied)."""
+        return self.t - self.t[np.maximum(self.idx_f, 0)]
+
+    @property
+    def applied_backward(self) -> Arr:
+        return self.t - self.t[np.maximum(self.idx_b, 0)]
+
+
+def _delay_indices(scn: Scenario, setup: Setup, t: Arr) -> tuple[Any, Any]:
+    d, pk = scn.delay, scn.delay.packet
+    kw = dict(semantics=d.semantics, loss_probability=pk.loss_probability,
+              ordering=pk.ordering)
+    idx_f = visible_indices(setup.forward_delay, t, t, seed=pk.seed, **kw)
+    idx_b = visible_indices(setup.backward_delay, t, t, seed=pk.seed + 1, **kw)
+    return idx_f, idx_b
+
+
+def _alloc(scn: Scenario, K: int) -> dict[str, Arr]:
+    n = len(scn.master.masses_kg)
+    rows = K + 1
+    names = ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s')
+    rec = {k: np.full((rows, n), np.nan) for k in names}
+    rec['f_h'] = np.full((rows, 2), np.nan)
+    rec['f_e'] = np.full((rows, 2), np.nan)
+    rec['norms'] = np.full((rows, 4), np.nan)
+    return rec
+
+
+def _diverged(res_rec: dict[str, Arr], k: int, tc: float) -> SimulationDiverged:
+    state = {name: res_rec[name][min(k, len(res_rec[name]) - 1)].tolist()
+             for name in ('q_m', 'qd_m', 'q_s', 'qd_s', 'tau_m', 'tau_s')}
+    return SimulationDiverged(k * tc, state)
+
+
+def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1.0) -> SimResult:
+    """Run a scenario with the fused kernel. ``progress(t_done, t_total)`` is called per chunk.
+
+    Raises :class:`SimulationDiverged` at the first non-finite state or torque.
+    """
+    setup = build(scn)
+    tc, sub = scn.control_period_s, scn.substeps
+    K = int(round(scn.duration_s / tc))
+    t = np.arange(K + 1) * tc
+    idx_f, idx_b = _delay_indices(scn, setup, t)
+    rec = _alloc(scn, K)
+    sat = np.zeros(2, dtype=np.int64)
+    cm, cs = setup.master_controller, setup.slave_controller
+    ma, sa = setup.master_arm, setup.slave_arm
+    state = (np.array(scn.master.q0_rad, dtype=np.float64),
+             np.array(scn.master.qd0_rad_s, dtype=np.float64),
+             np.array(scn.slave.q0_rad, dtype=np.float64),
+             np.array(scn.slave.qd0_rad_s, dtype=np.float64))
+    op, env = setup.operator, setup.environment
+    recs = (rec['q_m'], rec['qd_m'], rec['tau_m'], rec['q_s'], rec['qd_s'], rec['tau_s'],
+            rec['f_h'], rec['f_e'], rec['norms'], sat)
+    per_chunk = max(1, int(round(chunk_s / tc)))
+
+    def run_chunk(k0: int, k1: int, k_last: int, st: Any, rc: Any, ctrl_states: Any) -> int:
+        n_plant = (k1 - k0) * sub
+        times = (k0 * sub + np.arange(2 * n_plant + 1) * 0.5) * scn.plant_dt_s
+        fh = op.external_force(times)
+        return int(_k_run((ma.masses, ma.lengths, ma.viscous, ma.coulomb),
+                          (sa.masses, sa.lengths, sa.viscous, sa.coulomb), ma.gravity,
+                          (op.b, op.k, op.x0), (env.b, env.k, env.x0), fh,
+                          (cm.kind, cm.params, ctrl_states[0], cm.limit),
+                          (cs.kind, cs.params, ctrl_states[1], cs.limit), scn.plant_dt_s, sub,
+                          tc, idx_f, idx_b, st, rc, k0, k1, k_last))
+
+    # compile (or load from cache) on scratch copies, so the timing below is the run alone
+    start = time.perf_counter()
+    run_chunk(0, 1, 0, tuple(a.copy() for a in state), tuple(a.copy() for a in recs),
+              (cm.state.copy(), cs.state.copy()))
+    compile_s = time.perf_counter() - start
+    start = time.perf_counter()
+    k0, reported = 0, -1
+    while k0 <= K:
+        k1 = min(k0 + per_chunk, K + 1)
+        bad = run_chunk(k0, k1, K, state, recs, (cm.state, cs.state))
+        if bad >= 0:
+            raise _diverged(rec, bad, tc)
+        if progress is not None and min(k1, K) > reported:
+            reported = min(k1, K)
+            progress(reported * tc, K * tc)
+        k0 = k1
+    wall = time.perf_counter() - start
+    return SimResult(scn, scn.controller.name, t, rec['q_m'], rec['qd_m'], rec['tau_m'],
+                     rec['q_s'], rec['qd_s'], rec['tau_s'], rec['f_h'], rec['f_e'],
+                     setup.forward_delay(t), setup.backward_delay(t), idx_f, idx_b,
+                     rec['norms'], (int(sat[0]), int(sat[1])), wall, cm.estimate_labels,
+                     {'compile_s': compile_s})
+
+
+def simulate_stepwise(scn: Scenario, steps: int | None = None) -> SimResult:
+    """The same run, stepped through the objects the ROS nodes use (slow; the reference)."""
+    setup = build(scn)
+    tc = scn.control_period_s
+    K = int(round(scn.duration_s / tc)) if steps is None else steps
+    t = np.arange(K + 1) * tc
+    rec = _alloc(scn, K)
+    plant = Plant(setup)
+    d, pk = scn.delay, scn.delay.packet
+    kw = dict(semantics=d.semantics, period_s=tc, loss_probability=pk.loss_probability,
+              ordering=pk.ordering)
+    init_m = (plant.qm.copy(), plant.qdm.copy(), 0)
+    init_s = (plant.qs.copy(), plant.qds.copy(), 0)
+    fwd = DelayLine(setup.forward_delay, init_m, seed=pk.seed, **kw)
+    bwd = DelayLine(setup.backward_delay, init_s, seed=pk.seed + 1, **kw)
+    cm, cs = setup.master_controller, setup.slave_controller
+    idx_f = np.empty(K + 1, dtype=np.int64)
+    idx_b = np.empty(K + 1, dtype=np.int64)
+    start = time.perf_counter()
+    for k in range(K + 1):
+        tk = t[k]
+        rec['q_m'][k], rec['qd_m'][k] = plant.qm, plant.qdm
+        rec['q_s'][k], rec['qd_s'][k] = plant.qs, plant.qds
+        f_h, f_e = plant.forces()
+        rec['f_h'][k], rec['f_e'][k] = f_h, f_e
+        fwd.push(tk, (plant.qm.copy(), plant.qdm.copy(), k))
+        bwd.push(tk, (plant.qs.copy(), plant.qds.copy(), k))
+        stamp_f, (qm_r, qdm_r, jf) = fwd.visible(tk)
+        stamp_b, (qs_r, qds_r, jb) = bwd.visible(tk)
+        idx_f[k] = jf if stamp_f > -math.inf else -1
+        idx_b[k] = jb if stamp_b > -math.inf else -1
+        rec['norms'][k] = (*cm.estimate_norms(), *cs.estimate_norms())
+        tau_m = cm.step(plant.qm, plant.qdm, qs_r, qds_r, f_h)
+        tau_s = cs.step(plant.qs, plant.qds, qm_r, qdm_r, f_e)
+        rec['tau_m'][k], rec['tau_s'][k] = tau_m, tau_s
+        if not (np.all(np.isfinite(tau_m)) and np.all(np.isfinite(tau_s))):
+            raise _diverged(rec, k, tc)
+        if k == K:
+            break
+        plant.advance(tau_m, tau_s)
+        if not all(np.all(np.isfinite(v)) for v in (plant.qm, plant.qdm, plant.qs, plant.qds)):
+            raise SimulationDiverged((k + 1) * tc, {'q_m': plant.qm.tolist(),
+                                                    'q_s': plant.qs.tolist()})
+    wall = time.perf_counter() - start
+    return SimResult(scn, scn.controller.name, t, rec['q_m'], rec['qd_m'], rec['tau_m'],
+                     rec['q_s'], rec['qd_s'], rec['tau_s'], rec['f_h'], rec['f_e'],
+                     setup.forward_delay(t), setup.backward_delay(t), idx_f, idx_b,
+                     rec['norms'], (cm.saturations, cs.saturations), wall, cm.estimate_labels)

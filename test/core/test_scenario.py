@@ -1,0 +1,104 @@
+"""Scenario files: defaults, validation with named errors, overrides, round trip."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import yaml
+
+from teleop_core.errors import ScenarioError
+from teleop_core.scenario import (SCENARIO_DIR, Scenario, build, dump_scenario, load_scenario,
+                                  scenario_dict)
+
+
+def test_paper_file_equals_builtin_defaults():
+    """scenarios/paper.yaml spells out exactly the defaults (so either can be read as the paper)."""
+    assert scenario_dict(load_scenario('paper')) == scenario_dict(Scenario())
+
+
+def test_paper_values(paper):
+    """Section 4 and REPRODUCTION.md values."""
+    assert paper.master.masses_kg == (4.0, 0.5) and paper.slave.masses_kg == (3.4, 0.25)
+    assert paper.slave.q0_rad == pytest.approx((math.pi / 3, math.pi / 4))
+    assert paper.controller.proposed.damping == (10.0, 10.0)
+    assert paper.controller.proposed.stiffness == (5.0, 5.0)
+    assert paper.controller.proposed.error_damping == 0.1
+    s = build(paper)
+    assert s.forward_delay.bound == pytest.approx(0.4)
+    assert s.backward_delay.bound == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize('override, match', [
+    ('controller.proposed.dampin=3', r"controller\.proposed\.dampin: got 3, expected a known key"),
+    ('duration_s=-1', r"duration_s: got -1, expected a finite number > 0 \[s\]"),
+    ('duration_s=abc', r"duration_s: got 'abc', expected a finite number"),
+    ('master.q0_rad=[1, 2, 3]', r'master\.q0_rad: got \[1\.0, 2\.0, 3\.0\], expected a list of 2'),
+    ('controller.name=pd', r"controller\.name: got 'pd', expected one of"),
+    ('delay.forward.offset_s=0.05', r'delay\.forward\.offset_s: got 0\.05, expected >= sum'),
+    ('control_period_s=0.0015', r'control_period_s: got 0\.0015, expected a whole multiple'),
+    ('controller.proposed.kappa_eps=0', r'kappa_eps: got 0, expected a finite number > 0'),
+    ('delay.semantics=both', r"delay\.semantics: got 'both'"),
+    ('controller.master={dampin: 1}', r"controller\.master\.dampin: got 1, expected a known key"),
+    ('noequals', r"--set: got 'noequals', expected key=value"),
+    ('delay.forward.kind=trace', r'delay\.forward\.trace_file'),
+    ('operator.force.amplitude_n=[1]', r'operator\.force\.amplitude_n: got \[1\], expected a list of 2'),
+    ('master.masses_kg=true', r'master\.masses_kg: got True'),
+])
+def test_invalid_overrides_named(override, match):
+    """Each bad value is rejected with its key, the value and what was expected."""
+    with pytest.raises(ScenarioError, match=match):
+        load_scenario('paper', [override])
+
+
+def test_unknown_key_in_file(tmp_path):
+    p = tmp_path / 's.yaml'
+    p.write_text('operator:\n  stifness_n_per_m: 3\n')
+    with pytest.raises(ScenarioError, match=r'operator\.stifness_n_per_m: got 3'):
+        load_scenario(p)
+
+
+def test_malformed_yaml_and_missing_file(tmp_path):
+    p = tmp_path / 'bad.yaml'
+    p.write_text('duration_s: [1, 2\n')
+    with pytest.raises(ScenarioError, match='valid YAML'):
+        load_scenario(p)
+    with pytest.raises(ScenarioError, match='an existing YAML file'):
+        load_scenario(tmp_path / 'nope.yaml')
+    with pytest.raises(ScenarioError, match='one of: paper'):
+        load_scenario('nope')
+
+
+def test_partial_file_keeps_defaults(tmp_path):
+    p = tmp_path / 's.yaml'
+    p.write_text('name: short\nduration_s: 2.0\ncontroller: {name: nuno}\n')
+    s = load_scenario(p)
+    assert (s.name, s.duration_s, s.controller.name) == ('short', 2.0, 'nuno')
+    assert s.master.masses_kg == (4.0, 0.5)
+
+
+def test_overrides_and_per_side_gains():
+    s = load_scenario('paper', ['controller.proposed.damping=20', 'controller.slave={stiffness: [1, 2]}'])
+    setup = build(s)
+    assert list(setup.master_controller.params[10:12]) == [20.0, 20.0]
+    assert list(setup.slave_controller.params[12:14]) == [1.0, 2.0]
+
+
+def test_dump_and_reload_round_trip(tmp_path, paper):
+    s = load_scenario('paper', ['delay.forward.kind=jitter', 'delay.forward.jitter_amplitude_s=0.02'])
+    dump_scenario(s, tmp_path / 'r.yaml')
+    assert scenario_dict(load_scenario(tmp_path / 'r.yaml')) == scenario_dict(s)
+
+
+def test_trace_file_relative_to_scenario(tmp_path):
+    (tmp_path / 'd.csv').write_text('0,0.1\n10,0.2\n')
+    p = tmp_path / 's.yaml'
+    p.write_text(yaml.safe_dump({'delay': {'forward': {'kind': 'trace', 'trace_file': 'd.csv'}}}))
+    s = load_scenario(p)
+    assert build(s).forward_delay.bound == pytest.approx(0.2)
+    assert scenario_dict(s)['delay']['forward']['trace_file'] == str(tmp_path / 'd.csv')
+
+
+def test_builtin_scenarios_all_load():
+    for path in SCENARIO_DIR.glob('*.yaml'):
+        build(load_scenario(path))
