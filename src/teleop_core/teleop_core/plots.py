@@ -75,7 +75,7 @@ def plot_run(out: Path, title: str, t: Arr, q_m: Arr, q_s: Arr, x_m: Arr, x_s: A
         ax.set_xlabel('x [m]')
         ax.set_aspect('equal')
         ax.grid(alpha=0.3)
-        ax.legend(loc='lower left', fontsize=8)
+        ax.legend(loc='best', fontsize=8)
     axes[0].set_ylabel('y [m]')
     fig.suptitle(f'{title}: task space')
     written.append(out / 'task_space.png')

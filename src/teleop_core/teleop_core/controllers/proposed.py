@@ -14,7 +14,7 @@ The estimates are integrated by forward Euler over one control period after the 
 computed from the current estimates, as a sampled controller does. kappa options (8):
 ``paper`` 1/qdot_i (0 at qdot_i = 0), ``smooth`` qdot_i/(qdot_i^2 + eps^2), ``sign`` sign(qdot_i)
 (Remark 2), ``tanh`` tanh(qdot_i/eps); all keep qdot^T kappa >= 0, so the term only dissipates.
-``s_F`` is +1 as printed (the measured force is cancelled), -1 inverted, 0 off.
+``s_F`` is +1 as printed (the measured force is cancelled), -1 inverted, 0 none.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from .base import Controller, register
 __all__ = ['ProposedGains', 'ProposedController', 'KAPPA_MODES']
 
 KAPPA_MODES = ('paper', 'smooth', 'sign', 'tanh')
-FORCE_MODES = {'as_printed': 1.0, 'inverted': -1.0, 'off': 0.0}
+FORCE_MODES = {'as_printed': 1.0, 'inverted': -1.0, 'none': 0.0}
 
 
 @dataclass(frozen=True)
