@@ -25,6 +25,9 @@ setup(
     entry_points={
         'console_scripts': [
             'teleop-sim = teleop_core.cli:sim_main',
+            'teleop-compare = teleop_core.cli:compare_main',
+            'teleop-check-gains = teleop_core.cli:check_gains_main',
+            'teleop-sweep = teleop_core.cli:sweep_main',
         ],
     },
 )

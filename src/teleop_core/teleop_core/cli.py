@@ -62,7 +62,7 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
         prog='teleop-sim', description='Simulate the delayed bilateral teleoperator '
         '(monolithic, the ROS graph\'s semantics) and write metrics, time series and figures.')
     common_scenario_args(parser)
-    parser.add_argument('--controller', help='control law on both sides (proposed, nuno); '
+    parser.add_argument('--controller', help='control law on both sides (proposed, nuno, case1, case2, case3); '
                         'default: the scenario\'s')
     parser.add_argument('--out', type=Path, help='output folder (default: runs/<scenario>-<controller>)')
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
@@ -109,6 +109,155 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
     print(format_table([(scn.controller.name, metrics)]))
     print(f'wrote {out}/: metrics.json, timeseries.csv, scenario.yaml'
           + ('' if args.no_figures else ', figures *.png'))
+    return 0
+
+
+def compare_main(argv: Sequence[str] | None = None) -> int:
+    from .compare import DEFAULT_CONTROLLERS, format_comparison, run_comparison, write_comparison
+    from .controllers import CONTROLLERS
+
+    parser = argparse.ArgumentParser(
+        prog='teleop-compare', description='Run several control laws on the same scenario and '
+        'write comparison.json, comparison.md and figures (the paper\'s Figs. 10-18).')
+    common_scenario_args(parser)
+    parser.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS),
+                        help='comma-separated (default: %(default)s)')
+    parser.add_argument('--out', type=Path, help='output folder (default: runs/compare-<scenario>)')
+    parser.add_argument('--no-figures', action='store_true')
+    parser.add_argument('--quiet', action='store_true')
+    args = parser.parse_args(argv)
+    names = [c.strip() for c in args.controllers.split(',') if c.strip()]
+    try:
+        for c in names:
+            if c not in CONTROLLERS:
+                raise ScenarioError('--controllers', c, 'one of ' + ', '.join(sorted(CONTROLLERS)))
+        scn = load_scenario(args.scenario, args.overrides)
+        out = args.out or Path('runs') / f'compare-{scn.name}'
+        results = run_comparison(scn, names, progress=lambda name: ProgressBar(
+            f'{scn.name}/{name}', enabled=not args.quiet))
+    except ScenarioError as exc:
+        print(f'teleop-compare: error: {exc}', file=sys.stderr)
+        return 2
+    except SimulationDiverged as exc:
+        print(f'teleop-compare: {exc}', file=sys.stderr)
+        return 3
+    rows = write_comparison(results, out, figures=not args.no_figures)
+    print(f'scenario {scn.name}: {len(rows)} controllers, same delays, forces and initial state')
+    print(format_comparison(rows))
+    print(f'wrote {out}/: comparison.json, comparison.md, one folder per controller'
+          + ('' if args.no_figures else ', tracking_errors_all.png, errors_<case>_vs_proposed.png'))
+    return 0
+
+
+def check_gains_main(argv: Sequence[str] | None = None) -> int:
+    import json
+
+    import numpy as np
+
+    from .theorem1 import certify, classic_pd_condition, delay_margin, problem_from_scenario
+
+    parser = argparse.ArgumentParser(
+        prog='teleop-check-gains', description='Decide whether the scenario\'s proposed-law '
+        'gains satisfy Theorem 1 (eq. 11) for its delay bounds. Exit status: 0 certified, '
+        '1 not certified, 2 bad input.')
+    common_scenario_args(parser)
+    parser.add_argument('--json', action='store_true', help='print the result as JSON')
+    args = parser.parse_args(argv)
+    try:
+        scn = load_scenario(args.scenario, args.overrides)
+        pb = problem_from_scenario(scn)
+        cert = certify(pb)
+        factor = delay_margin(pb)
+        classic = classic_pd_condition(pb)
+    except ScenarioError as exc:
+        print(f'teleop-check-gains: error: {exc}', file=sys.stderr)
+        return 2
+
+    def fmt(v: object) -> str:
+        return np.array2string(np.asarray(v), precision=4, separator=', ')
+
+    if args.json:
+        print(json.dumps({
+            'scenario': scn.name, 'certified': cert.certified, 'on_boundary': cert.on_boundary,
+            'margin': cert.margin, 'lambda': cert.lam, 'Q_m_diag': cert.q_m.tolist(),
+            'Q_s_diag': cert.q_s.tolist(), 'min_eig_gamma': cert.min_eig_gamma,
+            'min_eig_psi_m': cert.min_eig_psi_m, 'min_eig_psi_s': cert.min_eig_psi_s,
+            'd_bar_m_s': pb.d_m, 'd_bar_s_s': pb.d_s,
+            'delay_factor': None if factor == float('inf') else factor,
+            'classic_pd': classic}, indent=2))
+        return 0 if cert.certified else 1
+    print(f'Theorem 1 (eq. 11), scenario {scn.name}, gains of the proposed law (7):')
+    print(f'  delay bounds  d_m = {pb.d_m:.4g} s (master -> slave), d_s = {pb.d_s:.4g} s')
+    print(f'  gains         K_m1 = {pb.k1_m:g}, K_s1 = {pb.k1_s:g} [N m/rad^2], K_m = '
+          f'{fmt(pb.damping_m)}, K_s = {fmt(pb.damping_s)} [N m s/rad], P = {fmt(pb.stiffness)} '
+          '[N m/rad]')
+    print(f'verdict: {cert.verdict} (normalised margin {cert.margin:+.4g})')
+    print(f'witness: lambda = {cert.lam:.6g}, Q_m = diag{fmt(cert.q_m)}, Q_s = diag{fmt(cert.q_s)}')
+    print(f'smallest eigenvalues: Gamma {cert.min_eig_gamma:+.4g}, Psi_m {cert.min_eig_psi_m:+.4g}, '
+          f'Psi_s {cert.min_eig_psi_s:+.4g}')
+    if factor == float('inf'):
+        print('delay margin: certified for any delay bound up to 1e4 times the present ones')
+    else:
+        print(f'delay margin: both delay bounds can grow by a factor of {factor:.4g} (to d_m = '
+              f'{pb.d_m * factor:.4g} s, d_s = {pb.d_s * factor:.4g} s) with the gains still '
+              'certified')
+    holds = 'holds' if classic['holds'] else 'fails'
+    print(f'classic P+d condition 4 K_m K_s > (d_m^2 + d_s^2) P^2: {holds} per joint '
+          f'({fmt(classic["lhs"])} vs {fmt(classic["rhs"])}); it allows a delay factor of '
+          f'{classic["delay_factor"]:.4g}')
+    if scn.controller.proposed.kappa != 'paper':
+        print(f'note: the proof uses qdot^T kappa = 1 (kappa = paper); with kappa = '
+              f'{scn.controller.proposed.kappa} the certificate is indicative')
+    return 0 if cert.certified else 1
+
+
+def sweep_main(argv: Sequence[str] | None = None) -> int:
+    from .controllers import CONTROLLERS
+    from .sweep import ALIASES, describe_axes, parse_vary, run_sweep, summary_rows, write_sweep
+
+    parser = argparse.ArgumentParser(
+        prog='teleop-sweep', description='Run a grid (or seeded random samples) of scenarios as '
+        'compiled batches; write sweep.csv and heat maps with the Theorem 1 region on top.')
+    common_scenario_args(parser)
+    parser.add_argument('--vary', action='append', default=[], metavar='NAME=LO:HI:COUNT',
+                        help='an axis (repeatable); NAME is a scenario key or one of '
+                        + ', '.join(ALIASES) + '; log:LO:HI:COUNT for a log axis')
+    parser.add_argument('--controllers', default='proposed', help='comma-separated (default: proposed)')
+    parser.add_argument('--samples', type=int, help='seeded uniform samples instead of a grid')
+    parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--out', type=Path, help='output folder (default: runs/sweep-<scenario>)')
+    parser.add_argument('--quiet', action='store_true')
+    args = parser.parse_args(argv)
+    names = [c.strip() for c in args.controllers.split(',') if c.strip()]
+
+    def progress(label: str, done: int, total: int) -> None:
+        if not args.quiet:
+            sys.stderr.write(f'\r{label}: {done}/{total} scenarios' + ('\n' if done == total else ''))
+            sys.stderr.flush()
+
+    try:
+        for c in names:
+            if c not in CONTROLLERS:
+                raise ScenarioError('--controllers', c, 'one of ' + ', '.join(sorted(CONTROLLERS)))
+        axes = [parse_vary(v) for v in args.vary]
+        if args.samples is not None and args.samples < 1:
+            raise ScenarioError('--samples', args.samples, 'an integer >= 1')
+        scn = load_scenario(args.scenario, args.overrides)
+        res = run_sweep(scn, axes, names, samples=args.samples, seed=args.seed, progress=progress)
+    except ScenarioError as exc:
+        print(f'teleop-sweep: error: {exc}', file=sys.stderr)
+        return 2
+    out = args.out or Path('runs') / f'sweep-{scn.name}'
+    files = write_sweep(res, out)
+    print(f'sweep of {scn.name}: {describe_axes(axes)}; {len(res.points)} points'
+          + (f' (random, seed {args.seed})' if args.samples else ' (grid)'))
+    print(f'Theorem 1 certifies {int(res.certified.sum())} of {len(res.points)} points '
+          '(proposed-law gains)')
+    for r in summary_rows(res):
+        print(f"  {r['controller']:<9} diverged {r['diverged']:>4}/{r['points']}, median final "
+              f"max|e| {r['median_final_error_rad']:.3g} rad, {r['wall_time_s']:.2f} s wall "
+              f"({r['scenario_s_per_wall_s']:.0f} scenario-s per wall-s)")
+    print(f'wrote {out}/: ' + ', '.join(f.name for f in files))
     return 0
 
 

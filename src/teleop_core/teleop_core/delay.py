@@ -33,7 +33,7 @@ import numpy.typing as npt
 
 from .errors import ScenarioError
 
-__all__ = ['DelayProfile', 'ConstantDelay', 'SinusoidDelay', 'TraceDelay', 'JitterDelay',
+__all__ = ['DelayProfile', 'ConstantDelay', 'SinusoidDelay', 'TraceDelay', 'JitterDelay', 'ScaledDelay',
            'DelayLine', 'visible_indices', 'TOLERANCE_S', 'block_uniform']
 
 Arr = npt.NDArray[np.float64]
@@ -183,6 +183,19 @@ class JitterDelay(DelayProfile):
         knots = self.amp * (2.0 * block_uniform(self.seed, k0, count) - 1.0)
         frac = u - k
         return self.base(t) + knots[k - k0] * (1.0 - frac) + knots[k - k0 + 1] * frac
+
+
+class ScaledDelay(DelayProfile):
+    """``factor * base(t)``: bound and rate scale with it (the sweeps' delay_scale)."""
+
+    def __init__(self, base: DelayProfile, factor: float) -> None:
+        if not (math.isfinite(factor) and factor >= 0.0):
+            raise ScenarioError('delay.scale', factor, 'a finite number >= 0')
+        self.base, self.factor = base, float(factor)
+        self.bound, self.max_rate = base.bound * self.factor, base.max_rate * self.factor
+
+    def _eval(self, t: Arr) -> Arr:
+        return self.factor * self.base(t)
 
 
 class DelayLine:

@@ -83,11 +83,12 @@ def compute_metrics(t: Arr, q_m: Arr, q_s: Arr, tau_m: Arr, tau_s: Arr, x_m: Arr
         'final_x_slave_m': x_s[-1].tolist(),
     }
     if norms is not None and estimate_labels:
-        names = ('master_W', 'master_w', 'slave_W', 'slave_w')
+        # columns: master estimate 1, 2, slave estimate 1, 2
         out['estimate_norms'] = {
-            name: {'label': estimate_labels[i % 2], 'final': float(norms[-1, i]),
-                   'peak': float(np.max(norms[:, i]))}
-            for i, name in enumerate(names)}
+            f'{side}_{j + 1}': {'label': label, 'final': float(norms[-1, 2 * s + j]),
+                                'peak': float(np.max(norms[:, 2 * s + j]))}
+            for s, side in enumerate(('master', 'slave'))
+            for j, label in enumerate(estimate_labels)}
     return out
 
 

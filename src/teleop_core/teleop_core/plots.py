@@ -82,6 +82,9 @@ def plot_run(out: Path, title: str, t: Arr, q_m: Arr, q_s: Arr, x_m: Arr, x_s: A
     _save(fig, written[-1])
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharex=True)
+    axes = list(axes)
+    if norms is not None and len(estimate_labels) == 1:
+        axes[1].set_visible(False)
     if norms is not None and estimate_labels:
         for j, side in enumerate(('master', 'slave')):
             for i, lab in enumerate(estimate_labels):

@@ -18,8 +18,10 @@ from typing import Any
 import yaml
 
 from .arm import ArmParams, PlanarArm
-from .controllers import CONTROLLERS, Controller, NunoGains, ProposedGains
-from .delay import ConstantDelay, DelayProfile, JitterDelay, SinusoidDelay, TraceDelay
+from .controllers import (CONTROLLERS, Case1Gains, Case2Gains, Case3Gains, Controller, NunoGains,
+                          ProposedGains)
+from .delay import (ConstantDelay, DelayProfile, JitterDelay, ScaledDelay, SinusoidDelay,
+                    TraceDelay)
 from .errors import ScenarioError
 from .forces import SpringDamper, Trapezoid
 from .schema import from_dict, param, section, to_dict
@@ -115,6 +117,7 @@ class PacketConfig:
 class DelayConfig:
     forward: DelayProfileConfig = section(DelayProfileConfig, 'd_m(t), master -> slave')
     backward: DelayProfileConfig = section(_backward_delay, 'd_s(t), slave -> master')
+    scale: float = param(1.0, '1', 'factor applied to both delays (and their bounds)', lo=0.0)
     semantics: str = param('sample', '', "sample: q_sd(t) = q_m(t - d_m(t)) on the sample grid "
                            "(the paper's); packet: each message arrives at s + d(s)",
                            choices=('sample', 'packet'))
@@ -124,9 +127,14 @@ class DelayConfig:
 @dataclass(frozen=True)
 class ControllerConfig:
     name: str = param('proposed', '', 'control law run on both sides',
-                      choices=('proposed', 'nuno'))
+                      choices=('proposed', 'nuno', 'case1', 'case2', 'case3'))
     proposed: ProposedGains = section(ProposedGains, 'gains of the proposed law (7), (10)')
     nuno: NunoGains = section(NunoGains, "gains of Nuno's P+d [24]")
+    case1: Case1Gains = section(Case1Gains, 'Case 1 [34] (reconstructed): P+d + model gravity')
+    case2: Case2Gains = section(Case2Gains, 'Case 2 [38] (reconstructed): P+d + adaptive '
+                                'gravity (linear parameterisation) + force compensation')
+    case3: Case3Gains = section(Case3Gains, 'Case 3 [39] (reconstructed): PD+d + adaptive '
+                                'normalised fuzzy compensation')
     master: dict = param({}, '', 'per-side overrides of the selected law\'s gains (master)')
     slave: dict = param({}, '', 'per-side overrides of the selected law\'s gains (slave)')
 
@@ -302,6 +310,11 @@ def controller_gains(scn: Scenario, side: str) -> Any:
 
 
 def make_profile(scn: Scenario, direction: str) -> DelayProfile:
+    base = _make_base_profile(scn, direction)
+    return base if scn.delay.scale == 1.0 else ScaledDelay(base, scn.delay.scale)
+
+
+def _make_base_profile(scn: Scenario, direction: str) -> DelayProfile:
     cfg: DelayProfileConfig = getattr(scn.delay, direction)
     key = f'delay.{direction}'
     if cfg.kind == 'constant':

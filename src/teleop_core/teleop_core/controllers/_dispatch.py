@@ -12,6 +12,8 @@ import numpy as np
 from numba import njit
 
 from ..arm import _k_jacobian
+from .case2 import _k_case2_step
+from .case3 import _k_case3_step, _k_frobenius
 from .nuno import _k_nuno_step
 from .proposed import _k_proposed_norms, _k_proposed_step
 
@@ -30,8 +32,12 @@ def _k_control(kind, p, s, masses, lengths, gravity, q, qd, qr, qdr, force, dt, 
         jtf[i] = jac[0, i] * force[0] + jac[1, i] * force[1]
     if kind == 0:
         _k_proposed_step(p, s, q, qd, qr, jtf, dt, tau)
-    elif kind == 1:
+    elif kind == 1 or kind == 2:  # Nuno's P+d and Case 1 share the P+d + G kernel
         _k_nuno_step(p, masses, lengths, gravity, q, qd, qr, tau)
+    elif kind == 3:
+        _k_case2_step(p, s, q, qd, qr, jtf, dt, tau)
+    elif kind == 4:
+        _k_case3_step(p, s, q, qd, qr, qdr, dt, tau)
     else:
         for i in range(n):
             tau[i] = math.nan
@@ -53,3 +59,5 @@ def _k_estimate_norms(kind, p, s, n, out):
     out[1] = 0.0
     if kind == 0:
         _k_proposed_norms(p, s, n, out)
+    elif kind == 3 or kind == 4:
+        out[0] = _k_frobenius(s)

@@ -54,6 +54,7 @@ class Controller:
                                          (arm.n,)).copy()
         self.params = self._pack(self.gains)
         self.state = np.zeros(self._state_size(self.gains))
+        self.state[:] = self._initial_state()
         self.saturations = 0
 
     def _joint_vec(self, name: str, value: tuple[float, ...]) -> Vec:
@@ -71,9 +72,12 @@ class Controller:
     def _state_size(self, g: Any) -> int:
         raise NotImplementedError
 
+    def _initial_state(self) -> Vec | float:
+        return 0.0
+
     def reset(self) -> None:
-        """Zero the adaptive estimates (the paper's initial condition)."""
-        self.state[:] = 0.0
+        """Back to the initial estimates (zero for the paper's laws)."""
+        self.state[:] = self._initial_state()
         self.saturations = 0
 
     def step(self, q: npt.ArrayLike, qd: npt.ArrayLike, q_remote: npt.ArrayLike,

@@ -60,6 +60,7 @@ delay:                      # Figure 3 is missing
     jitter_amplitude_s: 0.0
     jitter_correlation_s: 0.05
     seed: 0
+  scale: 1.0                # factor on both delays
   semantics: sample         # q_sd(t) = q_m(t - d_m(t)) on the sample grid
   packet:
     loss_probability: 0.0
@@ -82,10 +83,30 @@ controller:
     rbf_span: 1.5
     rbf_width: 1.0
     force_compensation: as_printed   # + J^T F in (7)
-  nuno:
+  nuno:                     # Nuno's P+d [24]
     damping: [10.0, 10.0]
     stiffness: [5.0, 5.0]
     gravity_compensation: true
+  case1:                    # [34], reconstructed: P+d + model gravity
+    damping: [10.0, 10.0]
+    stiffness: [5.0, 5.0]
+    gravity_model_scale: 1.0
+  case2:                    # [38], reconstructed: P+d + adaptive gravity Y(q) theta + J^T F
+    damping: [10.0, 10.0]
+    stiffness: [5.0, 5.0]
+    adaptation_rate: 1.0
+    leakage: 0.0
+    initial_fraction: 0.0
+    force_compensation: as_printed
+  case3:                    # [39], reconstructed: PD+d + adaptive normalised fuzzy system
+    damping: [10.0, 10.0]
+    stiffness: [5.0, 5.0]
+    derivative: [2.0, 2.0]
+    lambda_theta: 1.0
+    leak: 1.0
+    membership_count: 3
+    membership_span: 1.5
+    membership_width: 1.0
   master: {}
   slave: {}
 

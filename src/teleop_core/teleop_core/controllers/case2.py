@@ -1,0 +1,110 @@
+"""Case 2 [38] (Pourseifi, Rezaei 2022), RECONSTRUCTED from the paper's description.
+
+The paper describes Case 2 as traditional P+d plus "an adaptive part based on parameter
+linearization to compensate for the gravity torque", with operator and environment force
+compensation, and without the position-error damping term of the proposed law. The cited
+paper was not available to us; we implement that description::
+
+    tau       = -K qdot - P (q - q_remote) + Y(q) theta_hat + s_F J^T F        [N m]
+    theta_dot = -Gamma Y(q)^T qdot - sigma theta_hat
+
+with the gravity regressor of a planar point-mass chain, ``G(q) = Y(q) theta``:
+``Y_ja = cos(theta_a)`` for ``a >= j`` (else 0) and ``theta_a = g l_a sum_{k>=a} m_k`` [N m].
+For two links: ``Y = [[cos q1, cos(q1+q2)], [0, cos(q1+q2)]]``,
+``theta = [g l1 (m1+m2), g l2 m2]``. The adaptation sign follows the same Lyapunov argument as
+(10): with V = KE + theta_tilde^T theta_tilde / (2 Gamma), the cross term cancels.
+``theta_hat`` starts at ``initial_fraction`` times the true parameters (0 by default).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..arm import _k_thetas
+from ..schema import param
+from .base import Controller, register
+from .proposed import FORCE_MODES
+
+__all__ = ['Case2Gains', 'Case2Controller', 'gravity_regressor', 'gravity_parameters']
+
+
+@dataclass(frozen=True)
+class Case2Gains:
+    damping: tuple[float, ...] = param((10.0, 10.0), 'N m s/rad', 'K: joint damping (diagonal)',
+                                       lo=0.0, min_length=1)
+    stiffness: tuple[float, ...] = param((5.0, 5.0), 'N m/rad', 'P: proportional gain on '
+                                         'q - q_remote (diagonal)', lo=0.0, min_length=1)
+    adaptation_rate: float = param(1.0, '1', 'Gamma: rate of theta_hat', lo=0.0)
+    leakage: float = param(0.0, '1/s', 'sigma: leakage of theta_hat', lo=0.0)
+    initial_fraction: float = param(0.0, '1', 'theta_hat(0) = fraction * true theta')
+    force_compensation: str = param('as_printed', '', 'sign of the J^T F term',
+                                    choices=tuple(FORCE_MODES))
+
+
+@njit(cache=True)
+def _k_regressor(q):
+    n = q.shape[0]
+    th = _k_thetas(q)
+    y = np.zeros((n, n))
+    for j in range(n):
+        for a in range(j, n):
+            y[j, a] = math.cos(th[a])
+    return y
+
+
+def gravity_regressor(q: np.ndarray) -> np.ndarray:
+    """Y(q), (n, n), with G(q) = Y(q) theta."""
+    return _k_regressor(np.asarray(q, dtype=np.float64))
+
+
+def gravity_parameters(masses: np.ndarray, lengths: np.ndarray, g: float) -> np.ndarray:
+    """theta_a = g l_a sum_{k >= a} m_k [N m]."""
+    mu = np.cumsum(np.asarray(masses)[::-1])[::-1]
+    return g * np.asarray(lengths) * mu
+
+
+# p layout: [Gamma, sigma, s_F, K (n), P (n)]; s: theta_hat (n)
+@njit(cache=True)
+def _k_case2_step(p, s, q, qd, qr, jtf, dt, tau):
+    n = q.shape[0]
+    gam, sig, sf = p[0], p[1], p[2]
+    y = _k_regressor(q)
+    for i in range(n):
+        comp = 0.0
+        for a in range(n):
+            comp += y[i, a] * s[a]
+        tau[i] = -p[3 + i] * qd[i] - p[3 + n + i] * (q[i] - qr[i]) + comp + sf * jtf[i]
+    for a in range(n):
+        ytq = 0.0
+        for i in range(n):
+            ytq += y[i, a] * qd[i]
+        s[a] += dt * (-gam * ytq - sig * s[a])
+
+
+@register
+class Case2Controller(Controller):
+    """Case 2 [38], reconstructed: P+d with adaptive gravity compensation (G = Y theta)."""
+
+    name = 'case2'
+    kind = 3
+    gains_type = Case2Gains
+    estimate_labels = ('|theta_hat|',)
+
+    def _pack(self, g: Case2Gains) -> np.ndarray:
+        return np.concatenate([[g.adaptation_rate, g.leakage, FORCE_MODES[g.force_compensation]],
+                               self._joint_vec('damping', g.damping),
+                               self._joint_vec('stiffness', g.stiffness)])
+
+    def _state_size(self, g: Case2Gains) -> int:
+        return self.arm.n
+
+    def _initial_state(self) -> np.ndarray:
+        theta = gravity_parameters(self.arm.masses, self.arm.lengths, self.arm.gravity)
+        return self.gains.initial_fraction * theta
+
+    def estimates(self) -> dict[str, np.ndarray]:
+        return {'theta_hat': self.state.copy()}
