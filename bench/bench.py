@@ -44,6 +44,21 @@ def bench_monolithic(reps: int) -> list[dict[str, str]]:
     return rows
 
 
+def bench_batch(reps: int) -> list[dict[str, str]]:
+    from teleop_core.batch import simulate_batch
+
+    scn = load_scenario('paper')
+    batch = [scn] * 256
+    simulate_batch(batch[:2])  # compile / load the cache
+    med, _ = median_time(lambda: simulate_batch(batch, chunk=64).wall_time_s, max(1, reps // 2))
+    single, _ = median_time(lambda: simulate(scn).wall_time_s, reps)
+    rate = 256 * scn.duration_s / med
+    return [{'benchmark': 'sweep batch: 256 paper scenarios (20 s each, 1 ms), 2 threads',
+             'figure': f'{med:.2f} s wall = {rate:,.0f} scenario-s per wall-s; 256 single runs '
+                       f'would take {256 * single:.2f} s ({med / (256 * single):.2f}x)',
+             'bar': '>= 200 scenario-s/s', 'command': 'make bench'}]
+
+
 def _timed(fn: Callable[[], object]) -> float:
     t0 = time.perf_counter()
     fn()
@@ -66,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--write', type=Path, default=ROOT / 'BENCHMARKS.md')
     args = ap.parse_args(argv)
     print(f'benchmarks, median of {args.reps} runs each ...', file=sys.stderr)
-    rows = bench_monolithic(args.reps)
+    rows = bench_monolithic(args.reps) + bench_batch(args.reps)
     text = table(rows)
     print(text)
     stamp = datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')

@@ -16,6 +16,7 @@ from .simulation import SimResult, simulate
 __all__ = ['run_comparison', 'write_comparison', 'DEFAULT_CONTROLLERS']
 
 DEFAULT_CONTROLLERS = ('proposed', 'case1', 'case2', 'case3', 'nuno')
+STYLES = {'proposed': '-', 'case1': '--', 'case2': '-', 'case3': '-.', 'nuno': ':'}
 LABELS = {'proposed': 'proposed (7)', 'case1': 'Case 1 [34]*', 'case2': 'Case 2 [38]*',
           'case3': 'Case 3 [39]*', 'nuno': 'Nuno P+d [24]'}
 
@@ -92,7 +93,7 @@ def _error_figures(results: dict[str, SimResult], out: Path, plt: Any) -> None:
         r = results[name]
         for i in range(n):
             axes[i, 0].plot(r.t, r.q_m[:, i] - r.q_s[:, i], label=LABELS.get(name, name),
-                            lw=2.0 if name == 'proposed' else 1.2)
+                            lw=2.0 if name == 'proposed' else 1.4, ls=STYLES.get(name, '-'))
     for i in range(n):
         axes[i, 0].set_ylabel(f'e{i + 1} [rad]')
         axes[i, 0].grid(alpha=0.3)
