@@ -21,3 +21,15 @@ def slave_arm():
 @pytest.fixture
 def paper():
     return load_scenario('paper')
+
+
+_DOMAINS = iter(range(100 + (__import__('os').getpid() % 50), 233))
+
+
+@pytest.fixture
+def domain_id(monkeypatch):
+    """A ROS domain of this test's own, with discovery kept on localhost."""
+    d = next(_DOMAINS)
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(d))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    return d

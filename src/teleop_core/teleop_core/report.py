@@ -49,7 +49,7 @@ def write_timeseries(res: SimResult, path: Path) -> None:
                             res.d_m, res.d_s, res.applied_forward, res.applied_backward,
                             res.f_h, res.f_e, res.norms])
     np.savetxt(path, data, delimiter=',', header=','.join(timeseries_columns(n)), comments='',
-               fmt='%.10g')
+               fmt='%.17g')  # round-trips every float64 exactly
 
 
 def write_run(res: SimResult, out: str | Path, title: str | None = None) -> dict[str, Any]:

@@ -148,6 +148,23 @@ class MetricsConfig:
 
 
 @dataclass(frozen=True)
+class GraphConfig:
+    mode: str = param('lockstep', '', 'lockstep: plant_sim owns /clock and steps when every '
+                      'controller has answered (deterministic); realtime: the plant steps on the '
+                      'wall clock and controllers answer the newest data', choices=('lockstep', 'realtime'))
+    ros2_control_commands: bool = param(False, '', 'also publish std_msgs/Float64MultiArray on '
+                                        '/<side>_effort_controller/commands (ros2_control)')
+    diagnostics_every: int = param(10, '1', 'publish controller diagnostics every N steps', lo=1)
+    expected_observers: int = param(0, '1', 'extra subscribers (recorders) plant_sim waits for '
+                                    'before the first step', lo=0)
+    startup_timeout_s: float = param(60.0, 's', 'how long plant_sim waits for the graph to '
+                                     'connect (wall time)', lo=0.0, lo_open=True)
+    step_timeout_s: float = param(10.0, 's', 'lock-step: how long plant_sim waits for a step\'s '
+                                  'commands before it stops, naming the silent side (wall time)',
+                                  lo=0.0, lo_open=True)
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str = param('paper', '', 'scenario name')
     description: str = param('Bao et al. 2022, section 4, with the defaults of REPRODUCTION.md',
@@ -165,6 +182,7 @@ class Scenario:
     delay: DelayConfig = section(DelayConfig, 'communication delays')
     controller: ControllerConfig = section(ControllerConfig, 'control law and gains')
     metrics: MetricsConfig = section(MetricsConfig, 'metric settings')
+    graph: GraphConfig = section(GraphConfig, 'the ROS graph (ignored by the monolithic simulation)')
     base_dir: str = field(default='', metadata={'info': None, 'internal': True}, repr=False,
                           compare=False)
 

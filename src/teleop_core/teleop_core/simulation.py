@@ -227,8 +227,10 @@ class Plant:
     def forces(self) -> tuple[Arr, Arr]:
         """Operator force on the master and environment force on the slave now, (2,) each [N]."""
         s = self.setup
+        # the same time expression as the fused kernel's force grid, to the bit
+        t_grid = (self.k * self.sub + np.zeros(1)) * self.dt
         f_h = _k_force(s.master_arm.lengths, self.qm, self.qdm, s.operator.b, s.operator.k,
-                       s.operator.x0, s.operator.external_force(self.t))
+                       s.operator.x0, s.operator.external_force(t_grid)[0])
         f_e = _k_force(s.slave_arm.lengths, self.qs, self.qds, s.environment.b,
                        s.environment.k, s.environment.x0, np.zeros(2))
         return f_h, f_e

@@ -114,3 +114,11 @@ metrics:
   settling_band_rad: 0.01
   settling_band_m: 0.01
   steady_state_window_s: 5.0
+
+graph:                      # the ROS graph; the monolithic simulation ignores it
+  mode: lockstep
+  ros2_control_commands: false
+  diagnostics_every: 10
+  expected_observers: 0
+  startup_timeout_s: 60.0
+  step_timeout_s: 10.0

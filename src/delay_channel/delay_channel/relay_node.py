@@ -1,0 +1,110 @@
+"""``ros2 run delay_channel relay``: the communication channel between the two sides.
+
+Forwards ``master/joint_states`` to ``channel/to_slave/joint_states`` delayed by d_m(t), and
+``slave/joint_states`` to ``channel/to_master/joint_states`` delayed by d_s(t), through the
+core's :class:`~teleop_core.delay.DelayLine` (the monolithic simulation's rule). A delayed
+message keeps the sender's stamp, so receive time minus stamp is the delay applied. For every
+message it forwards, it publishes ``channel/delays/to_<side>`` (geometry_msgs/Vector3Stamped,
+stamped with the receive time): x = requested delay [s], y = applied delay [s], z = stamp of the
+forwarded sample [s].
+
+Lock-step: each incoming state of step k yields exactly one forwarded message, the one visible
+at t_k (the initial state, stamped 0, until the first sample is old enough). Real time: a
+wall-clock timer at the control rate forwards each sample when it becomes visible.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from geometry_msgs.msg import Vector3Stamped
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from teleop_core.delay import DelayLine
+from teleop_core.scenario import build
+from teleop_ros import qos, topics
+from teleop_ros.conversions import from_stamp, joint_names, make_joint_state, step_of, to_stamp
+from teleop_ros.params import declare_scenario
+from teleop_ros.runner import run_node
+
+# direction: (sender side, receiver side)
+DIRECTIONS = {'forward': ('master', 'slave'), 'backward': ('slave', 'master')}
+
+
+class Relay(Node):
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__('delay_channel', **kwargs)
+        self.scenario = scn = declare_scenario(self)
+        setup = build(scn)
+        self.tc = scn.control_period_s
+        self.mode = scn.graph.mode
+        n = setup.master_arm.n
+        q = qos.for_mode(self.mode)
+        pk = scn.delay.packet
+        self.lines: dict[str, DelayLine] = {}
+        self.pub: dict[str, object] = {}
+        self.pub_delay: dict[str, object] = {}
+        self.last_sent: dict[str, float] = {}
+        self.t0: float | None = None
+        for i, (direction, (src, dst)) in enumerate(DIRECTIONS.items()):
+            profile = setup.forward_delay if direction == 'forward' else setup.backward_delay
+            arm = getattr(scn, src)
+            initial = make_joint_state(joint_names(src, n), 0.0, arm.q0_rad, arm.qd0_rad_s,
+                                       [0.0] * n)
+            self.lines[direction] = DelayLine(
+                profile, initial, semantics=scn.delay.semantics, period_s=self.tc,
+                loss_probability=pk.loss_probability, ordering=pk.ordering, seed=pk.seed + i)
+            self.pub[direction] = self.create_publisher(JointState, topics.to_side(dst), q)
+            self.pub_delay[direction] = self.create_publisher(Vector3Stamped,
+                                                              topics.delays_to(dst), q)
+            self.last_sent[direction] = -math.inf
+            self.create_subscription(JointState, topics.joint_states(src),
+                                     lambda m, d=direction: self.on_state(d, m), q)
+        if self.mode == 'realtime':
+            self.create_timer(self.tc, self.realtime_tick)
+        self.get_logger().info(f'relay: d_m {setup.forward_delay.describe()}, d_s '
+                               f'{setup.backward_delay.describe()}, {scn.delay.semantics} '
+                               f'semantics, {self.mode}')
+
+    def on_state(self, direction: str, msg: JointState) -> None:
+        line = self.lines[direction]
+        if self.mode == 'lockstep':
+            t = step_of(msg.header.stamp, self.tc) * self.tc  # the grid time, as the core has it
+            line.push(t, msg)
+            self._forward(direction, t, msg.header.stamp, *line.visible(t))
+            return
+        stamp = from_stamp(msg.header.stamp)
+        if self.t0 is None:
+            self.t0 = stamp
+        line.push(stamp - self.t0, msg)
+
+    def _forward(self, direction: str, t: float, recv_stamp: object, stamp: float,
+                 msg: JointState) -> None:
+        self.pub[direction].publish(msg)
+        d = Vector3Stamped()
+        d.header.stamp = recv_stamp
+        d.vector.x = float(self.lines[direction].profile(t))
+        sent = 0.0 if stamp == -math.inf else stamp
+        d.vector.y = t - sent
+        d.vector.z = sent
+        self.pub_delay[direction].publish(d)
+
+    def realtime_tick(self) -> None:
+        if self.t0 is None:
+            return
+        now = self.get_clock().now().nanoseconds * 1e-9 - self.t0
+        for direction, line in self.lines.items():
+            stamp, msg = line.visible(now)
+            if stamp > self.last_sent[direction]:
+                self.last_sent[direction] = stamp
+                self._forward(direction, now, to_stamp(now + self.t0), stamp, msg)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(Relay, 'delay_channel', args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Simulated master and slave arms."""

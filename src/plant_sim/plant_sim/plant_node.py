@@ -1,0 +1,163 @@
+"""``ros2 run plant_sim plant_sim``: both arms, the operator and the environment.
+
+A thin shell over :class:`teleop_core.simulation.Plant`. Publishes ``<side>/joint_states``
+(position [rad], velocity [rad/s], effort = the torque being applied [N m]), ``<side>/wrench``
+(F_h on the master, F_e on the slave [N]) and, in lock-step, ``/clock``. It applies
+``<side>/effort_command`` with a zero-order hold.
+
+Lock-step: once the graph is connected, it publishes step 0 and then advances one control
+period each time both commands stamped with the current step have arrived, until the scenario's
+duration; a missing command for ``graph.step_timeout_s`` stops it with exit status 1, naming
+the silent side. Real time: it steps on a wall-clock timer at the control rate, applying the
+newest commands.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+from geometry_msgs.msg import WrenchStamped
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from teleop_core.scenario import build
+from teleop_core.simulation import Plant
+from teleop_ros import qos, topics
+from teleop_ros.conversions import (joint_names, make_joint_state, make_wrench, stamp_ns,
+                                    step_of, to_stamp)
+from teleop_ros.params import declare_scenario
+from teleop_ros.runner import run_node
+
+SIDES = ('master', 'slave')
+
+
+class PlantSim(Node):
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__('plant_sim', **kwargs)
+        self.scenario = declare_scenario(self)
+        self.setup = build(self.scenario)
+        self.plant = Plant(self.setup)
+        self.tc = self.scenario.control_period_s
+        self.steps = int(round(self.scenario.duration_s / self.tc))
+        self.mode = self.scenario.graph.mode
+        n = self.setup.master_arm.n
+        self.names = {s: joint_names(s, n) for s in SIDES}
+        self.applied = {s: np.zeros(n) for s in SIDES}
+        self.commands: dict[str, dict[int, np.ndarray]] = {s: {} for s in SIDES}
+        self.latest = {s: np.zeros(n) for s in SIDES}
+        q = qos.for_mode(self.mode)
+        self.pub_js = {s: self.create_publisher(JointState, topics.joint_states(s), q) for s in SIDES}
+        self.pub_w = {s: self.create_publisher(WrenchStamped, topics.wrench(s), q) for s in SIDES}
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, 10)
+        self.subs = {s: self.create_subscription(
+            JointState, topics.effort_command(s), lambda m, s=s: self.on_command(s, m), q)
+            for s in SIDES}
+        self.done, self.exit_code = False, 0
+        self.started = False
+        self.t_wait = time.monotonic()
+        self.t_start_wall = 0.0
+        self.tick_times: list[float] = []
+        self.rejected = 0
+        self.ready_timer = self.create_timer(0.02, self.check_ready)
+        self.get_logger().info(f'plant_sim: {self.scenario.name}, {self.steps} steps of '
+                               f'{self.tc * 1e3:g} ms, {self.mode}; waiting for the graph')
+
+    # start-up: never step before every endpoint is matched
+    def check_ready(self) -> None:
+        extra = self.scenario.graph.expected_observers
+        ok = all(self.pub_js[s].get_subscription_count() >= 2 + extra for s in SIDES)
+        ok = ok and all(self.pub_w[s].get_subscription_count() >= 1 + extra for s in SIDES)
+        ok = ok and all(self.subs[s].get_publisher_count() >= 1 for s in SIDES)
+        if ok:
+            self.destroy_timer(self.ready_timer)
+            self.started = True
+            self.t_start_wall = time.monotonic()
+            self.get_logger().info('graph connected; stepping')
+            if self.mode == 'lockstep':
+                self.watchdog = self.create_timer(0.1, self.check_step_timeout)
+                self.publish_step()
+            else:
+                self.create_timer(self.tc, self.realtime_tick)
+        elif time.monotonic() - self.t_wait > self.scenario.graph.startup_timeout_s:
+            missing = [f'{s} controller' for s in SIDES if self.subs[s].get_publisher_count() < 1]
+            if any(self.pub_js[s].get_subscription_count() < 2 + extra for s in SIDES):
+                missing.append('delay_channel relay or observers')
+            self.get_logger().error('graph did not connect within '
+                                    f'{self.scenario.graph.startup_timeout_s:g} s: missing '
+                                    + ', '.join(missing))
+            self.exit_code, self.done = 1, True
+
+    def publish_step(self, stamp_t: float | None = None) -> None:
+        p = self.plant
+        t = p.t if stamp_t is None else stamp_t
+        f_h, f_e = p.forces()
+        if self.mode == 'lockstep':
+            self.pub_clock.publish(Clock(clock=to_stamp(t)))
+        self.pub_js['master'].publish(make_joint_state(self.names['master'], t, p.qm, p.qdm,
+                                                       self.applied['master']))
+        self.pub_js['slave'].publish(make_joint_state(self.names['slave'], t, p.qs, p.qds,
+                                                      self.applied['slave']))
+        self.pub_w['master'].publish(make_wrench('master_tool', t, f_h))
+        self.pub_w['slave'].publish(make_wrench('slave_tool', t, f_e))
+        self.t_wait = time.monotonic()
+
+    def on_command(self, side: str, msg: JointState) -> None:
+        n = self.setup.master_arm.n
+        if len(msg.effort) != n or not np.all(np.isfinite(msg.effort)):
+            self.rejected += 1
+            return
+        tau = np.array(msg.effort)
+        if self.mode == 'realtime':
+            self.latest[side] = tau
+            return
+        self.commands[side][step_of(msg.header.stamp, self.tc)] = tau
+        k = self.plant.k
+        if all(k in self.commands[s] for s in SIDES):
+            tau_m, tau_s = self.commands['master'].pop(k), self.commands['slave'].pop(k)
+            if k >= self.steps:
+                self.finish()
+                return
+            self.plant.advance(tau_m, tau_s)
+            self.applied = {'master': tau_m, 'slave': tau_s}
+            self.publish_step()
+
+    def check_step_timeout(self) -> None:
+        if self.done or time.monotonic() - self.t_wait < self.scenario.graph.step_timeout_s:
+            return
+        k = self.plant.k
+        silent = [s for s in SIDES if k not in self.commands[s]]
+        self.get_logger().error(f'no effort command for step {k} (t = {k * self.tc:.3f} s) '
+                                f'from: {", ".join(f"{s}_controller" for s in silent)} within '
+                                f'{self.scenario.graph.step_timeout_s:g} s')
+        self.exit_code, self.done = 1, True
+
+    def realtime_tick(self) -> None:
+        now = time.monotonic()
+        self.tick_times.append(now)
+        k = self.plant.k
+        stamp = self.get_clock().now().nanoseconds * 1e-9
+        self.publish_step(stamp)
+        if k >= self.steps:
+            self.finish()
+            return
+        tau_m, tau_s = self.latest['master'], self.latest['slave']
+        self.plant.advance(tau_m, tau_s)
+        self.applied = {'master': tau_m, 'slave': tau_s}
+
+    def finish(self) -> None:
+        wall = time.monotonic() - self.t_start_wall
+        sim = self.steps * self.tc
+        self.get_logger().info(f'done: {sim:g} s simulated in {wall:.2f} s wall '
+                               f'(real-time factor {sim / wall:.2f})')
+        self.done = True
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(PlantSim, 'plant_sim', args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Bring-up of the teleoperation graph: launcher, in-process runner, collector."""

@@ -1,0 +1,80 @@
+"""Run the whole graph inside one process: for pytest, and for users' own tests.
+
+    from teleop_bringup.inprocess import run_graph
+    res = run_graph('paper', ['duration_s=2'], domain_id=42)
+    res.q_m, res.q_s, res.tau_m ...    # a teleop_core.simulation.SimResult
+
+Each call gets its own rclpy context (and, by default, its own ROS domain id), starts
+plant_sim, delay_channel, both controllers and a collector in one executor, runs for the
+scenario's duration (in lock-step: exactly, in sim time) and returns the collected series.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import time
+from typing import Sequence
+
+import rclpy
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+
+from delay_channel.relay_node import Relay
+from plant_sim.plant_node import PlantSim
+from teleop_core.errors import TeleopError
+from teleop_core.scenario import Scenario, apply_overrides, load_scenario
+from teleop_core.simulation import SimResult
+from teleop_master.master_node import MasterController
+from teleop_ros.params import scenario_params
+from teleop_ros.runner import make_executor
+from teleop_slave.slave_node import SlaveController
+
+from .collector import Collector
+
+__all__ = ['run_graph', 'GraphError']
+
+
+class GraphError(TeleopError, RuntimeError):
+    """The graph did not complete the run (a node stopped, or the wall-time limit passed)."""
+
+
+def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (), *,
+              duration: float | None = None, domain_id: int | None = None,
+              timeout_s: float = 600.0) -> SimResult:
+    """Start every node in this process, run the scenario, return the collected time series."""
+    scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, list(overrides))
+    if isinstance(scenario, Scenario) and overrides:
+        scn = apply_overrides(scn, list(overrides))
+    extra = [f'graph.expected_observers={scn.graph.expected_observers + 1}']
+    if duration is not None:
+        extra.append(f'duration_s={float(duration)!r}')
+    scn = apply_overrides(scn, extra)
+    params = [Parameter(k, value=v) for k, v in scenario_params(scn).items()
+              if not (isinstance(v, list) and not v)]
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id if domain_id is not None else random.randint(100, 200))
+    nodes = []
+    try:
+        kw = dict(context=ctx, parameter_overrides=params)
+        collector = Collector(scn, context=ctx)
+        nodes = [collector, PlantSim(**kw), Relay(**kw), MasterController(**kw),
+                 SlaveController(**kw)]
+        plant = nodes[1]
+        executor = make_executor(ctx)
+        for node in nodes:
+            executor.add_node(node)
+        deadline = time.monotonic() + timeout_s
+        while not (plant.done and collector.complete):
+            executor.spin_once(timeout_sec=0.05)
+            if plant.done and plant.exit_code != 0:
+                raise GraphError(f'plant_sim stopped with status {plant.exit_code}')
+            if time.monotonic() > deadline:
+                raise GraphError(f'run not complete after {timeout_s:g} s wall (at step '
+                                 f'{collector.latest_step} of {collector.steps})')
+        return collector.result()
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=ctx)

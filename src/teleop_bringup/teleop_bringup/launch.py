@@ -1,0 +1,292 @@
+"""``teleop-launch``: the whole graph, one OS process per node, from the installed executables.
+
+    teleop-launch --scenario paper [--duration S] [--real-time] [--domain-id N] [--out DIR]
+
+Writes ``params.yaml`` for the scenario into DIR and starts each node as ``ros2 run`` would
+(``<prefix>/lib/<pkg>/<exe> --ros-args --params-file DIR/params.yaml``). It collects the run in
+this process, shows progress in sim time, and writes metrics.json, timeseries.csv and the
+figures to DIR. Ctrl-C stops every child cleanly (SIGINT, then SIGTERM, then SIGKILL; no
+orphans). If a node fails, it exits non-zero naming the node.
+
+``teleop-params --scenario X [--set k=v ...] [-o FILE]`` writes the params YAML that
+configures the whole graph for a scenario.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+
+from teleop_core.errors import ScenarioError
+from teleop_core.scenario import Scenario, apply_overrides, dump_scenario, load_scenario
+
+NODES = (('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
+         ('teleop_master', 'master_controller'), ('teleop_slave', 'slave_controller'))
+
+__all__ = ['main', 'params_main', 'executable', 'Graph']
+
+
+def executable(package: str, name: str) -> Path:
+    """``<prefix>/lib/<package>/<name>`` resolved through the ament index, as ``ros2 run``."""
+    try:
+        prefix = get_package_prefix(package)
+    except PackageNotFoundError:
+        raise ScenarioError('package', package, 'a package in the ament index '
+                            '(source install/setup.bash)') from None
+    path = Path(prefix) / 'lib' / package / name
+    if not os.access(path, os.X_OK):
+        raise ScenarioError('executable', str(path), 'an installed executable')
+    return path
+
+
+@dataclass
+class Child:
+    label: str
+    proc: subprocess.Popen
+    log: Path
+
+
+class Graph:
+    """The four node processes of one run."""
+
+    def __init__(self, params_file: Path, env: dict[str, str], log_dir: Path,
+                 extra_args: Sequence[str] = ()) -> None:
+        self.children: list[Child] = []
+        log_dir.mkdir(parents=True, exist_ok=True)
+        for package, exe in NODES:
+            log = log_dir / f'{exe}.log'
+            cmd = [str(executable(package, exe)), '--ros-args', '--params-file',
+                   str(params_file), *extra_args]
+            fh = log.open('w')
+            # own session: a terminal's Ctrl-C reaches the launcher, which stops the children
+            proc = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
+                                    start_new_session=True)
+            self.children.append(Child(exe, proc, log))
+
+    def failed(self) -> Child | None:
+        """A child that has exited with a failure (or a non-plant child that exited at all)."""
+        for c in self.children:
+            rc = c.proc.poll()
+            if rc is not None and (rc != 0 or c.label != 'plant_sim'):
+                return c
+        return None
+
+    def plant_exit(self) -> int | None:
+        return self.children[0].proc.poll()
+
+    def stop(self, grace_s: float = 5.0) -> None:
+        """SIGINT every child, then SIGTERM, then SIGKILL the process group of any left."""
+        for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+            alive = [c for c in self.children if c.proc.poll() is None]
+            if not alive:
+                return
+            for c in alive:
+                try:
+                    os.killpg(c.proc.pid, sig)
+                except ProcessLookupError:
+                    pass
+            deadline = time.monotonic() + wait
+            for c in alive:
+                try:
+                    c.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    pass
+
+    def tail(self, child: Child, lines: int = 15) -> str:
+        try:
+            return '\n'.join(child.log.read_text().splitlines()[-lines:])
+        except OSError:
+            return ''
+
+
+def ros_env(domain_id: int) -> dict[str, str]:
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('PYTHONUNBUFFERED', '1')
+    return env
+
+
+def prepare(args: argparse.Namespace) -> tuple[Scenario, Path]:
+    overrides = list(args.overrides)
+    if args.duration is not None:
+        overrides.append(f'duration_s={float(args.duration)!r}')
+    if args.real_time:
+        overrides.append('graph.mode=realtime')
+    scn = load_scenario(args.scenario, overrides)
+    scn = apply_overrides(scn, [f'graph.expected_observers={scn.graph.expected_observers + 1}'])
+    out = args.out or Path('runs') / f'graph-{scn.name}-{scn.controller.name}'
+    out.mkdir(parents=True, exist_ok=True)
+    return scn, out
+
+
+def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
+        timeout_s: float | None = None) -> tuple[int, object]:
+    """Launch, collect, stop. Returns (exit status, SimResult or None)."""
+    import rclpy
+    from rclpy.context import Context
+
+    from teleop_ros.params import write_params_file
+    from teleop_ros.runner import make_executor
+
+    from .collector import Collector
+
+    params = out / 'params.yaml'
+    write_params_file(scn, str(params))
+    dump_scenario(scn, out / 'scenario.yaml')
+    env = ros_env(domain_id)
+    os.environ['ROS_DOMAIN_ID'] = str(domain_id)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id)
+    collector = Collector(scn, context=ctx)
+    executor = make_executor(ctx)
+    executor.add_node(collector)
+    graph = Graph(params, env, out / 'logs')
+    status, result = 1, None
+    interrupted = False
+
+    def on_sigint(signum: int, frame: object) -> None:
+        nonlocal interrupted
+        interrupted = True
+
+    old = signal.signal(signal.SIGINT, on_sigint)
+    old_term = signal.signal(signal.SIGTERM, on_sigint)
+    total = scn.duration_s
+    start = time.monotonic()
+    limit = timeout_s if timeout_s is not None else (
+        scn.graph.startup_timeout_s + 50 * total + 60)
+    last_print = 0.0
+    try:
+        while True:
+            executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            if not quiet and now - last_print > 0.5:
+                done = max(collector.latest_step, 0) * scn.control_period_s
+                sys.stderr.write(f'\r[teleop-launch] {done:6.2f} / {total:g} s sim, '
+                                 f'{now - start:6.1f} s wall')
+                sys.stderr.flush()
+                last_print = now
+            if interrupted:
+                print('\n[teleop-launch] interrupted: stopping every node', file=sys.stderr)
+                status = 130
+                break
+            bad = graph.failed()
+            if bad is not None:
+                rc = bad.proc.returncode
+                print(f'\n[teleop-launch] node {bad.label} failed (exit status {rc}); log '
+                      f'{bad.log}:\n{graph.tail(bad)}', file=sys.stderr)
+                status = 1
+                break
+            if graph.plant_exit() == 0:
+                # the plant is done; give the collector the last messages
+                end = time.monotonic() + (10.0 if scn.graph.mode == 'lockstep' else 2.0)
+                while not collector.complete and time.monotonic() < end:
+                    executor.spin_once(timeout_sec=0.05)
+                if collector.complete:
+                    status, result = 0, collector.result()
+                elif scn.graph.mode == 'realtime':
+                    # a real-time observer can fall behind; keep what arrived, say what did not
+                    status, result = 0, collector.result()
+                    print(f'\n[teleop-launch] real time: the collector missed '
+                          f'{result.extra["rows_missing"]} of {collector.steps + 1} plant ticks',
+                          file=sys.stderr)
+                else:
+                    print('\n[teleop-launch] plant_sim finished but the collector is missing '
+                          'the last step', file=sys.stderr)
+                break
+            if now - start > limit:
+                print(f'\n[teleop-launch] no result after {limit:g} s wall; stopping',
+                      file=sys.stderr)
+                break
+        if not quiet:
+            sys.stderr.write('\n')
+    finally:
+        graph.stop()
+        signal.signal(signal.SIGINT, old)
+        signal.signal(signal.SIGTERM, old_term)
+        collector.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    if result is not None:
+        result.wall_time_s = time.monotonic() - start
+    return status, result
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from teleop_core.cli import common_scenario_args
+
+    parser = argparse.ArgumentParser(prog='teleop-launch', description=__doc__.split('\n\n')[0])
+    common_scenario_args(parser)
+    parser.add_argument('--duration', type=float, help='simulated duration [s] (default: the '
+                        "scenario's)")
+    parser.add_argument('--real-time', action='store_true',
+                        help='plant steps on the wall clock (default: sim-time lock-step)')
+    parser.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: random 100-200)')
+    parser.add_argument('--out', type=Path, help='output folder (default: runs/graph-<scenario>-<controller>)')
+    parser.add_argument('--no-figures', action='store_true')
+    parser.add_argument('--quiet', action='store_true')
+    args = parser.parse_args(argv)
+    try:
+        scn, out = prepare(args)
+    except ScenarioError as exc:
+        print(f'teleop-launch: error: {exc}', file=sys.stderr)
+        return 2
+    domain = args.domain_id if args.domain_id is not None else random.randint(100, 200)
+    if not 0 <= domain <= 232:
+        print(f'teleop-launch: error: --domain-id: got {domain}, expected 0..232', file=sys.stderr)
+        return 2
+    print(f'[teleop-launch] {scn.name} / {scn.controller.name}, {scn.duration_s:g} s, '
+          f'{scn.graph.mode}, ROS_DOMAIN_ID={domain}; logs in {out}/logs')
+    status, res = run(scn, out, domain, quiet=args.quiet)
+    if status != 0 or res is None:
+        return status or 1
+    from teleop_core.metrics import format_table, write_metrics
+    from teleop_core.report import result_metrics, write_run, write_timeseries
+
+    if args.no_figures:
+        metrics = result_metrics(res)
+        write_metrics(metrics, out / 'metrics.json')
+        write_timeseries(res, out / 'timeseries.csv')
+    else:
+        metrics = write_run(res, out, title=f'{scn.name} / {scn.controller.name} (ROS graph)')
+    rtf = scn.duration_s / res.wall_time_s
+    print(f'[teleop-launch] {scn.duration_s:g} s simulated in {res.wall_time_s:.1f} s wall '
+          f'(real-time factor {rtf:.2f})')
+    print(format_table([(f'{scn.controller.name} (graph)', metrics)]))
+    print(f'wrote {out}/: params.yaml, scenario.yaml, metrics.json, timeseries.csv'
+          + ('' if args.no_figures else ', figures *.png') + ', logs/')
+    return 0
+
+
+def params_main(argv: Sequence[str] | None = None) -> int:
+    from teleop_core.cli import common_scenario_args
+    from teleop_ros.params import write_params_file
+    from teleop_ros.runner import make_executor
+
+    parser = argparse.ArgumentParser(prog='teleop-params', description='Write the params YAML '
+                                     'that configures the whole graph for a scenario.')
+    common_scenario_args(parser)
+    parser.add_argument('-o', '--output', default='-', help='file (default: stdout)')
+    args = parser.parse_args(argv)
+    try:
+        scn = load_scenario(args.scenario, args.overrides)
+    except ScenarioError as exc:
+        print(f'teleop-params: error: {exc}', file=sys.stderr)
+        return 2
+    path = '/dev/stdout' if args.output == '-' else args.output
+    write_params_file(scn, path)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

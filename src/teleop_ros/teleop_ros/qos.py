@@ -1,0 +1,34 @@
+"""QoS profiles.
+
+Lock-step: reliable, transient-local, deep history. Every step's message must arrive, and a
+subscriber that matches a moment late still gets what was sent (discovery takes up to seconds).
+Real time: reliable and volatile. Writers keep a deep history (observers must be able to
+catch up); controllers read with depth 1, so they always act on the newest sample.
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+REALTIME = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+REALTIME_NEWEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
+#: What observers (recorders, collectors) subscribe with: matches both of the above.
+OBSERVER = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def for_mode(mode: str) -> QoSProfile:
+    return LOCKSTEP if mode == 'lockstep' else REALTIME
+
+
+def newest_for_mode(mode: str) -> QoSProfile:
+    """For subscriptions that act on the newest sample only (controllers in real time)."""
+    return LOCKSTEP if mode == 'lockstep' else REALTIME_NEWEST

@@ -1,0 +1,54 @@
+"""The ``main`` of every node: init, build, spin until done, shut down cleanly.
+
+An invalid parameter ends the process with status 2 and one line naming it; Ctrl-C and an
+external shutdown end it with status 0; a node that finishes its job (plant_sim at the end of
+the run) returns its own ``exit_code``.
+
+Executor: rclpy's EventsExecutor (experimental in Jazzy), about ten times faster than the
+SingleThreadedExecutor for our message rates; ``TELEOP_EXECUTOR=single`` selects the latter.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from typing import Callable
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+from .params import ParameterError
+
+__all__ = ['run_node', 'make_executor']
+
+
+def make_executor(context: Context | None = None) -> Executor:
+    """The executor every runner uses (see the module docstring)."""
+    if os.environ.get('TELEOP_EXECUTOR', 'events') == 'single':
+        return SingleThreadedExecutor(context=context)
+    from rclpy.experimental import EventsExecutor
+    return EventsExecutor(context=context)
+
+
+def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = factory()
+    except ParameterError as exc:
+        print(f'[{name}] invalid parameter {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    executor = make_executor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok() and not getattr(node, 'done', False):
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        code = int(getattr(node, 'exit_code', 0))
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return code

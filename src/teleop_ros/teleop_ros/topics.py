@@ -1,0 +1,39 @@
+"""Topic names: the contract between the nodes (DESIGN.md). All relative, so ``__ns`` and
+``--ros-args -r`` remapping work as usual."""
+
+from __future__ import annotations
+
+CLOCK = '/clock'
+
+
+def joint_states(side: str) -> str:
+    return f'{side}/joint_states'
+
+
+def wrench(side: str) -> str:
+    return f'{side}/wrench'
+
+
+def effort_command(side: str) -> str:
+    return f'{side}/effort_command'
+
+
+def ros2_control_commands(side: str) -> str:
+    return f'{side}_effort_controller/commands'
+
+
+def controller_diagnostics(side: str) -> str:
+    return f'{side}/controller/diagnostics'
+
+
+def to_side(side: str) -> str:
+    """What the relay delivers to ``side``: the other side's delayed joint states."""
+    return f'channel/to_{side}/joint_states'
+
+
+def delays_to(side: str) -> str:
+    return f'channel/delays/to_{side}'
+
+
+def other(side: str) -> str:
+    return 'slave' if side == 'master' else 'master'

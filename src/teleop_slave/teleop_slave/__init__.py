@@ -1,0 +1,1 @@
+"""Slave-side controller node."""

@@ -1,0 +1,21 @@
+"""``ros2 run teleop_slave slave_controller``: the slave side's control law."""
+
+from __future__ import annotations
+
+import sys
+
+from teleop_ros.controller_node import ControllerNode
+from teleop_ros.runner import run_node
+
+
+class SlaveController(ControllerNode):
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__('slave', **kwargs)
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(SlaveController, 'slave_controller', args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

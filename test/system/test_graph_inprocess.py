@@ -1,0 +1,52 @@
+"""The ROS graph in one process (teleop_bringup.inprocess.run_graph), against the monolithic
+simulation of the same scenario."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from teleop_bringup.inprocess import run_graph
+from teleop_core.scenario import load_scenario
+from teleop_core.simulation import simulate
+
+FIELDS = ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s', 'f_h', 'f_e')
+
+
+def _assert_equal_to_monolithic(res, overrides, tol=1e-9):
+    mono = simulate(load_scenario('paper', overrides))
+    for name in FIELDS:
+        a, b = getattr(res, name), getattr(mono, name)
+        assert np.all(np.isfinite(a)), f'{name} has gaps'
+        assert np.abs(a - b).max() <= tol, (name, np.abs(a - b).max())
+    np.testing.assert_array_equal(np.maximum(res.idx_f, 0), np.maximum(mono.idx_f, 0))
+    np.testing.assert_array_equal(np.maximum(res.idx_b, 0), np.maximum(mono.idx_b, 0))
+
+
+def test_lockstep_graph_equals_monolithic(domain_id):
+    """Paper scenario, 3 s (past both delays many times): every joint at every step within
+    1e-9 rad of the monolithic run (in fact identical)."""
+    over = ['duration_s=3']
+    res = run_graph('paper', over, domain_id=domain_id)
+    _assert_equal_to_monolithic(res, over)
+
+
+def test_lockstep_graph_repeats_exactly(domain_id):
+    over = ['duration_s=1.5']
+    a = run_graph('paper', over, domain_id=domain_id)
+    b = run_graph('paper', over, domain_id=domain_id)
+    for name in FIELDS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+@pytest.mark.parametrize('over', [
+    ['duration_s=2', 'delay.semantics=packet', 'delay.packet.loss_probability=0.2',
+     'delay.packet.ordering=reorder', 'delay.forward.kind=jitter',
+     'delay.forward.jitter_amplitude_s=0.05'],
+    ['duration_s=1.5', 'controller.name=case3'],
+    ['duration_s=1.5', 'controller.name=case2', 'master.torque_limit_nm=[12, 4]'],
+])
+def test_graph_equals_monolithic_variants(domain_id, over):
+    """Packet semantics with seeded loss and reordering, the baselines, torque limits."""
+    res = run_graph('paper', over, domain_id=domain_id)
+    _assert_equal_to_monolithic(res, over)

@@ -1,0 +1,128 @@
+"""teleop-launch: one OS process per node from the installed executables."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+from ament_index_python.packages import get_package_prefix
+
+from teleop_core.scenario import load_scenario
+from teleop_core.simulation import simulate
+
+LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
+NODE_EXES = ('plant_sim', 'relay', 'master_controller', 'slave_controller')
+
+
+def _launch(args, timeout=300):
+    return subprocess.run([LAUNCH, *args], capture_output=True, text=True, timeout=timeout)
+
+
+def _series(out: Path) -> np.ndarray:
+    return np.loadtxt(out / 'timeseries.csv', delimiter=',', skiprows=1)
+
+
+def _children_of(pid: int) -> list[int]:
+    out = subprocess.run(['pgrep', '-P', str(pid)], capture_output=True, text=True).stdout
+    return [int(x) for x in out.split()]
+
+
+def _alive(pids) -> list[int]:
+    alive = []
+    for p in pids:
+        try:
+            os.kill(p, 0)
+        except ProcessLookupError:
+            continue
+        stat = Path(f'/proc/{p}/stat')
+        if stat.exists() and stat.read_text().split()[2] != 'Z':
+            alive.append(p)
+    return alive
+
+
+def test_multiprocess_lockstep_equals_monolithic_and_repeats(tmp_path, domain_id):
+    """Two multi-process runs of the paper scenario (2 s) are identical, and equal the
+    monolithic simulation in every joint at every step (within 1e-9 rad)."""
+    runs = []
+    for i in range(2):
+        out = tmp_path / f'run{i}'
+        p = _launch(['--duration', '2', '--out', str(out), '--domain-id', str(domain_id),
+                     '--no-figures', '--quiet'])
+        assert p.returncode == 0, p.stdout + p.stderr
+        assert 'real-time factor' in p.stdout
+        runs.append(_series(out))
+        m = json.loads((out / 'metrics.json').read_text())
+        assert m['controller'] == 'proposed'
+    np.testing.assert_array_equal(runs[0], runs[1])
+    mono = simulate(load_scenario('paper', ['duration_s=2']))
+    n = 2
+    q_m = runs[0][:, 1:1 + n]
+    q_s = runs[0][:, 1 + 3 * n:1 + 4 * n]
+    assert q_m.shape == mono.q_m.shape
+    assert np.abs(q_m - mono.q_m).max() <= 1e-9
+    assert np.abs(q_s - mono.q_s).max() <= 1e-9
+
+
+def test_ctrl_c_stops_every_child(tmp_path, domain_id):
+    """SIGINT to the launcher mid-run: it exits 130 and leaves no node process behind."""
+    proc = subprocess.Popen([LAUNCH, '--duration', '60', '--out', str(tmp_path), '--domain-id',
+                             str(domain_id), '--quiet'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    log = tmp_path / 'logs' / 'plant_sim.log'
+    while time.monotonic() < deadline:
+        if log.exists() and 'stepping' in log.read_text():
+            break
+        time.sleep(0.2)
+    else:
+        proc.kill()
+        raise AssertionError('the graph never started stepping')
+    children = _children_of(proc.pid)
+    assert len(children) == 4
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert 'interrupted' in err
+    time.sleep(0.5)
+    assert _alive(children) == []
+
+
+def test_failing_node_is_named(tmp_path, domain_id):
+    """A node that dies mid-run (the relay, killed): non-zero exit naming it, the rest stopped."""
+    proc = subprocess.Popen([LAUNCH, '--duration', '60', '--out', str(tmp_path), '--domain-id',
+                             str(domain_id), '--quiet'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    log = tmp_path / 'logs' / 'plant_sim.log'
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (log.exists() and 'stepping' in log.read_text()):
+        time.sleep(0.2)
+    children = _children_of(proc.pid)
+    relay = [c for c in children if 'relay' in Path(f'/proc/{c}/cmdline').read_text()]
+    assert len(relay) == 1
+    os.kill(relay[0], signal.SIGKILL)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1
+    assert 'node relay failed' in err
+    time.sleep(0.5)
+    assert _alive(children) == []
+
+
+def test_bad_scenario_exits_2(tmp_path):
+    p = _launch(['--set', 'delay.scale=-2', '--out', str(tmp_path)], timeout=60)
+    assert p.returncode == 2 and 'delay.scale: got -2' in p.stderr
+
+
+def test_realtime_mode_runs(tmp_path, domain_id):
+    """Real time: the plant steps on the wall clock; the run completes and stays bounded."""
+    p = _launch(['--real-time', '--duration', '2', '--out', str(tmp_path), '--domain-id',
+                 str(domain_id), '--no-figures', '--quiet'])
+    assert p.returncode == 0, p.stdout + p.stderr
+    data = _series(tmp_path)
+    assert data.shape[0] > 1900 and np.all(np.isfinite(data[:, 1:5]))  # an observer may miss a few
+    periods = np.diff(data[:, 0])
+    assert np.median(periods) > 0.0005  # wall-clock stepping, not as fast as possible
