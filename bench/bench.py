@@ -79,9 +79,15 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument('--reps', type=int, default=7, help='repetitions per figure (median)')
     ap.add_argument('--write', type=Path, default=ROOT / 'BENCHMARKS.md')
+    ap.add_argument('--core-only', action='store_true', help='skip the ROS graph benchmarks')
     args = ap.parse_args(argv)
     print(f'benchmarks, median of {args.reps} runs each ...', file=sys.stderr)
     rows = bench_monolithic(args.reps) + bench_batch(args.reps)
+    if not args.core_only:
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        import graph_bench
+        print('graph benchmarks (multi-process runs, about 3 minutes) ...', file=sys.stderr)
+        rows += graph_bench.rows(args.reps)
     text = table(rows)
     print(text)
     stamp = datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')

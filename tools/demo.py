@@ -1,36 +1,64 @@
-"""`make demo`: the paper scenario, run and reported.
+"""`make demo`: the paper scenario on the ROS 2 graph, beside the monolithic simulation.
 
-Runs the installed teleop-sim (the same executable `ros2 run teleop_core teleop-sim` starts) on
-the paper scenario, prints its metrics table and says where the results are.
+1. teleop-sim (monolithic) on the paper scenario -> runs/demo/monolithic/
+2. teleop-launch: plant_sim, delay_channel, master and slave controllers as four OS processes
+   in sim-time lock-step -> runs/demo/graph/
+3. the two metrics tables side by side, and the largest difference between the trajectories.
 """
 
 from __future__ import annotations
 
+import json
+import random
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 from ament_index_python.packages import get_package_prefix
 
+from teleop_core.metrics import format_table
 from teleop_core.plots import FIGURES
 
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def exe(pkg: str, name: str) -> str:
+    return str(Path(get_package_prefix(pkg)) / 'lib' / pkg / name)
+
+
 def main() -> int:
-    out = ROOT / 'runs' / 'demo' / 'monolithic'
-    exe = Path(get_package_prefix('teleop_core')) / 'lib' / 'teleop_core' / 'teleop-sim'
-    print(f'==> paper scenario, proposed controller: {exe.name} --scenario paper --out {out}')
-    rc = subprocess.call([str(exe), '--scenario', 'paper', '--out', str(out)])
+    base = ROOT / 'runs' / 'demo'
+    mono, graph = base / 'monolithic', base / 'graph'
+    print('==> 1/2 monolithic simulation of the paper scenario (teleop-sim)')
+    rc = subprocess.call([exe('teleop_core', 'teleop-sim'), '--scenario', 'paper', '--out',
+                          str(mono), '--quiet'], stdout=subprocess.DEVNULL)
     if rc != 0:
         print(f'demo: teleop-sim failed with exit status {rc}', file=sys.stderr)
         return rc
-    print(f'\nresults in {out}/')
-    print('  metrics.json      the metrics above, machine-readable (SI units)')
-    print('  timeseries.csv    t, q, qdot, tau of both arms, delays, forces, estimate norms')
-    print('  scenario.yaml     the resolved scenario (teleop-sim --scenario it to repeat the run)')
+    print('==> 2/2 the same scenario on the ROS 2 graph: 4 processes, sim-time lock-step '
+          '(teleop-launch)')
+    rc = subprocess.call([exe('teleop_bringup', 'teleop-launch'), '--scenario', 'paper',
+                          '--out', str(graph), '--domain-id', str(random.randint(100, 200))])
+    if rc != 0:
+        print(f'demo: teleop-launch failed with exit status {rc}', file=sys.stderr)
+        return rc
+    m_mono = json.loads((mono / 'metrics.json').read_text())
+    m_graph = json.loads((graph / 'metrics.json').read_text())
+    a = np.loadtxt(mono / 'timeseries.csv', delimiter=',', skiprows=1)
+    b = np.loadtxt(graph / 'timeseries.csv', delimiter=',', skiprows=1)
+    n = 2
+    cols = list(range(1, 1 + n)) + list(range(1 + 3 * n, 1 + 4 * n))  # q_m, q_s
+    diff = float(np.abs(a[:, cols] - b[:, cols]).max())
+    print('\nmetrics, paper scenario, proposed controller:')
+    print(format_table([('monolithic', m_mono), ('ROS graph', m_graph)]))
+    print(f'\nlargest joint-position difference graph vs monolithic over all {a.shape[0]} steps: '
+          f'{diff:.3g} rad')
+    print(f'\nresults in {base}/')
+    print('  monolithic/, graph/   metrics.json, timeseries.csv, scenario.yaml and figures:')
     for name, what in FIGURES.items():
-        print(f'  {name:<22} {what}')
+        print(f'    {name:<22} {what}')
+    print('  graph/params.yaml     the parameters every node read; graph/logs/ the node logs')
     return 0
 
 

@@ -152,6 +152,13 @@ class PlantSim(Node):
         sim = self.steps * self.tc
         self.get_logger().info(f'done: {sim:g} s simulated in {wall:.2f} s wall '
                                f'(real-time factor {sim / wall:.2f})')
+        if len(self.tick_times) > 2:
+            period = np.diff(self.tick_times) * 1e3
+            missed = int(np.sum(period > 2.0 * self.tc * 1e3))
+            self.get_logger().info(
+                f'tick period p50 {np.median(period):.3f} ms, p99 {np.percentile(period, 99):.3f} '
+                f'ms, max {period.max():.3f} ms, missed {missed} of {period.size} '
+                f'(a miss: a period over twice {self.tc * 1e3:g} ms)')
         self.done = True
 
 

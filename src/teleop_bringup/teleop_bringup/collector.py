@@ -42,6 +42,7 @@ class Collector(Node):
         self.state_times: dict[str, list[float]] = {s: [] for s in SIDES}
         self.commands_seen = {s: 0 for s in SIDES}
         self.rt_rows: dict[str, dict[float, int]] = {s: {} for s in SIDES}
+        self.delay_pairs: dict[str, list[tuple[float, float]]] = {s: [] for s in SIDES}
         self.latest_step = -1
         # raw subscriptions: keep the bytes during the run, decode afterwards (cheap per step)
         self.raw: list[tuple[Callable[[Any], None], type, bytes]] = []
@@ -106,6 +107,8 @@ class Collector(Node):
 
     def on_delay(self, receiver: str, msg: Vector3Stamped) -> None:
         if not self.lockstep:
+            # real time: (requested, applied) per forwarded message [s]
+            self.delay_pairs[receiver].append((msg.vector.x, msg.vector.y))
             return
         k = self._row(msg.header.stamp)
         if k is None:
@@ -163,4 +166,5 @@ class Collector(Node):
                          data['f_h'], data['f_e'], setup.forward_delay(t), setup.backward_delay(t),
                          idx_f[:rows], idx_b[:rows], norms, (0, 0), 0.0, ctrl.estimate_labels,
                          {'state_times': self.state_times,
-                          'rows_missing': self.steps + 1 - rows})
+                          'rows_missing': self.steps + 1 - rows,
+                          'delay_pairs': self.delay_pairs})
