@@ -57,12 +57,20 @@ class Child:
 
 
 class Graph:
-    """The four node processes of one run."""
+    """The node processes of one run (and the recorder, if any)."""
 
     def __init__(self, params_file: Path, env: dict[str, str], log_dir: Path,
-                 extra_args: Sequence[str] = ()) -> None:
+                 extra_args: Sequence[str] = (), recorder_params: Path | None = None) -> None:
         self.children: list[Child] = []
         log_dir.mkdir(parents=True, exist_ok=True)
+        if recorder_params is not None:
+            # first, so that it is up when the plant counts its observers
+            log = log_dir / 'recorder.log'
+            cmd = [str(executable('teleop_bag', 'recorder')), '--ros-args', '--params-file',
+                   str(recorder_params)]
+            proc = subprocess.Popen(cmd, env=env, stdout=log.open('w'), stderr=subprocess.STDOUT,
+                                    start_new_session=True)
+            self.children.append(Child('recorder', proc, log))
         for package, exe in NODES:
             log = log_dir / f'{exe}.log'
             cmd = [str(executable(package, exe)), '--ros-args', '--params-file',
@@ -73,16 +81,20 @@ class Graph:
                                     start_new_session=True)
             self.children.append(Child(exe, proc, log))
 
+    def child(self, label: str) -> Child | None:
+        return next((c for c in self.children if c.label == label), None)
+
     def failed(self) -> Child | None:
-        """A child that has exited with a failure (or a non-plant child that exited at all)."""
+        """A child that exited with a failure (or a node other than plant_sim and the
+        recorder that exited at all)."""
         for c in self.children:
             rc = c.proc.poll()
-            if rc is not None and (rc != 0 or c.label != 'plant_sim'):
+            if rc is not None and (rc != 0 or c.label not in ('plant_sim', 'recorder')):
                 return c
         return None
 
     def plant_exit(self) -> int | None:
-        return self.children[0].proc.poll()
+        return self.child('plant_sim').proc.poll()  # type: ignore[union-attr]
 
     def stop(self, grace_s: float = 5.0) -> None:
         """SIGINT every child, then SIGTERM, then SIGKILL the process group of any left."""
@@ -125,9 +137,87 @@ def prepare(args: argparse.Namespace) -> tuple[Scenario, Path]:
         overrides.append('graph.mode=realtime')
     scn = load_scenario(args.scenario, overrides)
     scn = apply_overrides(scn, [f'graph.expected_observers={scn.graph.expected_observers + 1}'])
+    # (one observer: the collector, or with --record the recorder in its place)
     out = args.out or Path('runs') / f'graph-{scn.name}-{scn.controller.name}'
     out.mkdir(parents=True, exist_ok=True)
     return scn, out
+
+
+def _recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
+    import yaml
+
+    from teleop_core.scenario import scenario_dict
+    lockstep = scn.graph.mode == 'lockstep'
+    params = {'bag': str(bag), 'use_sim_time': lockstep,
+              'scenario_yaml': yaml.safe_dump(scenario_dict(scn), sort_keys=False),
+              'stop_at_s': scn.duration_s if lockstep else -1.0}
+    path.write_text(yaml.safe_dump({'teleop_recorder': {'ros__parameters': params}}))
+    return path
+
+
+def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: bool = False,
+                 timeout_s: float | None = None) -> int:
+    """Launch the graph with the recorder (no collector); the bag is the record."""
+    from teleop_ros.params import write_params_file
+
+    params = out / 'params.yaml'
+    write_params_file(scn, str(params))
+    dump_scenario(scn, out / 'scenario.yaml')
+    if bag.exists() and any(bag.iterdir()):
+        raise ScenarioError('--record', str(bag), 'a new or empty directory')
+    graph = Graph(params, ros_env(domain_id), out / 'logs',
+                  recorder_params=_recorder_params(scn, bag, out / 'recorder_params.yaml'))
+    interrupted = False
+
+    def on_sigint(signum: int, frame: object) -> None:
+        nonlocal interrupted
+        interrupted = True
+
+    old = signal.signal(signal.SIGINT, on_sigint)
+    old_term = signal.signal(signal.SIGTERM, on_sigint)
+    start = time.monotonic()
+    limit = timeout_s if timeout_s is not None else scn.graph.startup_timeout_s + 50 * scn.duration_s + 60
+    rec = graph.child('recorder')
+    status, last_print = 1, 0.0
+    try:
+        while True:
+            time.sleep(0.1)
+            now = time.monotonic()
+            if not quiet and now - last_print > 1.0:
+                lines = [ln for ln in rec.log.read_text().splitlines() if 'progress t =' in ln]
+                done = lines[-1].split('progress t = ')[1].split(' s')[0] if lines else '0'
+                sys.stderr.write(f'\r[teleop-launch] recording: {float(done):6.2f} / '
+                                 f'{scn.duration_s:g} s sim, {now - start:6.1f} s wall')
+                last_print = now
+            if interrupted:
+                print('\n[teleop-launch] interrupted: stopping every node (the bag is '
+                      'finalised)', file=sys.stderr)
+                status = 130
+                break
+            bad = graph.failed()
+            if bad is not None:
+                print(f'\n[teleop-launch] node {bad.label} failed (exit status '
+                      f'{bad.proc.returncode}); log {bad.log}:\n{graph.tail(bad)}', file=sys.stderr)
+                break
+            if graph.plant_exit() == 0:
+                if scn.graph.mode == 'lockstep':
+                    try:  # the recorder ends itself once the last step is in the bag
+                        rec.proc.wait(timeout=60)
+                    except subprocess.TimeoutExpired:
+                        print('\n[teleop-launch] the recorder did not finish', file=sys.stderr)
+                        break
+                status = 0 if rec.proc.returncode in (0, None) else 1
+                break
+            if now - start > limit:
+                print(f'\n[teleop-launch] no result after {limit:g} s wall', file=sys.stderr)
+                break
+        if not quiet:
+            sys.stderr.write('\n')
+    finally:
+        graph.stop()  # SIGINT first: a recorder still running finalises its bag
+        signal.signal(signal.SIGINT, old)
+        signal.signal(signal.SIGTERM, old_term)
+    return status
 
 
 def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
@@ -233,6 +323,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='plant steps on the wall clock (default: sim-time lock-step)')
     parser.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: random 100-200)')
     parser.add_argument('--out', type=Path, help='output folder (default: runs/graph-<scenario>-<controller>)')
+    parser.add_argument('--record', type=Path, metavar='BAG',
+                        help='record every topic to this rosbag2 MCAP bag; the results are then '
+                        'analysed from the bag')
     parser.add_argument('--no-figures', action='store_true')
     parser.add_argument('--quiet', action='store_true')
     args = parser.parse_args(argv)
@@ -247,6 +340,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     print(f'[teleop-launch] {scn.name} / {scn.controller.name}, {scn.duration_s:g} s, '
           f'{scn.graph.mode}, ROS_DOMAIN_ID={domain}; logs in {out}/logs')
+    if args.record is not None:
+        try:
+            status = run_recorded(scn, out, args.record, domain, quiet=args.quiet)
+        except ScenarioError as exc:
+            print(f'teleop-launch: error: {exc}', file=sys.stderr)
+            return 2
+        if status != 0:
+            return status
+        from teleop_bag.analyze import analyze_bag
+        from teleop_core.metrics import format_table
+        res, metrics = analyze_bag(args.record, None if args.no_figures else out)
+        if args.no_figures:
+            from teleop_core.metrics import write_metrics
+            from teleop_core.report import result_metrics, write_timeseries
+            metrics = result_metrics(res)
+            write_metrics(metrics, out / 'metrics.json')
+            write_timeseries(res, out / 'timeseries.csv')
+        plant_log = (out / 'logs' / 'plant_sim.log').read_text()
+        rtf = plant_log.split('real-time factor ')[-1].split(')')[0] if 'real-time factor' in plant_log else '?'
+        print(f'[teleop-launch] recorded to {args.record}; real-time factor {rtf} while stepping')
+        print(format_table([(f'{scn.controller.name} (bag)', metrics)]))
+        print(f'wrote {out}/: params.yaml, scenario.yaml, metrics.json, timeseries.csv'
+              + ('' if args.no_figures else ', figures *.png, applied_delays.*') + ', logs/')
+        return 0
     status, res = run(scn, out, domain, quiet=args.quiet)
     if status != 0 or res is None:
         return status or 1

@@ -120,14 +120,14 @@ class ControllerNode(Node):
         q, qd = arr
         norms = self.controller.estimate_norms()
         tau = self.controller.step(q, qd, q_r, qd_r, force)
-        cmd = make_joint_state(self.names, 0.0, effort=tau)
-        cmd.header.stamp = state.header.stamp  # the step it answers
-        self.pub.publish(cmd)
-        if self.pub_ros2c is not None:
-            self.pub_ros2c.publish(Float64MultiArray(data=[float(v) for v in tau]))
         k = step_of(state.header.stamp, self.tc)
         if k % self.scenario.graph.diagnostics_every == 0:
             # [t_s, estimate norm 1, estimate norm 2, torque saturations, rejected messages]
             self.pub_diag.publish(Float64MultiArray(data=[
                 stamp_ns(state.header.stamp) * 1e-9, norms[0], norms[1],
                 float(self.controller.saturations), float(self.rejected)]))
+        cmd = make_joint_state(self.names, 0.0, effort=tau)
+        cmd.header.stamp = state.header.stamp  # the step it answers
+        self.pub.publish(cmd)
+        if self.pub_ros2c is not None:
+            self.pub_ros2c.publish(Float64MultiArray(data=[float(v) for v in tau]))

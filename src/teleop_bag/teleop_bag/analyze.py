@@ -1,0 +1,97 @@
+"""``teleop-bag analyze``: a recorded run's metrics, time series and figures, from the bag alone
+(no ROS needed), plus the delay each forwarded message actually got."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from teleop_core.report import write_run
+from teleop_core.scenario import Scenario, load_scenario
+from teleop_core.simulation import SimResult
+
+from .assemble import RunAssembler, stamp_s
+from .errors import BagError
+from .reader import BagReader
+
+__all__ = ['analyze_bag', 'bag_scenario', 'applied_delays']
+
+
+def bag_scenario(reader: BagReader, fallback: str | None = None) -> Scenario:
+    meta = reader.teleop_metadata()
+    text = meta.get('scenario_yaml')
+    if text:
+        import tempfile
+        with tempfile.NamedTemporaryFile('w', suffix='.yaml', delete=False) as fh:
+            fh.write(text)
+        return load_scenario(fh.name)
+    if fallback:
+        return load_scenario(fallback)
+    raise BagError(reader.bag, 'no recorded scenario in the bag; pass --scenario')
+
+
+def applied_delays(reader: BagReader) -> dict[str, np.ndarray]:
+    """Per forwarded message on channel/to_<side>: (receive log time, stamp, applied =
+    receive - stamp) [s], receive time on the recorder's clock."""
+    out: dict[str, list[tuple[float, float]]] = {'slave': [], 'master': []}
+    topics = {f'/channel/to_{s}/joint_states': s for s in out}
+    for raw, msg in reader.decoded(topics=list(topics)):
+        side = topics[raw.topic]
+        out[side].append((raw.log_time_ns * 1e-9, stamp_s(msg.header.stamp)))
+    res = {}
+    for side, rows in out.items():
+        arr = np.array(rows) if rows else np.zeros((0, 2))
+        res[side] = np.column_stack([arr, arr[:, 0] - arr[:, 1]]) if arr.size else np.zeros((0, 3))
+    return res
+
+
+def analyze_bag(bag: str | Path, out: str | Path | None = None,
+                scenario: str | None = None) -> tuple[SimResult, dict[str, Any]]:
+    reader = BagReader(bag)
+    scn = bag_scenario(reader, scenario)
+    run = RunAssembler(scn)
+    for raw, msg in reader.decoded():
+        h = run.handler(raw.topic)
+        if h is not None:
+            h(msg)
+    res = run.result()
+    metrics: dict[str, Any] = {}
+    if out is not None:
+        out = Path(out)
+        metrics = write_run(res, out, title=f'{scn.name} / {scn.controller.name} (bag)')
+        _plot_delays(reader, res, out)
+    return res, metrics
+
+
+def _plot_delays(reader: BagReader, res: SimResult, out: Path) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    d = applied_delays(reader)
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for ax, side, req, label in ((axes[0], 'slave', res.d_m, 'd_m (master -> slave)'),
+                                 (axes[1], 'master', res.d_s, 'd_s (slave -> master)')):
+        rows = d[side]
+        if rows.size:
+            t0 = rows[0, 0] - res.t[0] if res.scenario.graph.mode == 'realtime' else 0.0
+            ax.plot(rows[:, 0] - t0, rows[:, 2], '.', ms=1.5, label='applied (receive - stamp)')
+        ax.plot(res.t, req, 'k-', lw=1, label='requested')
+        ax.set_ylabel(f'{label} [s]')
+        ax.grid(alpha=0.3)
+        ax.legend(loc='best', fontsize=8)
+    axes[-1].set_xlabel('t [s] (recorder clock)')
+    axes[0].set_title('delays applied per message, from the bag')
+    fig.tight_layout()
+    fig.savefig(out / 'applied_delays.png', dpi=110)
+    plt.close(fig)
+    rows = []
+    for side in ('slave', 'master'):
+        for r in d[side]:
+            rows.append((side, *r))
+    with (out / 'applied_delays.csv').open('w') as fh:
+        fh.write('receiver,receive_time_s,stamp_s,applied_delay_s\n')
+        for side, a, b, c in rows:
+            fh.write(f'{side},{a:.9f},{b:.9f},{c:.9f}\n')

@@ -1,0 +1,154 @@
+"""Turn a run's messages into a :class:`teleop_core.simulation.SimResult`.
+
+Works on any objects shaped like the ROS messages (rclpy's, or ``mcap_ros2``'s decoded ones),
+so the live collector and the offline bag analysis assemble a run the same way.
+
+Lock-step rows are steps (stamp / control period). Real-time rows are the plant's ticks in the
+order they arrived, at their own stamps; the torque applied over a tick is the effort the plant
+reports at the next one.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from teleop_core.scenario import Scenario, build
+from teleop_core.simulation import SimResult
+
+__all__ = ['RunAssembler', 'stamp_s']
+
+SIDES = ('master', 'slave')
+
+
+def stamp_s(stamp: Any) -> float:
+    return (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) * 1e-9
+
+
+class RunAssembler:
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self.tc = scenario.control_period_s
+        self.steps = int(round(scenario.duration_s / self.tc))
+        self.lockstep = scenario.graph.mode == 'lockstep'
+        rows = self.steps + 1
+        n = len(scenario.master.masses_kg)
+        self.n = n
+        self.data = {k: np.full((rows, n), np.nan) for k in
+                     ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s')}
+        self.data.update({k: np.full((rows, 2), np.nan) for k in ('f_h', 'f_e')})
+        self.data['norms'] = np.full((rows, 4), np.nan)
+        self.stamp_f = np.full(rows, np.nan)
+        self.stamp_b = np.full(rows, np.nan)
+        self.state_times: dict[str, list[float]] = {s: [] for s in SIDES}
+        self.rt_rows: dict[str, dict[float, int]] = {s: {} for s in SIDES}
+        self.delay_pairs: dict[str, list[tuple[float, float]]] = {s: [] for s in SIDES}
+        self.commands_seen = {s: 0 for s in SIDES}
+        self.latest_step = -1
+
+    def _row(self, stamp: Any) -> int | None:
+        k = int(round(stamp_s(stamp) / self.tc))
+        return k if 0 <= k <= self.steps else None
+
+    def on_state(self, side: str, msg: Any) -> None:
+        t = stamp_s(msg.header.stamp)
+        self.state_times[side].append(t)
+        k = self._row(msg.header.stamp) if self.lockstep else len(self.state_times[side]) - 1
+        if k is None or k > self.steps:
+            return
+        tag = 'm' if side == 'master' else 's'
+        if len(msg.position) != self.n or len(msg.velocity) != self.n:
+            return
+        self.data[f'q_{tag}'][k] = msg.position
+        self.data[f'qd_{tag}'][k] = msg.velocity
+        if not self.lockstep:
+            self.rt_rows[side][t] = k
+            if k > 0 and len(msg.effort) == self.n:
+                self.data[f'tau_{tag}'][k - 1] = msg.effort
+        self.latest_step = max(self.latest_step, k)
+
+    def on_command(self, side: str, msg: Any) -> None:
+        self.commands_seen[side] += 1
+        if not self.lockstep:
+            return
+        k = self._row(msg.header.stamp)
+        if k is not None and len(msg.effort) == self.n:
+            self.data[f'tau_{"m" if side == "master" else "s"}'][k] = msg.effort
+
+    def on_wrench(self, side: str, msg: Any) -> None:
+        k = (self._row(msg.header.stamp) if self.lockstep
+             else self.rt_rows[side].get(stamp_s(msg.header.stamp)))
+        if k is not None and k >= 0:
+            self.data['f_h' if side == 'master' else 'f_e'][k] = (msg.wrench.force.x,
+                                                                  msg.wrench.force.y)
+
+    def on_delay(self, receiver: str, msg: Any) -> None:
+        if not self.lockstep:
+            self.delay_pairs[receiver].append((msg.vector.x, msg.vector.y))
+            return
+        k = self._row(msg.header.stamp)
+        if k is None:
+            return
+        if receiver == 'slave':
+            self.stamp_f[k] = msg.vector.z
+        else:
+            self.stamp_b[k] = msg.vector.z
+
+    def on_diag(self, side: str, msg: Any) -> None:
+        if len(msg.data) < 3:
+            return
+        k = int(round(msg.data[0] / self.tc))
+        if 0 <= k <= self.steps:
+            col = 0 if side == 'master' else 2
+            self.data['norms'][k, col:col + 2] = msg.data[1:3]
+
+    @property
+    def complete(self) -> bool:
+        if self.lockstep:
+            return bool(np.all(np.isfinite(self.data['tau_m'][-1]))
+                        and np.all(np.isfinite(self.data['tau_s'][-1])))
+        return all(len(v) >= self.steps + 1 for v in self.state_times.values())
+
+    def result(self) -> SimResult:
+        """The run (estimate norms forward-filled between diagnostics)."""
+        t = np.arange(self.steps + 1) * self.tc
+        data = self.data
+        if not self.lockstep:
+            rows = min(len(self.state_times['master']), len(self.state_times['slave']),
+                       self.steps + 1)
+            data = {k: v[:rows].copy() for k, v in self.data.items()}
+            for tag in ('m', 's'):
+                tau = data[f'tau_{tag}']
+                if rows > 1:
+                    tau[-1] = tau[-2]
+            t = np.array(self.state_times['master'][:rows]) - self.state_times['master'][0]
+        rows = t.size
+        norms = data['norms'].copy()
+        for j in range(4):
+            col = norms[:, j]
+            last = 0.0
+            for i in range(col.size):
+                last = col[i] if np.isfinite(col[i]) else last
+                col[i] = last
+        setup = build(self.scenario)
+        idx_f = np.where(np.isfinite(self.stamp_f), np.round(self.stamp_f / self.tc), -1).astype(np.int64)
+        idx_b = np.where(np.isfinite(self.stamp_b), np.round(self.stamp_b / self.tc), -1).astype(np.int64)
+        ctrl = setup.master_controller
+        return SimResult(self.scenario, self.scenario.controller.name, t, data['q_m'],
+                         data['qd_m'], data['tau_m'], data['q_s'], data['qd_s'], data['tau_s'],
+                         data['f_h'], data['f_e'], setup.forward_delay(t), setup.backward_delay(t),
+                         idx_f[:rows], idx_b[:rows], norms, (0, 0), 0.0, ctrl.estimate_labels,
+                         {'state_times': self.state_times, 'rows_missing': self.steps + 1 - rows,
+                          'delay_pairs': self.delay_pairs})
+
+    def handler(self, topic: str):  # noqa: ANN201
+        """The method that takes messages of a graph topic (None for other topics)."""
+        t = topic.lstrip('/')
+        for s in SIDES:
+            table = {f'{s}/joint_states': self.on_state, f'{s}/effort_command': self.on_command,
+                     f'{s}/wrench': self.on_wrench, f'channel/delays/to_{s}': self.on_delay,
+                     f'{s}/controller/diagnostics': self.on_diag}
+            if t in table:
+                return lambda m, f=table[t], s=s: f(s, m)
+        return None

@@ -1,0 +1,138 @@
+"""``teleop-bag info | play | analyze | recover``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import threading
+from pathlib import Path
+from typing import Sequence
+
+from teleop_core.errors import ScenarioError, TeleopError
+
+from .errors import BagError
+
+__all__ = ['main']
+
+
+def _info(args: argparse.Namespace) -> int:
+    from .info import bag_info, format_info
+    info = bag_info(args.bag)
+    print(json.dumps(info, indent=2) if args.json else format_info(info))
+    return 0
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    from teleop_core.metrics import format_table
+
+    from .analyze import analyze_bag
+    out = args.out or Path(args.bag) / 'analysis'
+    res, metrics = analyze_bag(args.bag, out, scenario=args.scenario)
+    print(f'bag {args.bag}: {res.scenario.name} / {res.controller}, {res.t[-1]:g} s, '
+          f'{res.scenario.graph.mode}')
+    print(format_table([(f'{res.controller} (bag)', metrics)]))
+    print(f'wrote {out}/: metrics.json, timeseries.csv, scenario.yaml, figures *.png, '
+          'applied_delays.png, applied_delays.csv')
+    return 0
+
+
+def _recover(args: argparse.Namespace) -> int:
+    from .recover import recover
+    path, kept, truncated = recover(args.bag, args.out)
+    state = 'cut off; recovered up to the last complete record' if truncated else 'complete'
+    print(f'{args.bag}: {state}; {kept} messages written to {path}')
+    return 0
+
+
+def _play(args: argparse.Namespace) -> int:
+    import rclpy
+
+    from teleop_ros.runner import make_executor
+
+    from .player import Player, PlayOptions, parse_remaps
+    clock = None
+    if args.clock is not None:
+        clock = float(args.clock) if args.clock else 100.0
+        if clock <= 0:
+            raise BagError('--clock', f'{clock} must be > 0 Hz')
+    opts = PlayOptions(rate=args.rate, clock_hz=clock, loop=args.loop, topics=args.topics or (),
+                       exclude=args.exclude or (), start_offset_s=args.start_offset,
+                       remap=parse_remaps(args.remap or []), start_paused=args.start_paused,
+                       step=args.step)
+    rclpy.init()
+    player = Player(args.bag, opts)
+    ex = make_executor()
+    ex.add_node(player)
+    spin = threading.Thread(target=lambda: _spin(ex), daemon=True)
+    spin.start()
+    try:
+        player.wait_for_subscribers()
+        if opts.start_paused:
+            print('paused: press Enter (or call the service teleop_player/resume) to play',
+                  file=sys.stderr)
+            threading.Thread(target=lambda: (sys.stdin.readline(), player.resumed.set()),
+                             daemon=True).start()
+        player.play()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        stats = player.lateness_stats()
+        print(f'played {player.published} messages' + (
+            f"; lateness p50 {stats['p50_ms']:.3f} ms, p99 {stats['p99_ms']:.3f} ms"
+            if stats else ''), file=sys.stderr)
+        player.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+def _spin(ex: object) -> None:
+    import rclpy
+    try:
+        while rclpy.ok():
+            ex.spin_once(timeout_sec=0.1)  # type: ignore[attr-defined]
+    except Exception:  # noqa: BLE001  shutdown while spinning
+        pass
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='teleop-bag', description='Inspect, replay, analyse and '
+                                 'recover rosbag2 MCAP bags of teleoperation runs.')
+    sub = ap.add_subparsers(dest='cmd', required=True)
+    p = sub.add_parser('info', help='duration, start and end, topics with types, counts, rates')
+    p.add_argument('bag')
+    p.add_argument('--json', action='store_true')
+    p.set_defaults(fn=_info)
+    p = sub.add_parser('analyze', help='metrics, time series and figures from the bag alone')
+    p.add_argument('bag')
+    p.add_argument('--out', type=Path, help='default: BAG/analysis')
+    p.add_argument('--scenario', help='scenario if the bag has none recorded')
+    p.set_defaults(fn=_analyze)
+    p = sub.add_parser('recover', help='turn a cut-off recording into a valid bag')
+    p.add_argument('bag')
+    p.add_argument('--out', type=Path, help='write a new bag here (default: repair in place)')
+    p.set_defaults(fn=_recover)
+    p = sub.add_parser('play', help='republish the recorded bytes with the recorded timing')
+    p.add_argument('bag')
+    p.add_argument('--rate', type=float, default=1.0)
+    p.add_argument('--clock', nargs='?', const='', default=None, metavar='HZ',
+                   help='publish /clock at HZ (default 100) in bag time')
+    p.add_argument('--loop', action='store_true')
+    p.add_argument('--topics', nargs='+')
+    p.add_argument('--exclude', nargs='+')
+    p.add_argument('--start-offset', type=float, default=0.0, metavar='S')
+    p.add_argument('--remap', nargs='+', metavar='FROM:=TO')
+    p.add_argument('--start-paused', action='store_true')
+    p.add_argument('--step', action='store_true', help='release each message only when every '
+                   'subscriber has acknowledged the previous one (deterministic)')
+    p.set_defaults(fn=_play)
+    args = ap.parse_args(argv)
+    try:
+        return int(args.fn(args))
+    except (BagError, ScenarioError, TeleopError) as exc:
+        print(f'teleop-bag {args.cmd}: error: {exc}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())

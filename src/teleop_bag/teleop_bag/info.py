@@ -1,0 +1,46 @@
+"""``teleop-bag info``: what a bag holds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from .reader import BagReader
+
+__all__ = ['bag_info', 'format_info']
+
+
+def bag_info(bag: str | Path) -> dict[str, Any]:
+    r = BagReader(bag)
+    s = r.summary()
+    if s is None or s.statistics is None:
+        from .errors import BagError
+        raise BagError(r.file, 'no summary (an unfinished recording?); run teleop-bag recover')
+    st = s.statistics
+    duration = (st.message_end_time - st.message_start_time) * 1e-9 if st.message_count else 0.0
+    topics = []
+    for cid, ch in sorted(s.channels.items(), key=lambda kv: kv[1].topic):
+        count = st.channel_message_counts.get(cid, 0)
+        topics.append({'topic': ch.topic, 'type': s.schemas[ch.schema_id].name, 'count': count,
+                       'rate_hz': count / duration if duration > 0 else 0.0})
+    return {'path': str(r.bag), 'file': str(r.file), 'bytes': r.file.stat().st_size,
+            'start_s': st.message_start_time * 1e-9, 'end_s': st.message_end_time * 1e-9,
+            'duration_s': duration, 'messages': st.message_count, 'topics': topics,
+            'chunks': st.chunk_count,
+            'metadata_yaml_count': (r.metadata or {}).get('message_count')}
+
+
+def format_info(info: dict[str, Any]) -> str:
+    lines = [f"bag:       {info['path']}",
+             f"file:      {Path(info['file']).name} ({info['bytes'] / 1e6:.2f} MB, "
+             f"{info['chunks']} chunks)",
+             f"duration:  {info['duration_s']:.3f} s",
+             f"start:     {info['start_s']:.9f} s",
+             f"end:       {info['end_s']:.9f} s",
+             f"messages:  {info['messages']}", 'topics:']
+    w = max((len(t['topic']) for t in info['topics']), default=5)
+    wt = max((len(t['type']) for t in info['topics']), default=4)
+    for t in info['topics']:
+        lines.append(f"  {t['topic']:<{w}}  {t['type']:<{wt}}  {t['count']:>8} msgs  "
+                     f"{t['rate_hz']:9.1f} Hz")
+    return '\n'.join(lines)

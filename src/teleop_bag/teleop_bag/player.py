@@ -1,0 +1,150 @@
+"""Replaying a bag: the recorded bytes, with the recorded timing (or stepped).
+
+Options as ``ros2 bag play``: rate, /clock, loop, topic selection, start offset, remapping,
+start paused. ``step=True`` releases each message only once every matched subscriber has
+acknowledged the previous one (reliable delivery), so each consumer sees the messages of all
+topics in exactly the recorded order: a lock-step consumer is driven identically every time.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from teleop_ros.msgtypes import message_class as get_message
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import Trigger
+
+from .errors import BagError
+from .reader import BagReader
+
+__all__ = ['PlayOptions', 'Player', 'parse_remaps']
+
+PLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                      reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+@dataclass
+class PlayOptions:
+    rate: float = 1.0
+    clock_hz: float | None = None
+    loop: bool = False
+    topics: Sequence[str] = ()
+    exclude: Sequence[str] = ()
+    start_offset_s: float = 0.0
+    remap: dict[str, str] = field(default_factory=dict)
+    start_paused: bool = False
+    step: bool = False
+    wait_for_subscribers_s: float = 5.0
+
+
+def parse_remaps(items: Sequence[str]) -> dict[str, str]:
+    out = {}
+    for it in items:
+        if ':=' not in it:
+            raise BagError('--remap', f'{it!r} is not from:=to')
+        a, b = it.split(':=', 1)
+        out['/' + a.lstrip('/')] = '/' + b.lstrip('/')
+    return out
+
+
+class Player(Node):
+    def __init__(self, bag: str | Path, opts: PlayOptions, **kwargs: object) -> None:
+        super().__init__('teleop_player', **kwargs)
+        if opts.rate <= 0:
+            raise BagError('--rate', f'{opts.rate} must be > 0')
+        self.opts = opts
+        reader = BagReader(bag)
+        types = reader.topics()
+        chosen = {('/' + t.lstrip('/')) for t in opts.topics}
+        excluded = {('/' + t.lstrip('/')) for t in opts.exclude}
+        for t in chosen | excluded:
+            if t not in types:
+                raise BagError(bag, f'topic {t} is not in the bag (it has: {", ".join(sorted(types))})')
+        keep = [t for t in types if (not chosen or t in chosen) and t not in excluded]
+        self.messages = [(m.log_time_ns, m.topic, m.data) for m in reader.raw(topics=keep)]
+        if not self.messages:
+            raise BagError(bag, 'no messages to play')
+        self.t_first = self.messages[0][0] + int(opts.start_offset_s * 1e9)
+        self.messages = [m for m in self.messages if m[0] >= self.t_first]
+        self.pubs = {t: self.create_publisher(get_message(types[t]), opts.remap.get(t, t), PLAY_QOS)
+                     for t in keep}
+        self.clock_pub = self.create_publisher(Clock, '/clock', 10) if opts.clock_hz else None
+        self.resumed = threading.Event()
+        if not opts.start_paused:
+            self.resumed.set()
+        self.create_service(Trigger, '~/resume', self._resume)
+        self.lateness: list[float] = []
+        self.published = 0
+
+    def _resume(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        self.resumed.set()
+        response.success, response.message = True, 'playing'
+        return response
+
+    def wait_for_subscribers(self) -> None:
+        deadline = time.monotonic() + self.opts.wait_for_subscribers_s
+        while time.monotonic() < deadline:
+            if all(p.get_subscription_count() > 0 for p in self.pubs.values()):
+                return
+            time.sleep(0.02)
+
+    def play(self) -> None:
+        """Play once (or forever with loop); blocks. Spin the node in another thread."""
+        self.resumed.wait()
+        while True:
+            self._play_once()
+            if not self.opts.loop:
+                return
+
+    def _play_once(self) -> None:
+        t0_wall = time.monotonic()
+        next_clock = 0.0
+        period = 1.0 / self.opts.clock_hz if self.opts.clock_hz else None
+        for log_ns, topic, data in self.messages:
+            bag_dt = (log_ns - self.t_first) * 1e-9
+            target = t0_wall + bag_dt / self.opts.rate
+            if not self.opts.step:
+                while True:
+                    now = time.monotonic()
+                    if period is not None and now - t0_wall >= next_clock:
+                        self._clock(self.t_first + int(next_clock * self.opts.rate * 1e9))
+                        next_clock += period
+                        continue
+                    if now >= target:
+                        break
+                    wait = target - now
+                    if period is not None:
+                        wait = min(wait, t0_wall + next_clock - now)
+                    if wait > 0.0005:
+                        time.sleep(wait - 0.0003)  # sleep most of it, spin the rest
+            elif period is not None:
+                self._clock(log_ns)
+            pub = self.pubs[topic]
+            pub.publish(data)
+            self.published += 1
+            if self.opts.step:
+                pub.wait_for_all_acked(Duration(seconds=10))
+            else:
+                self.lateness.append(time.monotonic() - target)
+
+    def _clock(self, t_ns: int) -> None:
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
+        self.clock_pub.publish(msg)
+
+    def lateness_stats(self) -> dict[str, float]:
+        if not self.lateness:
+            return {}
+        a = np.array(self.lateness) * 1e3
+        return {'p50_ms': float(np.median(a)), 'p99_ms': float(np.percentile(a, 99)),
+                'max_ms': float(a.max()), 'messages': int(a.size)}

@@ -1,0 +1,170 @@
+"""``ros2 run teleop_bag recorder --ros-args -p bag:=DIR``: record the graph to a rosbag2 MCAP bag.
+
+Subscribes with ``raw=True`` (the bytes that came off the wire, never re-serialised) to every
+topic of the graph, or to the ``topics`` given, and to any further topic that appears when
+``topics`` is empty. log_time is the receive time on this node's clock (sim time with
+``use_sim_time:=true``, as the launcher sets in lock-step); publish_time is the sender's
+source timestamp. ``scenario_yaml`` (set by teleop-launch) is stored in the bag for analysis.
+SIGINT or SIGTERM finalises the bag.
+"""
+
+from __future__ import annotations
+
+import struct
+import sys
+from typing import Any
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message
+from teleop_ros.msgtypes import message_class as get_message
+from sensor_msgs.msg import JointState
+
+from teleop_ros.runner import run_node
+
+from .writer import BagWriter, qos_dict
+
+__all__ = ['Recorder', 'GRAPH_TOPICS']
+
+SIDES = ('master', 'slave')
+#: Every topic of the graph with its type (recorded from the first message, no discovery wait).
+GRAPH_TOPICS = {'/clock': 'rosgraph_msgs/msg/Clock'}
+for _s in SIDES:
+    GRAPH_TOPICS.update({
+        f'/{_s}/joint_states': 'sensor_msgs/msg/JointState',
+        f'/{_s}/wrench': 'geometry_msgs/msg/WrenchStamped',
+        f'/{_s}/effort_command': 'sensor_msgs/msg/JointState',
+        f'/channel/to_{_s}/joint_states': 'sensor_msgs/msg/JointState',
+        f'/channel/delays/to_{_s}': 'geometry_msgs/msg/Vector3Stamped',
+        f'/{_s}/controller/diagnostics': 'std_msgs/msg/Float64MultiArray',
+    })
+IGNORED = {'/rosout', '/parameter_events'}
+RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
+                        reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+_ENUM = {'history': {1: 'keep_last', 2: 'keep_all'}, 'reliability': {1: 'reliable', 2: 'best_effort'},
+         'durability': {1: 'transient_local', 2: 'volatile'}}
+
+
+def _qos_of(profile: Any) -> dict[str, Any]:
+    return qos_dict(history=_ENUM['history'].get(int(profile.history), 'keep_last'),
+                    depth=int(profile.depth),
+                    reliability=_ENUM['reliability'].get(int(profile.reliability), 'reliable'),
+                    durability=_ENUM['durability'].get(int(profile.durability), 'volatile'))
+
+
+def _starts_with_stamp(cls: type) -> bool:
+    fields = list(getattr(cls, '_fields_and_field_types', {}).values())
+    return bool(fields) and fields[0] in ('std_msgs/Header', 'builtin_interfaces/Time')
+
+
+def _cdr_stamp_ns(data: bytes) -> int | None:
+    if len(data) < 12:
+        return None
+    fmt = '<iI' if data[1] == 1 else '>iI'  # encapsulation: CDR_LE (0x0001) or CDR_BE
+    sec, nsec = struct.unpack_from(fmt, data, 4)
+    return sec * 1_000_000_000 + nsec
+
+
+class Recorder(Node):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('teleop_recorder', **kwargs)
+        bag = self.declare_parameter('bag', '', ParameterDescriptor(
+            description='bag directory to create (must not exist or be empty)')).value
+        chosen = self.declare_parameter('topics', [''], ParameterDescriptor(
+            description='topics to record; empty: the whole graph and any topic that appears')).value
+        compression = self.declare_parameter('compression', 'zstd', ParameterDescriptor(
+            description='chunk compression: zstd, lz4 or none')).value
+        scenario_yaml = self.declare_parameter('scenario_yaml', '', ParameterDescriptor(
+            description='resolved scenario to store in the bag (teleop-launch sets it)')).value
+        self.stop_at = self.declare_parameter('stop_at_s', -1.0, ParameterDescriptor(
+            description='finish the bag and exit once both effort commands stamped at or after '
+                        'this time [s] are recorded (the end of a lock-step run); < 0: run '
+                        'until SIGINT')).value
+        if not bag:
+            from teleop_ros.params import ParameterError
+            raise ParameterError('bag', bag, 'a bag directory path')
+        self.writer = BagWriter(bag, compression=compression)
+        if scenario_yaml:
+            self.writer.add_metadata('teleop', {'scenario_yaml': scenario_yaml})
+        self.chosen = [t if t.startswith('/') else '/' + t for t in chosen if t]
+        self.subscribed: dict[str, Any] = {}
+        self.stamped: dict[str, bool] = {}
+        self.received = 0
+        self.closed = False
+        self.done, self.exit_code = False, 0
+        self.last_command: dict[str, float] = {s: -1.0 for s in SIDES}
+        self.end_timer: Any = None
+        # timers on the steady clock: sim time stops with the run
+        self.wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(1.0, self.report, clock=self.wall)
+        for topic, mtype in GRAPH_TOPICS.items():
+            if not self.chosen or topic in self.chosen:
+                self._subscribe(topic, mtype)
+        self.create_timer(0.5, self.discover, clock=self.wall)
+        self.get_logger().info(f'recording {len(self.subscribed)} topics to {bag}')
+
+    def _subscribe(self, topic: str, mtype: str) -> None:
+        cls = get_message(mtype)
+        self.subscribed[topic] = self.create_subscription(
+            cls, topic, lambda data, t=topic, m=mtype: self.on_message(t, m, data),
+            RECORD_QOS, raw=True)
+        self.stamped[topic] = _starts_with_stamp(cls)
+
+    def discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subscribed or topic in IGNORED or not types:
+                continue
+            if self.chosen and topic not in self.chosen:
+                continue
+            self._subscribe(topic, types[0])
+
+    def on_message(self, topic: str, mtype: str, data: bytes) -> None:
+        if self.closed:
+            return
+        if topic not in self.writer.topics:
+            offered = [_qos_of(p.qos_profile) for p in self.get_publishers_info_by_topic(topic)]
+            self.writer.add_topic(topic, mtype, qos=offered or None)
+        now = self.get_clock().now().nanoseconds
+        # publish_time: the source time, i.e. the message's own stamp where it starts with one
+        # (Header or Time: CDR bytes 4..12 after the encapsulation header); else receive time
+        src = _cdr_stamp_ns(data) if self.stamped[topic] else None
+        self.writer.write(topic, data, now, now if src is None else src)
+        self.received += 1
+        if topic.endswith('/effort_command'):
+            side = topic.strip('/').split('/')[0]
+            if side in self.last_command:
+                msg = deserialize_message(data, JointState)
+                self.last_command[side] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+                if (self.stop_at >= 0 and self.end_timer is None
+                        and all(v >= self.stop_at - 1e-9 for v in self.last_command.values())):
+                    # the run's last step is in; take what is still in flight, then finish
+                    self.end_timer = self.create_timer(0.5, self._finish, clock=self.wall)
+
+    def _finish(self) -> None:
+        self.close()
+        self.done = True
+
+    def report(self) -> None:
+        self.get_logger().info(f'progress t = {min(self.last_command.values()):.3f} s, '
+                               f'{self.received} messages')
+
+    def close(self) -> None:
+        if not self.closed:
+            self.closed = True
+            self.writer.close()
+            self.get_logger().info(f'bag closed: {self.writer.message_count} messages')
+
+    def destroy_node(self) -> None:
+        self.close()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(Recorder, 'recorder', args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

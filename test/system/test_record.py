@@ -1,0 +1,226 @@
+"""Recording the graph (teleop-launch --record), reading, analysing, recovering, replaying."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rclpy
+import yaml
+from ament_index_python.packages import get_package_prefix
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.context import Context
+from rclpy.node import Node
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+from sensor_msgs.msg import JointState
+
+from teleop_bag.analyze import analyze_bag
+from teleop_bag.player import Player, PlayOptions
+from teleop_bag.reader import BagReader
+from teleop_bag.recover import recover
+from teleop_core.report import result_metrics
+from teleop_core.scenario import load_scenario
+from teleop_core.simulation import simulate
+from teleop_ros.runner import make_executor
+
+LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
+BAGCLI = str(Path(get_package_prefix('teleop_bag')) / 'lib' / 'teleop_bag' / 'teleop-bag')
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+PER_STEP = ['/clock', '/master/joint_states', '/slave/joint_states', '/master/wrench',
+            '/slave/wrench', '/master/effort_command', '/slave/effort_command',
+            '/channel/to_slave/joint_states', '/channel/to_master/joint_states',
+            '/channel/delays/to_slave', '/channel/delays/to_master']
+
+
+@pytest.fixture(scope='module')
+def recorded(tmp_path_factory):
+    """One recorded 2 s lock-step run of the paper scenario."""
+    base = tmp_path_factory.mktemp('rec')
+    bag, out = base / 'bag', base / 'out'
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    p = subprocess.run([LAUNCH, '--duration', '2', '--record', str(bag), '--out', str(out),
+                        '--domain-id', str(180 + os.getpid() % 40), '--quiet', '--no-figures'],
+                       capture_output=True, text=True, timeout=300, env=env)
+    assert p.returncode == 0, p.stdout + p.stderr
+    return bag, out
+
+
+def test_no_message_lost_and_counts_match(recorded):
+    """Every per-step topic has exactly K + 1 = 2001 messages (what was published), and
+    metadata.yaml says so too."""
+    bag, _ = recorded
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    counts = {t['topic_metadata']['name']: t['message_count'] for t in meta['topics_with_message_count']}
+    for topic in PER_STEP:
+        assert counts[topic] == 2001, (topic, counts.get(topic))
+    assert counts['/master/controller/diagnostics'] == 201
+    assert meta['message_count'] == sum(counts.values())
+
+
+def test_both_readers_decode_every_message(recorded):
+    bag, _ = recorded
+    n_rosbags = 0
+    with AnyReader([bag], default_typestore=TYPESTORE) as r:
+        for conn, _, raw in r.messages():
+            r.deserialize(raw, conn.msgtype)
+            n_rosbags += 1
+    with BagReader(bag).file.open('rb') as fh:
+        n_mcap = sum(1 for _ in make_reader(fh, decoder_factories=[DecoderFactory()])
+                     .iter_decoded_messages())
+    total = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']['message_count']
+    assert n_rosbags == n_mcap == total
+
+
+def test_log_time_is_sim_time_and_stamps_kept(recorded):
+    """log_time runs on the recorder's sim clock; delayed messages keep the sender's stamp, so
+    receive time minus stamp is the delay applied."""
+    bag, _ = recorded
+    r = BagReader(bag)
+    log = [m.log_time_ns for m in r.raw(topics=['/master/joint_states'])]
+    assert log[0] < 10_000_000 and abs(log[-1] - 2_000_000_000) < 5_000_000
+    from teleop_bag.analyze import applied_delays
+    d = applied_delays(r)['slave']
+    late = d[d[:, 0] > 1.0]
+    assert np.all(late[:, 2] > 0.19) and np.all(late[:, 2] < 0.42)
+
+
+def test_analysis_equals_monolithic(recorded, tmp_path):
+    """teleop-bag analyze on the lock-step recording gives the monolithic run's metrics."""
+    bag, _ = recorded
+    p = subprocess.run([BAGCLI, 'analyze', str(bag), '--out', str(tmp_path)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    got = json.loads((tmp_path / 'metrics.json').read_text())
+    mono = result_metrics(simulate(load_scenario('paper', ['duration_s=2'])))
+    for key in ('steady_state_rms_rad', 'max_abs_error_rad', 'iae_rad_s', 'peak_torque_nm',
+                'final_q_master_rad', 'final_q_slave_rad'):
+        np.testing.assert_allclose(got[key], mono[key], rtol=0, atol=1e-12, err_msg=key)
+    for f in ('applied_delays.png', 'joint_positions.png', 'applied_delays.csv'):
+        assert (tmp_path / f).exists()
+
+
+def test_info(recorded):
+    bag, _ = recorded
+    p = subprocess.run([BAGCLI, 'info', str(bag)], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0
+    assert '/master/joint_states' in p.stdout and 'sensor_msgs/msg/JointState' in p.stdout
+    assert 'duration:  2.000 s' in p.stdout
+    bad = subprocess.run([BAGCLI, 'info', '/nonexistent'], capture_output=True, text=True)
+    assert bad.returncode == 2 and 'no such bag' in bad.stderr
+
+
+def _wait_stepping(log: Path, timeout: float = 120) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if log.exists() and 'stepping' in log.read_text():
+            return
+        time.sleep(0.2)
+    raise AssertionError('never started stepping')
+
+
+def _steps_contiguous(bag: Path, topic: str) -> int:
+    stamps = []
+    for raw, msg in BagReader(bag).decoded(topics=[topic]):
+        stamps.append(round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) / 1e-3))
+    assert stamps == list(range(len(stamps))), f'{topic}: a gap or a reordering'
+    return len(stamps)
+
+
+def test_sigint_mid_run_loses_nothing(tmp_path, domain_id):
+    """Ctrl-C during a recorded run: the bag is finalised and every topic is complete and
+    contiguous up to where the run stopped."""
+    bag = tmp_path / 'bag'
+    proc = subprocess.Popen([LAUNCH, '--duration', '60', '--record', str(bag), '--out',
+                             str(tmp_path / 'out'), '--domain-id', str(domain_id), '--quiet'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _wait_stepping(tmp_path / 'out' / 'logs' / 'plant_sim.log')
+    time.sleep(3)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert (bag / 'metadata.yaml').exists()
+    BagReader(bag).topics()  # has a summary: finalised
+    n = _steps_contiguous(bag, '/master/joint_states')
+    assert n > 100
+    m = _steps_contiguous(bag, '/master/effort_command')
+    assert n - 2 <= m <= n
+
+
+def test_sigkill_then_recover(tmp_path, domain_id):
+    """The recorder killed with SIGKILL: the file is cut off; teleop-bag recover gives a valid
+    bag with the contiguous beginning of the run (every message before the last complete
+    chunk)."""
+    bag = tmp_path / 'bag'
+    proc = subprocess.Popen([LAUNCH, '--duration', '60', '--record', str(bag), '--out',
+                             str(tmp_path / 'out'), '--domain-id', str(domain_id), '--quiet'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _wait_stepping(tmp_path / 'out' / 'logs' / 'plant_sim.log')
+    time.sleep(4)
+    rec = [c for c in subprocess.run(['pgrep', '-P', str(proc.pid)], capture_output=True,
+                                     text=True).stdout.split()
+           if 'recorder' in Path(f'/proc/{c}/cmdline').read_text()]
+    assert len(rec) == 1
+    os.kill(int(rec[0]), signal.SIGKILL)
+    proc.communicate(timeout=60)
+    assert proc.returncode == 1  # the launcher names the dead recorder
+    size = BagReader(bag).file.stat().st_size
+    assert size > 0
+    p = subprocess.run([BAGCLI, 'recover', str(bag)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert 'cut off' in p.stdout
+    BagReader(bag).topics()
+    n = _steps_contiguous(bag, '/master/joint_states')
+    assert n > 500
+    with AnyReader([bag], default_typestore=TYPESTORE) as r:
+        assert sum(1 for _ in r.messages()) > 5000
+
+
+def test_stepped_replay_delivers_everything_in_order(recorded, domain_id):
+    """--step: a subscriber gets every message of the chosen topics, in the recorded order,
+    every time."""
+    bag, _ = recorded
+    runs = []
+    for _ in range(2):
+        ctx = Context()
+        rclpy.init(context=ctx, domain_id=domain_id)
+        got: list[tuple[str, int]] = []
+        sub = Node('consumer', context=ctx)
+        for topic in ('/master/joint_states', '/channel/to_slave/joint_states'):
+            sub.create_subscription(JointState, topic,
+                                    lambda m, t=topic: got.append((t, m.header.stamp.nanosec)), 10000)
+        player = Player(bag, PlayOptions(step=True, topics=['/master/joint_states',
+                                                             '/channel/to_slave/joint_states']),
+                        context=ctx)
+        ex = make_executor(ctx)
+        ex.add_node(sub)
+        ex.add_node(player)
+        stop = threading.Event()
+        th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
+        th.start()
+        try:
+            player.wait_for_subscribers()
+            player.play()
+            deadline = time.monotonic() + 10
+            while len(got) < 4002 and time.monotonic() < deadline:  # callbacks may lag the acks
+                time.sleep(0.05)
+        finally:
+            stop.set()
+            th.join()
+            player.destroy_node()
+            sub.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+        runs.append(got)
+    assert len(runs[0]) == 4002
+    assert runs[0] == runs[1]
+    expected = [(m.topic, m.log_time_ns) for m in BagReader(bag).raw(
+        topics=['/master/joint_states', '/channel/to_slave/joint_states'])]
+    assert [t for t, _ in runs[0]] == [t for t, _ in expected]
