@@ -224,3 +224,26 @@ def test_stepped_replay_delivers_everything_in_order(recorded, domain_id):
     expected = [(m.topic, m.log_time_ns) for m in BagReader(bag).raw(
         topics=['/master/joint_states', '/channel/to_slave/joint_states'])]
     assert [t for t, _ in runs[0]] == [t for t, _ in expected]
+
+
+def test_master_from_bag_reproduces_the_slave(recorded, tmp_path, domain_id):
+    """The recorded master motion through the delay channel into a fresh slave side: with the
+    same controller the slave's trajectory is the original's exactly; the master is the
+    recording; with another law (case2) the slave differs but the operator motion is the same."""
+    bag, out = recorded
+    original = np.loadtxt(out / 'timeseries.csv', delimiter=',', skiprows=1)
+    runs = {}
+    for ctrl in ('proposed', 'case2'):
+        dst = tmp_path / ctrl
+        p = subprocess.run([LAUNCH, '--master-from-bag', str(bag), '--duration', '2',
+                            '--set', f'controller.name={ctrl}', '--out', str(dst), '--domain-id',
+                            str(domain_id), '--quiet', '--no-figures'],
+                           capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stdout + p.stderr
+        runs[ctrl] = np.loadtxt(dst / 'timeseries.csv', delimiter=',', skiprows=1)
+    n = 2
+    qm, qs = slice(1, 1 + n), slice(1 + 3 * n, 1 + 4 * n)
+    for ctrl, data in runs.items():
+        np.testing.assert_array_equal(data[:, qm], original[:, qm])  # the replayed master
+    np.testing.assert_array_equal(runs['proposed'][:, qs], original[:, qs])
+    assert np.abs(runs['case2'][:, qs] - original[:, qs]).max() > 1e-3

@@ -61,16 +61,52 @@ class PlantSim(Node):
         self.t_start_wall = 0.0
         self.tick_times: list[float] = []
         self.rejected = 0
+        self.replay: dict[str, dict[int, bytes]] | None = None
+        if self.scenario.graph.master_from_bag:
+            self.replay = self._load_master(self.scenario.graph.master_from_bag)
         self.ready_timer = self.create_timer(0.02, self.check_ready)
         self.get_logger().info(f'plant_sim: {self.scenario.name}, {self.steps} steps of '
                                f'{self.tc * 1e3:g} ms, {self.mode}; waiting for the graph')
 
+    def _load_master(self, bag: str) -> dict[str, dict[int, bytes]]:
+        """The recorded master joint states and wrenches, by step (the bytes as recorded)."""
+        from rclpy.serialization import deserialize_message
+
+        from teleop_bag.reader import BagReader
+        from teleop_ros.params import ParameterError
+        if self.mode != 'lockstep':
+            raise ParameterError('graph.master_from_bag', bag, 'lock-step mode')
+        out: dict[str, dict[int, bytes]] = {'js': {}, 'w': {}}
+        try:
+            for raw in BagReader(bag).raw(topics=['/master/joint_states', '/master/wrench']):
+                cls = JointState if raw.topic.endswith('joint_states') else WrenchStamped
+                msg = deserialize_message(raw.data, cls)
+                out['js' if cls is JointState else 'w'][step_of(msg.header.stamp, self.tc)] = raw.data
+        except Exception as exc:  # noqa: BLE001  any unreadable bag is a bad parameter
+            raise ParameterError('graph.master_from_bag', bag, f'a readable bag ({exc})') from None
+        last = min(max(out['js'], default=-1), max(out['w'], default=-1))
+        if last < 1:
+            raise ParameterError('graph.master_from_bag', bag, 'a bag with /master/joint_states '
+                                 'and /master/wrench')
+        if last < self.steps:
+            self.get_logger().warn(f'the bag covers {last * self.tc:g} s; running that long')
+            self.steps = last
+        self.get_logger().info(f'master side replayed from {bag} ({last + 1} steps)')
+        return out
+
+    @property
+    def sides(self) -> tuple[str, ...]:
+        """The sides whose controllers run (just the slave when the master is replayed)."""
+        return ('slave',) if self.replay is not None else SIDES
+
     # start-up: never step before every endpoint is matched
     def check_ready(self) -> None:
         extra = self.scenario.graph.expected_observers
-        ok = all(self.pub_js[s].get_subscription_count() >= 2 + extra for s in SIDES)
-        ok = ok and all(self.pub_w[s].get_subscription_count() >= 1 + extra for s in SIDES)
-        ok = ok and all(self.subs[s].get_publisher_count() >= 1 for s in SIDES)
+        own = 0 if self.replay is not None else 1  # the master controller listens too
+        ok = all(self.pub_js[s].get_subscription_count() >= (1 + own if s == 'master' else 2) + extra
+                 for s in SIDES)
+        ok = ok and all(self.pub_w[s].get_subscription_count() >= 1 + extra for s in self.sides)
+        ok = ok and all(self.subs[s].get_publisher_count() >= 1 for s in self.sides)
         if ok:
             self.destroy_timer(self.ready_timer)
             self.started = True
@@ -82,7 +118,7 @@ class PlantSim(Node):
             else:
                 self.create_timer(self.tc, self.realtime_tick)
         elif time.monotonic() - self.t_wait > self.scenario.graph.startup_timeout_s:
-            missing = [f'{s} controller' for s in SIDES if self.subs[s].get_publisher_count() < 1]
+            missing = [f'{s} controller' for s in self.sides if self.subs[s].get_publisher_count() < 1]
             if any(self.pub_js[s].get_subscription_count() < 2 + extra for s in SIDES):
                 missing.append('delay_channel relay or observers')
             self.get_logger().error('graph did not connect within '
@@ -96,11 +132,17 @@ class PlantSim(Node):
         f_h, f_e = p.forces()
         if self.mode == 'lockstep':
             self.pub_clock.publish(Clock(clock=to_stamp(t)))
-        self.pub_js['master'].publish(make_joint_state(self.names['master'], t, p.qm, p.qdm,
-                                                       self.applied['master']))
+        if self.replay is not None:
+            self.pub_js['master'].publish(self.replay['js'][p.k])
+        else:
+            self.pub_js['master'].publish(make_joint_state(self.names['master'], t, p.qm, p.qdm,
+                                                           self.applied['master']))
         self.pub_js['slave'].publish(make_joint_state(self.names['slave'], t, p.qs, p.qds,
                                                       self.applied['slave']))
-        self.pub_w['master'].publish(make_wrench('master_tool', t, f_h))
+        if self.replay is not None:
+            self.pub_w['master'].publish(self.replay['w'][p.k])
+        else:
+            self.pub_w['master'].publish(make_wrench('master_tool', t, f_h))
         self.pub_w['slave'].publish(make_wrench('slave_tool', t, f_e))
         self.t_wait = time.monotonic()
 
@@ -115,8 +157,10 @@ class PlantSim(Node):
             return
         self.commands[side][step_of(msg.header.stamp, self.tc)] = tau
         k = self.plant.k
-        if all(k in self.commands[s] for s in SIDES):
-            tau_m, tau_s = self.commands['master'].pop(k), self.commands['slave'].pop(k)
+        if all(k in self.commands[s] for s in self.sides):
+            tau_s = self.commands['slave'].pop(k)
+            # a replayed master is not integrated (its recorded states are published instead)
+            tau_m = self.commands['master'].pop(k) if self.replay is None else np.zeros_like(tau_s)
             if k >= self.steps:
                 self.finish()
                 return
@@ -128,7 +172,7 @@ class PlantSim(Node):
         if self.done or time.monotonic() - self.t_wait < self.scenario.graph.step_timeout_s:
             return
         k = self.plant.k
-        silent = [s for s in SIDES if k not in self.commands[s]]
+        silent = [s for s in self.sides if k not in self.commands[s]]
         self.get_logger().error(f'no effort command for step {k} (t = {k * self.tc:.3f} s) '
                                 f'from: {", ".join(f"{s}_controller" for s in silent)} within '
                                 f'{self.scenario.graph.step_timeout_s:g} s')

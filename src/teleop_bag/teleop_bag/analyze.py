@@ -71,14 +71,23 @@ def _plot_delays(reader: BagReader, res: SimResult, out: Path) -> None:
     import matplotlib.pyplot as plt
 
     d = applied_delays(reader)
+    relay: dict[str, list[tuple[float, float]]] = {'slave': [], 'master': []}
+    for raw, msg in reader.decoded(topics=['/channel/delays/to_slave', '/channel/delays/to_master']):
+        relay[raw.topic.rsplit('_', 1)[1]].append((stamp_s(msg.header.stamp), msg.vector.y))
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for ax, side, req, label in ((axes[0], 'slave', res.d_m, 'd_m (master -> slave)'),
                                  (axes[1], 'master', res.d_s, 'd_s (slave -> master)')):
         rows = d[side]
         if rows.size:
             t0 = rows[0, 0] - res.t[0] if res.scenario.graph.mode == 'realtime' else 0.0
-            ax.plot(rows[:, 0] - t0, rows[:, 2], '.', ms=1.5, label='applied (receive - stamp)')
-        ax.plot(res.t, req, 'k-', lw=1, label='requested')
+            ax.plot(rows[:, 0] - t0, rows[:, 2], '.', ms=1.5, color='tab:orange',
+                    label='receive (recorder clock) - stamp: includes recording lag')
+        if relay[side]:
+            rr = np.array(relay[side])
+            t0 = rr[0, 0] - res.t[0] if res.scenario.graph.mode == 'realtime' else 0.0
+            ax.plot(rr[:, 0] - t0, rr[:, 1], '-', lw=1.2, color='tab:blue',
+                    label='applied by the relay (forward time - stamp)')
+        ax.plot(res.t, req, 'k--', lw=1, label='requested')
         ax.set_ylabel(f'{label} [s]')
         ax.grid(alpha=0.3)
         ax.legend(loc='best', fontsize=8)

@@ -62,9 +62,10 @@ class RunAssembler:
             return
         self.data[f'q_{tag}'][k] = msg.position
         self.data[f'qd_{tag}'][k] = msg.velocity
-        if not self.lockstep:
+        replayed = side == 'master' and self.master_replayed
+        if not self.lockstep or replayed:
             self.rt_rows[side][t] = k
-            if k > 0 and len(msg.effort) == self.n:
+            if k > 0 and len(msg.effort) == self.n:  # the torque applied over the last step
                 self.data[f'tau_{tag}'][k - 1] = msg.effort
         self.latest_step = max(self.latest_step, k)
 
@@ -104,8 +105,14 @@ class RunAssembler:
             self.data['norms'][k, col:col + 2] = msg.data[1:3]
 
     @property
+    def master_replayed(self) -> bool:
+        return bool(self.scenario.graph.master_from_bag)
+
+    @property
     def complete(self) -> bool:
         if self.lockstep:
+            if self.master_replayed:
+                return bool(np.all(np.isfinite(self.data['tau_s'][-1])))
             return bool(np.all(np.isfinite(self.data['tau_m'][-1]))
                         and np.all(np.isfinite(self.data['tau_s'][-1])))
         return all(len(v) >= self.steps + 1 for v in self.state_times.values())
@@ -114,6 +121,9 @@ class RunAssembler:
         """The run (estimate norms forward-filled between diagnostics)."""
         t = np.arange(self.steps + 1) * self.tc
         data = self.data
+        if self.master_replayed and self.lockstep:
+            tau = data['tau_m']
+            tau[-1] = tau[-2]
         if not self.lockstep:
             rows = min(len(self.state_times['master']), len(self.state_times['slave']),
                        self.steps + 1)

@@ -79,6 +79,9 @@ class Recorder(Node):
             description='chunk compression: zstd, lz4 or none')).value
         scenario_yaml = self.declare_parameter('scenario_yaml', '', ParameterDescriptor(
             description='resolved scenario to store in the bag (teleop-launch sets it)')).value
+        sides = self.declare_parameter('command_sides', ['master', 'slave'], ParameterDescriptor(
+            description='whose effort commands end a lock-step run')).value
+        self.waiting_for = set(sides)
         self.stop_at = self.declare_parameter('stop_at_s', -1.0, ParameterDescriptor(
             description='finish the bag and exit once both effort commands stamped at or after '
                         'this time [s] are recorded (the end of a lock-step run); < 0: run '
@@ -139,7 +142,8 @@ class Recorder(Node):
                 msg = deserialize_message(data, JointState)
                 self.last_command[side] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
                 if (self.stop_at >= 0 and self.end_timer is None
-                        and all(v >= self.stop_at - 1e-9 for v in self.last_command.values())):
+                        and all(v >= self.stop_at - 1e-9 for s, v in self.last_command.items()
+                                if s in self.waiting_for)):
                     # the run's last step is in; take what is still in flight, then finish
                     self.end_timer = self.create_timer(0.5, self._finish, clock=self.wall)
 

@@ -60,7 +60,8 @@ class Graph:
     """The node processes of one run (and the recorder, if any)."""
 
     def __init__(self, params_file: Path, env: dict[str, str], log_dir: Path,
-                 extra_args: Sequence[str] = (), recorder_params: Path | None = None) -> None:
+                 extra_args: Sequence[str] = (), recorder_params: Path | None = None,
+                 skip: Sequence[str] = ()) -> None:
         self.children: list[Child] = []
         log_dir.mkdir(parents=True, exist_ok=True)
         if recorder_params is not None:
@@ -72,6 +73,8 @@ class Graph:
                                     start_new_session=True)
             self.children.append(Child('recorder', proc, log))
         for package, exe in NODES:
+            if exe in skip:
+                continue
             log = log_dir / f'{exe}.log'
             cmd = [str(executable(package, exe)), '--ros-args', '--params-file',
                    str(params_file), *extra_args]
@@ -135,12 +138,19 @@ def prepare(args: argparse.Namespace) -> tuple[Scenario, Path]:
         overrides.append(f'duration_s={float(args.duration)!r}')
     if args.real_time:
         overrides.append('graph.mode=realtime')
+    if args.master_from_bag is not None:
+        overrides.append(f'graph.master_from_bag={str(args.master_from_bag.resolve())!r}')
     scn = load_scenario(args.scenario, overrides)
     scn = apply_overrides(scn, [f'graph.expected_observers={scn.graph.expected_observers + 1}'])
     # (one observer: the collector, or with --record the recorder in its place)
     out = args.out or Path('runs') / f'graph-{scn.name}-{scn.controller.name}'
     out.mkdir(parents=True, exist_ok=True)
     return scn, out
+
+
+def _skipped(scn: Scenario) -> tuple[str, ...]:
+    """With the master replayed from a bag, no master controller runs."""
+    return ('master_controller',) if scn.graph.master_from_bag else ()
 
 
 def _recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
@@ -150,7 +160,8 @@ def _recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
     lockstep = scn.graph.mode == 'lockstep'
     params = {'bag': str(bag), 'use_sim_time': lockstep,
               'scenario_yaml': yaml.safe_dump(scenario_dict(scn), sort_keys=False),
-              'stop_at_s': scn.duration_s if lockstep else -1.0}
+              'stop_at_s': scn.duration_s if lockstep else -1.0,
+              'command_sides': ['slave'] if scn.graph.master_from_bag else ['master', 'slave']}
     path.write_text(yaml.safe_dump({'teleop_recorder': {'ros__parameters': params}}))
     return path
 
@@ -166,7 +177,8 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     if bag.exists() and any(bag.iterdir()):
         raise ScenarioError('--record', str(bag), 'a new or empty directory')
     graph = Graph(params, ros_env(domain_id), out / 'logs',
-                  recorder_params=_recorder_params(scn, bag, out / 'recorder_params.yaml'))
+                  recorder_params=_recorder_params(scn, bag, out / 'recorder_params.yaml'),
+                  skip=_skipped(scn))
     interrupted = False
 
     def on_sigint(signum: int, frame: object) -> None:
@@ -242,7 +254,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     collector = Collector(scn, context=ctx)
     executor = make_executor(ctx)
     executor.add_node(collector)
-    graph = Graph(params, env, out / 'logs')
+    graph = Graph(params, env, out / 'logs', skip=_skipped(scn))
     status, result = 1, None
     interrupted = False
 
@@ -323,6 +335,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help='plant steps on the wall clock (default: sim-time lock-step)')
     parser.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: random 100-200)')
     parser.add_argument('--out', type=Path, help='output folder (default: runs/graph-<scenario>-<controller>)')
+    parser.add_argument('--master-from-bag', type=Path, metavar='BAG',
+                        help='replay the master side from a recorded bag through the delay '
+                        'channel into a fresh slave side (lock-step)')
     parser.add_argument('--record', type=Path, metavar='BAG',
                         help='record every topic to this rosbag2 MCAP bag; the results are then '
                         'analysed from the bag')

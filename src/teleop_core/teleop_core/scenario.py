@@ -162,6 +162,9 @@ class GraphConfig:
     step_timeout_s: float = param(10.0, 's', 'lock-step: how long plant_sim waits for a step\'s '
                                   'commands before it stops, naming the silent side (wall time)',
                                   lo=0.0, lo_open=True)
+    master_from_bag: str = param('', '', 'lock-step: replay the master side (joint states and '
+                                 'wrench) from this bag instead of simulating it; no master '
+                                 'controller runs')
 
 
 @dataclass(frozen=True)
