@@ -88,6 +88,9 @@ def main(argv: list[str] | None = None) -> int:
         import graph_bench
         print('graph benchmarks (multi-process runs, about 3 minutes) ...', file=sys.stderr)
         rows += graph_bench.rows(args.reps)
+        import bag_bench
+        print('bag benchmarks ...', file=sys.stderr)
+        rows += bag_bench.rows(args.reps)
     text = table(rows)
     print(text)
     stamp = datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')

@@ -1,0 +1,159 @@
+"""Bag benchmarks (imported by bench.py): our writer vs the rosbags writer on the same wire
+bytes, reading back with both independent readers, replay timing fidelity."""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from teleop_bag.writer import BagWriter
+
+
+def _messages(seconds: float = 10.0) -> tuple[list[tuple[str, str, int, bytes]], dict[str, str]]:
+    """A 1 kHz graph-like stream (6 stamped topics), serialised by rosbags' own CDR serializer."""
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    T = ts.types
+    types = {'/master/joint_states': 'sensor_msgs/msg/JointState',
+             '/slave/joint_states': 'sensor_msgs/msg/JointState',
+             '/channel/to_slave/joint_states': 'sensor_msgs/msg/JointState',
+             '/channel/to_master/joint_states': 'sensor_msgs/msg/JointState',
+             '/master/wrench': 'geometry_msgs/msg/WrenchStamped',
+             '/slave/wrench': 'geometry_msgs/msg/WrenchStamped'}
+    vec = T['geometry_msgs/msg/Vector3']
+    out = []
+    for k in range(int(seconds * 1000)):
+        sec, nsec = divmod(k * 1_000_000, 1_000_000_000)
+        header = T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=sec, nanosec=nsec), frame_id='')
+        js = T['sensor_msgs/msg/JointState'](header=header, name=['j1', 'j2'],
+                                             position=np.array([0.1 * k, 0.2]),
+                                             velocity=np.array([0.3, 0.4]), effort=np.array([1.0, 2.0]))
+        w = T['geometry_msgs/msg/WrenchStamped'](header=header, wrench=T['geometry_msgs/msg/Wrench'](
+            force=vec(x=1.0, y=2.0, z=0.0), torque=vec(x=0.0, y=0.0, z=0.0)))
+        bjs = bytes(ts.serialize_cdr(js, 'sensor_msgs/msg/JointState'))
+        bw = bytes(ts.serialize_cdr(w, 'geometry_msgs/msg/WrenchStamped'))
+        for topic, typ in types.items():
+            out.append((topic, typ, k * 1_000_000, bw if 'wrench' in topic else bjs))
+    return out, types
+
+
+def _ours(msgs, types, path: Path, compression: str = 'zstd') -> float:
+    t0 = time.perf_counter()
+    w = BagWriter(path, compression=compression)
+    for topic, typ in types.items():
+        w.add_topic(topic, typ)
+    for topic, _, t, data in msgs:
+        w.write(topic, data, t, t)
+    w.close()
+    return time.perf_counter() - t0
+
+
+def _rosbags(msgs, types, path: Path) -> float:
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    t0 = time.perf_counter()
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conns = {topic: w.add_connection(topic, typ, typestore=ts) for topic, typ in types.items()}
+        for topic, _, t, data in msgs:
+            w.write(conns[topic], t, data)
+    return time.perf_counter() - t0
+
+
+def _read_rosbags(path: Path) -> float:
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    t0 = time.perf_counter()
+    with AnyReader([path], default_typestore=ts) as r:
+        for conn, _, raw in r.messages():
+            r.deserialize(raw, conn.msgtype)
+    return time.perf_counter() - t0
+
+
+def _read_mcap(path: Path) -> float:
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    f = next(path.glob('*.mcap'))
+    t0 = time.perf_counter()
+    with f.open('rb') as fh:
+        for _ in make_reader(fh, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            pass
+    return time.perf_counter() - t0
+
+
+def replay_lateness(bag: Path, seconds_topics: list[str]) -> dict[str, float]:
+    import random
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from teleop_bag.player import Player, PlayOptions
+    from teleop_ros.runner import make_executor
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=random.randint(150, 230))
+    got = [0]
+    sub = Node('bench_consumer', context=ctx)
+    for t in seconds_topics:
+        sub.create_subscription(JointState, t, lambda m: got.__setitem__(0, got[0] + 1), 10000)
+    player = Player(bag, PlayOptions(topics=seconds_topics), context=ctx)
+    ex = make_executor(ctx)
+    ex.add_node(sub)
+    ex.add_node(player)
+    stop = threading.Event()
+    th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
+    th.start()
+    try:
+        player.wait_for_subscribers()
+        player.play()
+        time.sleep(0.5)
+    finally:
+        stop.set()
+        th.join()
+        stats = player.lateness_stats()
+        stats['received'] = got[0]
+        player.destroy_node()
+        sub.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    return stats
+
+
+def rows(reps: int) -> list[dict[str, str]]:
+    msgs, types = _messages(10.0)
+    n = len(msgs)
+    ours, plain, theirs, r_rb, r_mc = [], [], [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(max(1, reps // 2)):
+            a, b = Path(tmp) / f'ours{i}', Path(tmp) / f'rosbags{i}'
+            ours.append(_ours(msgs, types, a))
+            plain.append(_ours(msgs, types, Path(tmp) / f'plain{i}', 'none'))
+            theirs.append(_rosbags(msgs, types, b))
+        sizes = (sum(f.stat().st_size for f in (Path(tmp) / 'ours0').glob('*.mcap')),
+                 sum(f.stat().st_size for f in (Path(tmp) / 'rosbags0').glob('*.mcap')))
+        r_rb = [_read_rosbags(Path(tmp) / 'ours0') for _ in range(max(1, reps // 2))]
+        r_mc = [_read_mcap(Path(tmp) / 'ours0') for _ in range(max(1, reps // 2))]
+        lat = replay_lateness(Path(tmp) / 'ours0', ['/master/joint_states', '/slave/joint_states'])
+    o, t, p = statistics.median(ours), statistics.median(theirs), statistics.median(plain)
+    rb, mc = statistics.median(r_rb), statistics.median(r_mc)
+    return [
+        {'benchmark': f'bag writing offline: {n:,} messages (10 s of 6 topics at 1 kHz), zstd chunks',
+         'figure': f'ours {n / o:,.0f} msg/s ({sizes[0] / 1e6:.1f} MB, zstd), uncompressed {n / p:,.0f} '
+                   f'msg/s; rosbags writer {n / t:,.0f} msg/s ({sizes[1] / 1e6:.1f} MB, its default: '
+                   f'uncompressed); ours / rosbags = {t / o:.2f}x',
+         'bar': 'keeps up with the graph (>= 16,000 msg/s)', 'command': 'make bench'},
+        {'benchmark': 'our bag read back and decoded by both independent readers',
+         'figure': f'rosbags AnyReader {n / rb:,.0f} msg/s, mcap + mcap-ros2 {n / mc:,.0f} msg/s',
+         'bar': 'every message decodes (tests)', 'command': 'make bench'},
+        {'benchmark': 'teleop-bag play at rate 1: lateness per message (2 topics at 1 kHz, 10 s)',
+         'figure': f"p50 {lat.get('p50_ms', float('nan')):.3f} ms, p99 {lat.get('p99_ms', float('nan')):.3f} ms, "
+                   f"max {lat.get('max_ms', float('nan')):.1f} ms; {lat.get('received', 0)} of "
+                   f"{lat.get('messages', 0)} received",
+         'bar': '-', 'command': 'make bench'},
+    ]
