@@ -90,7 +90,17 @@ def test_log_time_is_sim_time_and_stamps_kept(recorded):
     from teleop_bag.analyze import applied_delays
     d = applied_delays(r)['slave']
     late = d[d[:, 0] > 1.0]
-    assert np.all(late[:, 2] > 0.19) and np.all(late[:, 2] < 0.42)
+    # receive time includes the recorder's own lag, so only the lower bound is a property
+    assert np.all(late[:, 2] >= 0.2 - 1e-3)
+    assert np.all(np.diff([m.log_time_ns for m in r.raw()]) >= 0)
+    # the relay's own report: exact to the step
+    scn = load_scenario('paper', ['duration_s=2'])
+    from teleop_core.scenario import build
+    prof = build(scn).forward_delay
+    for raw, msg in r.decoded(topics=['/channel/delays/to_slave']):
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        if t > 0.5:
+            assert 0.0 <= msg.vector.y - prof(t) < 1e-3 + 1e-9
 
 
 def test_analysis_equals_monolithic(recorded, tmp_path):

@@ -104,6 +104,19 @@ class RunAssembler:
             col = 0 if side == 'master' else 2
             self.data['norms'][k, col:col + 2] = msg.data[1:3]
 
+    def missing(self) -> str:
+        """Which series lack which steps (for error messages)."""
+        parts = []
+        series = dict(self.data)
+        series.update(stamp_f=self.stamp_f, stamp_b=self.stamp_b)
+        for k, v in series.items():
+            bad = np.nonzero(~np.isfinite(v).reshape(v.shape[0], -1).all(axis=1))[0]
+            if k == 'norms' or (k == 'tau_m' and self.master_replayed):
+                continue
+            if bad.size:
+                parts.append(f'{k}: {bad.size} steps missing (first {bad[:5].tolist()})')
+        return '; '.join(parts) or 'nothing'
+
     @property
     def master_replayed(self) -> bool:
         return bool(self.scenario.graph.master_from_bag)
@@ -111,10 +124,14 @@ class RunAssembler:
     @property
     def complete(self) -> bool:
         if self.lockstep:
-            if self.master_replayed:
-                return bool(np.all(np.isfinite(self.data['tau_s'][-1])))
-            return bool(np.all(np.isfinite(self.data['tau_m'][-1]))
-                        and np.all(np.isfinite(self.data['tau_s'][-1])))
+            # every per-step series has every step (messages of a step arrive in any order)
+            keys = ['q_m', 'qd_m', 'q_s', 'qd_s', 'tau_s', 'f_h', 'f_e']
+            if not self.master_replayed:
+                keys.append('tau_m')
+            if not all(np.isfinite(self.data[k][-1]).all() for k in keys):
+                return False
+            return (all(np.isfinite(self.data[k]).all() for k in keys)
+                    and bool(np.isfinite(self.stamp_f).all() and np.isfinite(self.stamp_b).all()))
         return all(len(v) >= self.steps + 1 for v in self.state_times.values())
 
     def result(self) -> SimResult:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import struct
 import sys
+import time
 from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor
@@ -41,9 +42,16 @@ for _s in SIDES:
         f'/{_s}/controller/diagnostics': 'std_msgs/msg/Float64MultiArray',
     })
 IGNORED = {'/rosout', '/parameter_events'}
+PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t}
+PLANT_TOPICS = {'/clock', '/master/joint_states', '/slave/joint_states', '/master/wrench',
+                '/slave/wrench'}
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+# lock-step writers are transient-local: a reader that matches late still gets their history
+RECORD_QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
+                                reliability=ReliabilityPolicy.RELIABLE,
+                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
 _ENUM = {'history': {1: 'keep_last', 2: 'keep_all'}, 'reliability': {1: 'reliable', 2: 'best_effort'},
          'durability': {1: 'transient_local', 2: 'volatile'}}
 
@@ -79,13 +87,15 @@ class Recorder(Node):
             description='chunk compression: zstd, lz4 or none')).value
         scenario_yaml = self.declare_parameter('scenario_yaml', '', ParameterDescriptor(
             description='resolved scenario to store in the bag (teleop-launch sets it)')).value
-        sides = self.declare_parameter('command_sides', ['master', 'slave'], ParameterDescriptor(
-            description='whose effort commands end a lock-step run')).value
-        self.waiting_for = set(sides)
+        self.lockstep = self.declare_parameter('lockstep', False, ParameterDescriptor(
+            description='the graph runs in lock-step (its per-step topics are transient-local)')).value
         self.stop_at = self.declare_parameter('stop_at_s', -1.0, ParameterDescriptor(
             description='finish the bag and exit once both effort commands stamped at or after '
                         'this time [s] are recorded (the end of a lock-step run); < 0: run '
                         'until SIGINT')).value
+        sides = self.declare_parameter('command_sides', ['master', 'slave'], ParameterDescriptor(
+            description='whose effort commands end a lock-step run')).value
+        self.waiting_for = set(sides)
         if not bag:
             from teleop_ros.params import ParameterError
             raise ParameterError('bag', bag, 'a bag directory path')
@@ -100,21 +110,46 @@ class Recorder(Node):
         self.done, self.exit_code = False, 0
         self.last_command: dict[str, float] = {s: -1.0 for s in SIDES}
         self.end_timer: Any = None
+        self.fallback_since = 0.0
+        # the stamped topics that carry every step; the bag ends once each has the last one
+        self.final_pending = {t for t in PER_STEP if (not self.chosen or t in self.chosen)
+                              and (t.split('/')[1] in self.waiting_for or 'channel' in t
+                                   or t.startswith('/slave') or t == '/clock')}
         # timers on the steady clock: sim time stops with the run
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self.report, clock=self.wall)
+        self.create_timer(0.5, self.check_fallback, clock=self.wall)
+        # Phase 1: the relay's and the controllers' topics; phase 2, once those have matched
+        # their writers: plant_sim's own (it waits for its observers, so it cannot start first)
+        self.phase2 = []
+        self.gated = []
         for topic, mtype in GRAPH_TOPICS.items():
-            if not self.chosen or topic in self.chosen:
-                self._subscribe(topic, mtype)
+            if self.chosen and topic not in self.chosen:
+                continue
+            if topic in PLANT_TOPICS:
+                self.phase2.append((topic, mtype))
+                continue
+            self._subscribe(topic, mtype)
+            side = topic.split('/')[1]
+            if topic in PER_STEP and (not topic.endswith('effort_command') or side in self.waiting_for):
+                self.gated.append(self.subscribed[topic])
+        self.gate = self.create_timer(0.02, self._open_phase2)
         self.create_timer(0.5, self.discover, clock=self.wall)
         self.get_logger().info(f'recording {len(self.subscribed)} topics to {bag}')
 
     def _subscribe(self, topic: str, mtype: str) -> None:
         cls = get_message(mtype)
+        qos = RECORD_QOS_LATCHED if (self.lockstep and topic in PER_STEP) else RECORD_QOS
         self.subscribed[topic] = self.create_subscription(
-            cls, topic, lambda data, t=topic, m=mtype: self.on_message(t, m, data),
-            RECORD_QOS, raw=True)
+            cls, topic, lambda data, t=topic, m=mtype: self.on_message(t, m, data), qos, raw=True)
         self.stamped[topic] = _starts_with_stamp(cls)
+
+    def _open_phase2(self) -> None:
+        if not all(sub.get_publisher_count() >= 1 for sub in self.gated):
+            return
+        for topic, mtype in self.phase2:
+            self._subscribe(topic, mtype)
+        self.destroy_timer(self.gate)
 
     def discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
@@ -141,11 +176,23 @@ class Recorder(Node):
             if side in self.last_command:
                 msg = deserialize_message(data, JointState)
                 self.last_command[side] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-                if (self.stop_at >= 0 and self.end_timer is None
-                        and all(v >= self.stop_at - 1e-9 for s, v in self.last_command.items()
-                                if s in self.waiting_for)):
-                    # the run's last step is in; take what is still in flight, then finish
-                    self.end_timer = self.create_timer(0.5, self._finish, clock=self.wall)
+        if self.stop_at >= 0 and src is not None and topic in self.final_pending:
+            if src >= int(round(self.stop_at * 1e9)) - 1000:
+                self.final_pending.discard(topic)
+            if not self.final_pending and self.end_timer is None:
+                # every per-step topic has its last step: take stragglers, then finish
+                self.end_timer = self.create_timer(0.2, self._finish, clock=self.wall)
+        if (self.stop_at >= 0 and self.end_timer is None and self.final_pending
+                and all(v >= self.stop_at - 1e-9 for s, v in self.last_command.items()
+                        if s in self.waiting_for)):
+            self.fallback_since = self.fallback_since or time.monotonic()
+
+    def check_fallback(self) -> None:
+        # a topic that never reaches the end (not published in this run) must not block
+        if self.fallback_since and time.monotonic() - self.fallback_since > 5.0 and not self.closed:
+            self.get_logger().warn('ending without the last step of: '
+                                   + ', '.join(sorted(self.final_pending)))
+            self._finish()
 
     def _finish(self) -> None:
         self.close()

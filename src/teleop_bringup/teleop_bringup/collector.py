@@ -28,16 +28,38 @@ class Collector(Node):
         self.run = RunAssembler(scenario)
         self.steps = self.run.steps
         self.raw: list[tuple[Callable[[Any], None], type, bytes]] = []
+        self.mode = scenario.graph.mode
+        # Phase 1: the topics of the relay and the controllers. Phase 2, once each of those has
+        # matched its writer: plant_sim's own topics. plant_sim waits for its observers before
+        # the first step, so it cannot start before this node listens everywhere.
+        sides = ('slave',) if scenario.graph.master_from_bag else SIDES
+        self.phase1 = []
         for s in SIDES:
-            for mtype, topic in ((JointState, topics.joint_states(s)),
-                                 (JointState, topics.effort_command(s)),
-                                 (WrenchStamped, topics.wrench(s)),
-                                 (Vector3Stamped, topics.delays_to(s)),
-                                 (Float64MultiArray, topics.controller_diagnostics(s))):
-                handler = self.run.handler(topic)
-                self.create_subscription(
-                    mtype, topic, lambda b, h=handler, t=mtype: self._keep(h, t, b),
-                    qos.OBSERVER, raw=True)
+            entries = [(Vector3Stamped, topics.delays_to(s)),
+                       (Float64MultiArray, topics.controller_diagnostics(s))]
+            if s in sides:
+                entries.append((JointState, topics.effort_command(s)))
+            for mtype, topic in entries:
+                sub = self._subscribe(mtype, topic)
+                if 'diagnostics' not in topic:
+                    self.phase1.append(sub)
+        self.phase2_done = False
+        self.gate = self.create_timer(0.02, self._open_phase2)
+
+    def _subscribe(self, mtype: type, topic: str) -> Any:
+        handler = self.run.handler(topic)
+        return self.create_subscription(
+            mtype, topic, lambda b, h=handler, t=mtype: self._keep(h, t, b),
+            qos.observer_for(self.mode, 'diagnostics' not in topic), raw=True)
+
+    def _open_phase2(self) -> None:
+        if self.phase2_done or not all(s.get_publisher_count() >= 1 for s in self.phase1):
+            return
+        for s in SIDES:
+            self._subscribe(JointState, topics.joint_states(s))
+            self._subscribe(WrenchStamped, topics.wrench(s))
+        self.phase2_done = True
+        self.destroy_timer(self.gate)
 
     def _keep(self, handler: Callable[[Any], None], mtype: type, data: bytes) -> None:
         self.raw.append((handler, mtype, data))

@@ -158,7 +158,7 @@ def _recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
 
     from teleop_core.scenario import scenario_dict
     lockstep = scn.graph.mode == 'lockstep'
-    params = {'bag': str(bag), 'use_sim_time': lockstep,
+    params = {'bag': str(bag), 'use_sim_time': lockstep, 'lockstep': lockstep,
               'scenario_yaml': yaml.safe_dump(scenario_dict(scn), sort_keys=False),
               'stop_at_s': scn.duration_s if lockstep else -1.0,
               'command_sides': ['slave'] if scn.graph.master_from_bag else ['master', 'slave']}
@@ -305,7 +305,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
                           file=sys.stderr)
                 else:
                     print('\n[teleop-launch] plant_sim finished but the collector is missing '
-                          'the last step', file=sys.stderr)
+                          f'data: {collector.run.missing()}', file=sys.stderr)
                 break
             if now - start > limit:
                 print(f'\n[teleop-launch] no result after {limit:g} s wall; stopping',

@@ -23,6 +23,16 @@ REALTIME_NEWEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 OBSERVER = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
+#: Observers of lock-step per-step topics: transient-local, so a reader that matches a moment
+#: after a writer's first message still gets it from the writer's history.
+OBSERVER_LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                               reliability=ReliabilityPolicy.RELIABLE,
+                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def observer_for(mode: str, per_step: bool) -> QoSProfile:
+    """Observer QoS for a topic: transient-local only where the writers are (lock-step)."""
+    return OBSERVER_LOCKSTEP if mode == 'lockstep' and per_step else OBSERVER
 
 
 def for_mode(mode: str) -> QoSProfile:
