@@ -142,18 +142,18 @@ def rows(reps: int) -> list[dict[str, str]]:
         lat = replay_lateness(Path(tmp) / 'ours0', ['/master/joint_states', '/slave/joint_states'])
     o, t, p = statistics.median(ours), statistics.median(theirs), statistics.median(plain)
     rb, mc = statistics.median(r_rb), statistics.median(r_mc)
+    from bench import row
+    nan = float('nan')
     return [
-        {'benchmark': f'bag writing offline: {n:,} messages (10 s of 6 topics at 1 kHz), zstd chunks',
-         'figure': f'ours {n / o:,.0f} msg/s ({sizes[0] / 1e6:.1f} MB, zstd), uncompressed {n / p:,.0f} '
-                   f'msg/s; rosbags writer {n / t:,.0f} msg/s ({sizes[1] / 1e6:.1f} MB, its default: '
-                   f'uncompressed); ours / rosbags = {t / o:.2f}x',
-         'bar': 'keeps up with the graph (>= 16,000 msg/s)', 'command': 'make bench'},
-        {'benchmark': 'our bag read back and decoded by both independent readers',
-         'figure': f'rosbags AnyReader {n / rb:,.0f} msg/s, mcap + mcap-ros2 {n / mc:,.0f} msg/s',
-         'bar': 'every message decodes (tests)', 'command': 'make bench'},
-        {'benchmark': 'teleop-bag play at rate 1: lateness per message (2 topics at 1 kHz, 10 s)',
-         'figure': f"p50 {lat.get('p50_ms', float('nan')):.3f} ms, p99 {lat.get('p99_ms', float('nan')):.3f} ms, "
-                   f"max {lat.get('max_ms', float('nan')):.1f} ms; {lat.get('received', 0)} of "
-                   f"{lat.get('messages', 0)} received",
-         'bar': '-', 'command': 'make bench'},
+        row(f'bag writing offline: {n:,} messages (10 s of 6 topics at 1 kHz)',
+            f'{n / o:,.0f} msg/s zstd ({sizes[0] / 1e6:.1f} MB); {n / p:,.0f} msg/s uncompressed',
+            f'rosbags writer {n / t:,.0f} msg/s (uncompressed, {sizes[1] / 1e6:.1f} MB)',
+            f'{o / t:.2f}x its time (zstd), {p / t:.2f}x (uncompressed)',
+            'keeps up with the graph: >= 16,000 msg/s'),
+        row('our bag read back, every message decoded', f'mcap + mcap-ros2 {n / mc:,.0f} msg/s',
+            f'rosbags AnyReader {n / rb:,.0f} msg/s', f'{mc / rb:.2f}x',
+            'both read every message (tests)'),
+        row('teleop-bag play at rate 1: lateness per message (2 topics at 1 kHz, 10 s)',
+            f"p50 {lat.get('p50_ms', nan):.3f} ms, p99 {lat.get('p99_ms', nan):.3f} ms, max "
+            f"{lat.get('max_ms', nan):.1f} ms; {lat.get('received', 0)} of {lat.get('messages', 0)} received"),
     ]

@@ -38,6 +38,33 @@ def bare_round_trip(count: int = 3000) -> dict[str, float]:
     return json.loads(out.strip().splitlines()[-1])
 
 
+def relay_hop() -> dict[str, float]:
+    """Median one-way latency of one hop through delay_channel's relay (zero delay, lock-step)
+    and through a bare rclpy relay, measured by the same pinger."""
+    import json
+    out = {}
+    for label in ('bare', 'ours'):
+        env = ros_env(_domain())
+        if label == 'bare':
+            relay = subprocess.Popen([sys.executable, str(HERE / 'relay_hop.py'), 'bare'], env=env,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        else:
+            relay = subprocess.Popen([str(executable('delay_channel', 'relay')), '--ros-args',
+                                      '-p', 'delay.forward.kind:=constant',
+                                      '-p', 'delay.forward.offset_s:=0.0',
+                                      '-p', 'delay.backward.kind:=constant',
+                                      '-p', 'delay.backward.offset_s:=0.0'], env=env,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            res = subprocess.run([sys.executable, str(HERE / 'relay_hop.py'), 'ping', '3000'],
+                                 env=env, capture_output=True, text=True, timeout=120).stdout
+            out[label] = json.loads(res.strip().splitlines()[-1])
+        finally:
+            relay.terminate()
+            relay.wait(10)
+    return out
+
+
 def graph_alone(duration: float, mode: str = 'lockstep') -> dict[str, float]:
     """The four node processes and nothing else; figures from plant_sim's own report."""
     scn = load_scenario('paper', [f'duration_s={duration!r}', f'graph.mode={mode}'])
@@ -102,35 +129,42 @@ def delay_accuracy(duration: float) -> dict[str, float]:
 
 
 def rows(reps: int) -> list[dict[str, str]]:
+    from bench import row
     bare = [bare_round_trip() for _ in range(max(1, reps // 3))]
     rtt = statistics.median(b['median_s'] for b in bare)
     p99 = statistics.median(b['p99_s'] for b in bare)
     per_s = statistics.median(b['per_s'] for b in bare)
     ls = [graph_alone(5.0) for _ in range(max(1, reps // 3))]
     rtf = statistics.median(x.get('rtf', float('nan')) for x in ls)
-    step_ms = 1.0 / rtf  # wall per 1 ms step
+    step = 1e-3 / rtf  # wall per 1 ms step [s]
     obs = statistics.median(lockstep_with_observer(5.0) for _ in range(max(1, reps // 3)))
     rt = graph_alone(10.0, 'realtime')
+    hop = relay_hop()
     acc = delay_accuracy(5.0)
+    nan = float('nan')
     return [
-        {'benchmark': 'bare rclpy: two-process publish/answer round trip (JointState)',
-         'figure': f'median {rtt * 1e6:.0f} us, p99 {p99 * 1e6:.0f} us, {per_s:,.0f} round trips/s',
-         'bar': 'the reference', 'command': 'make bench'},
-        {'benchmark': 'lock-step graph, 4 processes, 1 kHz, paper scenario (5 s)',
-         'figure': f'real-time factor {rtf:.2f} ({step_ms:.2f} ms wall per step = '
-                   f'{step_ms * 1e-3 / rtt:.1f}x the bare round trip)',
-         'bar': 'RTF >= 0.5', 'command': 'make bench'},
-        {'benchmark': 'lock-step graph + collector observing 10 topics (teleop-launch)',
-         'figure': f'real-time factor {obs:.2f}', 'bar': '-', 'command': 'make bench'},
-        {'benchmark': 'real-time mode, 1 kHz plant timer (10 s), 4 processes',
-         'figure': (f"period p50 {rt.get('p50_ms', float('nan')):.3f} ms, p99 "
-                    f"{rt.get('p99_ms', float('nan')):.3f} ms, max {rt.get('max_ms', float('nan')):.1f} ms; "
-                    f"missed deadlines {rt.get('missed', -1)} of {rt.get('ticks', -1)}; p99 jitter = "
-                    f"{(rt.get('p99_ms', float('nan')) - 1.0) * 1e-3 / rtt:.1f}x the bare round trip"),
-         'bar': 'p99 <= 1 ms', 'command': 'make bench'},
-        {'benchmark': 'delay accuracy, applied - requested per message',
-         'figure': (f"lock-step {acc['lockstep_min_ms']:.3f}..{acc['lockstep_max_ms']:.3f} ms "
-                    f"(exact to the 1 ms step); real time p50 {acc['rt_p50_ms']:.3f} ms, p99 "
-                    f"{acc['rt_p99_ms']:.3f} ms over {acc['rt_messages']} messages"),
-         'bar': 'lock-step < 1 step; real time p99 <= 1 ms', 'command': 'make bench'},
+        row('bare rclpy: two-process publish/answer round trip (JointState)',
+            f'median {rtt * 1e6:.0f} us, p99 {p99 * 1e6:.0f} us, {per_s:,.0f}/s',
+            bar='the reference for the rows below'),
+        row('lock-step graph, 4 processes, 1 kHz, paper scenario (5 s)',
+            f'RTF {rtf:.2f} ({step * 1e3:.2f} ms per step)', f'bare round trip {rtt * 1e3:.3f} ms',
+            f'{step / rtt:.1f} round trips per step', 'RTF >= 0.5'),
+        row('the same with the collector observing 10 topics (teleop-launch)', f'RTF {obs:.2f}',
+            f'graph alone RTF {rtf:.2f}', f'{obs / rtf:.2f}x'),
+        row('real time, 1 kHz plant timer (10 s): control period',
+            f"p50 {rt.get('p50_ms', nan):.3f} ms, p99 {rt.get('p99_ms', nan):.3f} ms, max "
+            f"{rt.get('max_ms', nan):.1f} ms, {rt.get('missed', -1)} of {rt.get('ticks', -1)} missed",
+            f'bare round trip {rtt * 1e3:.3f} ms',
+            f"p99 jitter = {(rt.get('p99_ms', nan) - 1.0) * 1e-3 / rtt:.1f} round trips",
+            'p99 <= 1 ms'),
+        row('one hop through the relay (zero delay), publish -> forwarded receive',
+            f"ours {hop['ours']['median_s'] * 1e6:.0f} us (p99 {hop['ours']['p99_s'] * 1e6:.0f})",
+            f"bare rclpy relay {hop['bare']['median_s'] * 1e6:.0f} us (p99 {hop['bare']['p99_s'] * 1e6:.0f})",
+            f"+{(hop['ours']['median_s'] - hop['bare']['median_s']) * 1e6:.0f} us per hop"),
+        row('delay accuracy, applied - requested per forwarded message',
+            f"lock-step {acc['lockstep_min_ms']:.3f}..{acc['lockstep_max_ms']:.3f} ms; real time p50 "
+            f"{acc['rt_p50_ms']:.3f} ms, p99 {acc['rt_p99_ms']:.3f} ms ({acc['rt_messages']} msgs)",
+            f'bare round trip {rtt * 1e3:.3f} ms',
+            f"real-time p99 = {acc['rt_p99_ms'] * 1e-3 / rtt:.1f} round trips",
+            'lock-step < 1 step; real time p99 <= 1 ms'),
     ]

@@ -51,7 +51,7 @@ class PlantSim(Node):
         q = qos.for_mode(self.mode)
         self.pub_js = {s: self.create_publisher(JointState, topics.joint_states(s), q) for s in SIDES}
         self.pub_w = {s: self.create_publisher(WrenchStamped, topics.wrench(s), q) for s in SIDES}
-        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, 10)
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, q)
         self.subs = {s: self.create_subscription(
             JointState, topics.effort_command(s), lambda m, s=s: self.on_command(s, m), q)
             for s in SIDES}
@@ -106,6 +106,7 @@ class PlantSim(Node):
         ok = all(self.pub_js[s].get_subscription_count() >= (1 + own if s == 'master' else 2) + extra
                  for s in SIDES)
         ok = ok and all(self.pub_w[s].get_subscription_count() >= 1 + extra for s in self.sides)
+        ok = ok and (self.mode != 'lockstep' or self.pub_clock.get_subscription_count() >= extra)
         ok = ok and all(self.subs[s].get_publisher_count() >= 1 for s in self.sides)
         if ok:
             self.destroy_timer(self.ready_timer)
@@ -192,6 +193,10 @@ class PlantSim(Node):
         self.applied = {'master': tau_m, 'slave': tau_s}
 
     def finish(self) -> None:
+        # every subscriber must have the last steps before this process may go away
+        from rclpy.duration import Duration
+        for pub in (*self.pub_js.values(), *self.pub_w.values(), self.pub_clock):
+            pub.wait_for_all_acked(Duration(seconds=5))
         wall = time.monotonic() - self.t_start_wall
         sim = self.steps * self.tc
         self.get_logger().info(f'done: {sim:g} s simulated in {wall:.2f} s wall '

@@ -133,7 +133,8 @@ class Recorder(Node):
             side = topic.split('/')[1]
             if topic in PER_STEP and (not topic.endswith('effort_command') or side in self.waiting_for):
                 self.gated.append(self.subscribed[topic])
-        self.gate = self.create_timer(0.02, self._open_phase2)
+        self.gate = self.create_timer(0.02, self._open_phase2,
+                                      clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(0.5, self.discover, clock=self.wall)
         self.get_logger().info(f'recording {len(self.subscribed)} topics to {bag}')
 
@@ -153,8 +154,8 @@ class Recorder(Node):
 
     def discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
-            if topic in self.subscribed or topic in IGNORED or not types:
-                continue
+            if topic in self.subscribed or topic in IGNORED or topic in GRAPH_TOPICS or not types:
+                continue  # graph topics are subscribed (or gated) by name
             if self.chosen and topic not in self.chosen:
                 continue
             self._subscribe(topic, types[0])

@@ -9,6 +9,7 @@ from typing import Any, Callable
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
+from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -58,6 +59,9 @@ class Collector(Node):
         for s in SIDES:
             self._subscribe(JointState, topics.joint_states(s))
             self._subscribe(WrenchStamped, topics.wrench(s))
+        # plant_sim counts its observers on /clock too (a recorder records it); nothing to keep
+        self.create_subscription(Clock, topics.CLOCK, lambda b: None,
+                                 qos.observer_for(self.mode, True), raw=True)
         self.phase2_done = True
         self.destroy_timer(self.gate)
 
