@@ -50,3 +50,26 @@ def test_graph_equals_monolithic_variants(domain_id, over):
     """Packet semantics with seeded loss and reordering, the baselines, torque limits."""
     res = run_graph('paper', over, domain_id=domain_id)
     _assert_equal_to_monolithic(res, over)
+
+
+def test_ros2_control_commands(domain_id):
+    """With graph.ros2_control_commands the controllers also publish Float64MultiArray on
+    <side>_effort_controller/commands, the same torques as effort_command."""
+    from rclpy.node import Node
+    from std_msgs.msg import Float64MultiArray
+
+    got = {'master': [], 'slave': []}
+
+    def observer(ctx):
+        node = Node('ros2_control_observer', context=ctx)
+        for side in got:
+            node.create_subscription(Float64MultiArray, f'{side}_effort_controller/commands',
+                                     lambda m, s=side: got[s].append(list(m.data)), 1000)
+        return node
+
+    res = run_graph('paper', ['duration_s=0.5', 'graph.ros2_control_commands=true'],
+                    domain_id=domain_id, extra_nodes=[observer])
+    for side, tau in (('master', res.tau_m), ('slave', res.tau_s)):
+        assert len(got[side]) >= 400  # it may join a few steps late (it is not waited for)
+        rows = {tuple(r) for r in tau}
+        assert all(tuple(v) in rows for v in got[side])  # each is one of the applied torques

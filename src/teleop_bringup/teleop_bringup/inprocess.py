@@ -14,10 +14,11 @@ from __future__ import annotations
 import os
 import random
 import time
-from typing import Sequence
+from typing import Callable, Sequence
 
 import rclpy
 from rclpy.context import Context
+from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from delay_channel.relay_node import Relay
@@ -41,8 +42,13 @@ class GraphError(TeleopError, RuntimeError):
 
 def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (), *,
               duration: float | None = None, domain_id: int | None = None,
-              timeout_s: float = 600.0) -> SimResult:
-    """Start every node in this process, run the scenario, return the collected time series."""
+              timeout_s: float = 600.0,
+              extra_nodes: Sequence[Callable[[Context], Node]] = ()) -> SimResult:
+    """Start every node in this process, run the scenario, return the collected time series.
+
+    ``extra_nodes``: factories ``f(context) -> Node`` for nodes of your own (observers, a
+    replacement controller's helpers) spun in the same executor.
+    """
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, list(overrides))
     if isinstance(scenario, Scenario) and overrides:
         scn = apply_overrides(scn, list(overrides))
@@ -62,6 +68,7 @@ def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (),
         nodes = [collector, PlantSim(**kw), Relay(**kw), MasterController(**kw),
                  SlaveController(**kw)]
         plant = nodes[1]
+        nodes += [factory(ctx) for factory in extra_nodes]
         executor = make_executor(ctx)
         for node in nodes:
             executor.add_node(node)
