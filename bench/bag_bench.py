@@ -148,10 +148,10 @@ def rows(reps: int) -> list[dict[str, str]]:
         row(f'bag writing offline: {n:,} messages (10 s of 6 topics at 1 kHz)',
             f'{n / o:,.0f} msg/s zstd ({sizes[0] / 1e6:.1f} MB); {n / p:,.0f} msg/s uncompressed',
             f'rosbags writer {n / t:,.0f} msg/s (uncompressed, {sizes[1] / 1e6:.1f} MB)',
-            f'{o / t:.2f}x its time (zstd), {p / t:.2f}x (uncompressed)',
+            f'ours takes {o / t:.2f}x as long (zstd), {p / t:.2f}x (uncompressed)',
             'keeps up with the graph: >= 16,000 msg/s'),
         row('our bag read back, every message decoded', f'mcap + mcap-ros2 {n / mc:,.0f} msg/s',
-            f'rosbags AnyReader {n / rb:,.0f} msg/s', f'{mc / rb:.2f}x',
+            f'rosbags AnyReader {n / rb:,.0f} msg/s', f'mcap-ros2 takes {mc / rb:.2f}x as long',
             'both read every message (tests)'),
         row('teleop-bag play at rate 1: lateness per message (2 topics at 1 kHz, 10 s)',
             f"p50 {lat.get('p50_ms', nan):.3f} ms, p99 {lat.get('p99_ms', nan):.3f} ms, max "

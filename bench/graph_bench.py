@@ -65,9 +65,10 @@ def relay_hop() -> dict[str, float]:
     return out
 
 
-def graph_alone(duration: float, mode: str = 'lockstep') -> dict[str, float]:
+def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0) -> dict[str, float]:
     """The four node processes and nothing else; figures from plant_sim's own report."""
-    scn = load_scenario('paper', [f'duration_s={duration!r}', f'graph.mode={mode}'])
+    scn = load_scenario('paper', [f'duration_s={duration!r}', f'graph.mode={mode}',
+                                  f'graph.realtime_priority={priority}'])
     with tempfile.TemporaryDirectory() as tmp:
         params = Path(tmp) / 'params.yaml'
         write_params_file(scn, str(params))
@@ -93,6 +94,9 @@ def graph_alone(duration: float, mode: str = 'lockstep') -> dict[str, float]:
     if m:
         out.update(p50_ms=float(m.group(1)), p99_ms=float(m.group(2)), max_ms=float(m.group(3)),
                    missed=int(m.group(4)), ticks=int(m.group(5)))
+    m = re.search(r'jitter \|period - [0-9.]+ ms\| p50 ([0-9.]+) ms, p99 ([0-9.]+) ms', log)
+    if m:
+        out.update(jit50_ms=float(m.group(1)), jit99_ms=float(m.group(2)))
     return out
 
 
@@ -114,7 +118,8 @@ def delay_accuracy(duration: float) -> dict[str, float]:
     res = run_graph('paper', [f'duration_s={duration!r}'], domain_id=_domain())
     ok = res.t - res.d_m >= 0.0  # from the first real sample on (before it: the initial state)
     err_ls = (res.t - res.t[np.maximum(res.idx_f, 0)] - res.d_m)[ok]
-    scn = load_scenario('paper', [f'duration_s={duration!r}', 'graph.mode=realtime'])
+    scn = load_scenario('paper', [f'duration_s={duration!r}', 'graph.mode=realtime',
+                                  'graph.realtime_priority=80'])
     scn = apply_overrides(scn, ['graph.expected_observers=1'])
     with tempfile.TemporaryDirectory() as tmp:
         status, rt = run(scn, Path(tmp), _domain(), quiet=True)
@@ -139,6 +144,7 @@ def rows(reps: int) -> list[dict[str, str]]:
     step = 1e-3 / rtf  # wall per 1 ms step [s]
     obs = statistics.median(lockstep_with_observer(5.0) for _ in range(max(1, reps // 3)))
     rt = graph_alone(10.0, 'realtime')
+    rtp = graph_alone(10.0, 'realtime', priority=80)
     hop = relay_hop()
     acc = delay_accuracy(5.0)
     nan = float('nan')
@@ -151,18 +157,18 @@ def rows(reps: int) -> list[dict[str, str]]:
             f'{step / rtt:.1f} round trips per step', 'RTF >= 0.5'),
         row('the same with the collector observing 10 topics (teleop-launch)', f'RTF {obs:.2f}',
             f'graph alone RTF {rtf:.2f}', f'{obs / rtf:.2f}x'),
-        row('real time, 1 kHz plant timer (10 s): control period',
-            f"p50 {rt.get('p50_ms', nan):.3f} ms, p99 {rt.get('p99_ms', nan):.3f} ms, max "
-            f"{rt.get('max_ms', nan):.1f} ms, {rt.get('missed', -1)} of {rt.get('ticks', -1)} missed",
-            f'bare round trip {rtt * 1e3:.3f} ms',
-            f"p99 jitter = {(rt.get('p99_ms', nan) - 1.0) * 1e-3 / rtt:.1f} round trips",
-            'p99 <= 1 ms'),
+        *[row(f'real time, 1 kHz plant timer (10 s), {label}: control period',
+              f"jitter p50 {r.get('jit50_ms', nan):.3f} ms, p99 {r.get('jit99_ms', nan):.3f} ms; "
+              f"period max {r.get('max_ms', nan):.1f} ms, {r.get('missed', -1)} of {r.get('ticks', -1)} "
+              'missed (period > 2 ms)', f'bare round trip {rtt * 1e3:.3f} ms',
+              f"p99 jitter = {r.get('jit99_ms', nan) * 1e-3 / rtt:.1f} round trips", 'jitter p99 <= 1 ms')
+          for label, r in (('normal scheduling', rt), ('plant and relay SCHED_FIFO 80', rtp))],
         row('one hop through the relay (zero delay), publish -> forwarded receive',
             f"ours {hop['ours']['median_s'] * 1e6:.0f} us (p99 {hop['ours']['p99_s'] * 1e6:.0f})",
             f"bare rclpy relay {hop['bare']['median_s'] * 1e6:.0f} us (p99 {hop['bare']['p99_s'] * 1e6:.0f})",
             f"+{(hop['ours']['median_s'] - hop['bare']['median_s']) * 1e6:.0f} us per hop"),
         row('delay accuracy, applied - requested per forwarded message',
-            f"lock-step {acc['lockstep_min_ms']:.3f}..{acc['lockstep_max_ms']:.3f} ms; real time p50 "
+            f"lock-step {acc['lockstep_min_ms']:.4f}..{acc['lockstep_max_ms']:.4f} ms (< 1 step); real time (FIFO 80) p50 "
             f"{acc['rt_p50_ms']:.3f} ms, p99 {acc['rt_p99_ms']:.3f} ms ({acc['rt_messages']} msgs)",
             f'bare round trip {rtt * 1e3:.3f} ms',
             f"real-time p99 = {acc['rt_p99_ms'] * 1e-3 / rtt:.1f} round trips",

@@ -31,6 +31,8 @@ def test_declared_parameters_rebuild_the_scenario(ctx):
     assert scenario_dict(got) == scenario_dict(scn)
     desc = node.describe_parameter('controller.proposed.damping')
     assert 'N m s/rad' in desc.description and '>= 0' in desc.additional_constraints
+    dt = node.describe_parameter('plant_dt_s')
+    assert dt.floating_point_range[0].from_value == 0.0 and dt.floating_point_range[0].to_value == 0.1
     node.destroy_node()
 
 

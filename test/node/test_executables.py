@@ -63,3 +63,13 @@ def _flat(d, prefix=''):
             yield from _flat(v, key)
         else:
             yield key
+
+
+def test_shipped_params_file_is_current(tmp_path):
+    """config/paper.yaml in teleop_bringup is what teleop-params writes for the paper scenario
+    (regenerate it with: teleop-params --scenario paper -o src/teleop_bringup/config/paper.yaml)."""
+    from ament_index_python.packages import get_package_share_directory
+    shipped = Path(get_package_share_directory('teleop_bringup')) / 'config' / 'paper.yaml'
+    fresh = tmp_path / 'p.yaml'
+    write_params_file(load_scenario('paper'), str(fresh))
+    assert yaml.safe_load(shipped.read_text()) == yaml.safe_load(fresh.read_text())

@@ -257,3 +257,60 @@ def test_master_from_bag_reproduces_the_slave(recorded, tmp_path, domain_id):
         np.testing.assert_array_equal(data[:, qm], original[:, qm])  # the replayed master
     np.testing.assert_array_equal(runs['proposed'][:, qs], original[:, qs])
     assert np.abs(runs['case2'][:, qs] - original[:, qs]).max() > 1e-3
+
+
+def _play_and_collect(bag, opts, topics, domain_id, seconds=30.0):
+    from rosgraph_msgs.msg import Clock
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id)
+    got: dict[str, list[float]] = {t: [] for t in topics}
+    clocks: list[int] = []
+    sub = Node('play_consumer', context=ctx)
+    for t in topics:
+        sub.create_subscription(JointState, t, lambda m, t=t: got[t].append(time.monotonic()), 10000)
+    sub.create_subscription(Clock, '/clock', lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec), 1000)
+    player = Player(bag, opts, context=ctx)
+    ex = make_executor(ctx)
+    ex.add_node(sub)
+    ex.add_node(player)
+    stop = threading.Event()
+    th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
+    th.start()
+    try:
+        player.wait_for_subscribers()
+        t0 = time.monotonic()
+        player.play()
+        wall = time.monotonic() - t0
+        time.sleep(0.3)
+    finally:
+        stop.set()
+        th.join()
+        player.destroy_node()
+        sub.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    return got, clocks, wall, player
+
+
+def test_timed_play_options(recorded, domain_id):
+    """--rate 4 with topic selection, exclusion, remapping, --clock and --start-offset: the
+    chosen topics arrive under their new names, in about a quarter of the recorded time, with
+    bag-time /clock."""
+    bag, _ = recorded
+    opts = PlayOptions(rate=4.0, clock_hz=200.0, topics=['/master/joint_states', '/slave/joint_states'],
+                       exclude=['/slave/joint_states'], remap={'/master/joint_states': '/replayed/master'},
+                       start_offset_s=1.0)
+    got, clocks, wall, player = _play_and_collect(bag, opts, ['/replayed/master', '/slave/joint_states'],
+                                                  domain_id)
+    n = len(got['/replayed/master'])
+    assert 990 <= n <= 1010    # log time >= 1 s (the recorder's clock: within a few steps)
+    assert got['/slave/joint_states'] == []              # excluded
+    assert 0.2 < wall < 0.6                              # 1 s of bag at rate 4
+    assert clocks and min(clocks) >= 1_000_000_000 - 5_000_000 and max(clocks) <= 2_000_000_000
+    assert player.lateness_stats()['messages'] == n
+
+
+def test_play_bad_topic_named(recorded):
+    bag, _ = recorded
+    p = subprocess.run([BAGCLI, 'play', str(bag), '--topics', '/nope'], capture_output=True,
+                       text=True, timeout=60)
+    assert p.returncode == 2 and '/nope is not in the bag' in p.stderr

@@ -27,7 +27,7 @@ from teleop_core.scenario import build
 from teleop_ros import qos, topics
 from teleop_ros.conversions import from_stamp, joint_names, make_joint_state, step_of, to_stamp
 from teleop_ros.params import declare_scenario
-from teleop_ros.runner import run_node
+from teleop_ros.runner import realtime_priority, run_node
 
 # direction: (sender side, receiver side)
 DIRECTIONS = {'forward': ('master', 'slave'), 'backward': ('slave', 'master')}
@@ -62,6 +62,8 @@ class Relay(Node):
             self.last_sent[direction] = -math.inf
             self.create_subscription(JointState, topics.joint_states(src),
                                      lambda m, d=direction: self.on_state(d, m), q)
+        if self.scenario.graph.mode == 'realtime':
+            realtime_priority(self, self.scenario.graph.realtime_priority)
         if self.mode == 'realtime':
             self.create_timer(self.tc, self.realtime_tick)
         self.get_logger().info(f'relay: d_m {setup.forward_delay.describe()}, d_s '

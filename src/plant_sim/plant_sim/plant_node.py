@@ -29,7 +29,7 @@ from teleop_ros import qos, topics
 from teleop_ros.conversions import (joint_names, make_joint_state, make_wrench, stamp_ns,
                                     step_of, to_stamp)
 from teleop_ros.params import declare_scenario
-from teleop_ros.runner import run_node
+from teleop_ros.runner import realtime_priority, run_node
 
 SIDES = ('master', 'slave')
 
@@ -64,6 +64,8 @@ class PlantSim(Node):
         self.replay: dict[str, dict[int, bytes]] | None = None
         if self.scenario.graph.master_from_bag:
             self.replay = self._load_master(self.scenario.graph.master_from_bag)
+        if self.scenario.graph.mode == 'realtime':
+            realtime_priority(self, self.scenario.graph.realtime_priority)
         self.ready_timer = self.create_timer(0.02, self.check_ready)
         self.get_logger().info(f'plant_sim: {self.scenario.name}, {self.steps} steps of '
                                f'{self.tc * 1e3:g} ms, {self.mode}; waiting for the graph')
@@ -204,10 +206,13 @@ class PlantSim(Node):
         if len(self.tick_times) > 2:
             period = np.diff(self.tick_times) * 1e3
             missed = int(np.sum(period > 2.0 * self.tc * 1e3))
+            jitter = np.abs(period - self.tc * 1e3)
             self.get_logger().info(
                 f'tick period p50 {np.median(period):.3f} ms, p99 {np.percentile(period, 99):.3f} '
                 f'ms, max {period.max():.3f} ms, missed {missed} of {period.size} '
-                f'(a miss: a period over twice {self.tc * 1e3:g} ms)')
+                f'(a miss: a period over twice {self.tc * 1e3:g} ms); jitter |period - '
+                f'{self.tc * 1e3:g} ms| p50 {np.median(jitter):.3f} ms, p99 '
+                f'{np.percentile(jitter, 99):.3f} ms')
         self.done = True
 
 

@@ -117,7 +117,7 @@ class Player(Node):
                 while True:
                     now = time.monotonic()
                     if period is not None and now - t0_wall >= next_clock:
-                        self._clock(self.t_first + int(next_clock * self.opts.rate * 1e9))
+                        self._publish_clock(self.t_first + int(next_clock * self.opts.rate * 1e9))
                         next_clock += period
                         continue
                     if now >= target:
@@ -128,7 +128,7 @@ class Player(Node):
                     if wait > 0.0005:
                         time.sleep(wait - 0.0003)  # sleep most of it, spin the rest
             elif period is not None:
-                self._clock(log_ns)
+                self._publish_clock(log_ns)
             pub = self.pubs[topic]
             pub.publish(data)
             self.published += 1
@@ -137,7 +137,7 @@ class Player(Node):
             else:
                 self.lateness.append(time.monotonic() - target)
 
-    def _clock(self, t_ns: int) -> None:
+    def _publish_clock(self, t_ns: int) -> None:
         msg = Clock()
         msg.clock.sec, msg.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
         self.clock_pub.publish(msg)

@@ -162,6 +162,9 @@ class GraphConfig:
     step_timeout_s: float = param(10.0, 's', 'lock-step: how long plant_sim waits for a step\'s '
                                   'commands before it stops, naming the silent side (wall time)',
                                   lo=0.0, lo_open=True)
+    realtime_priority: int = param(0, '1', 'real time: SCHED_FIFO priority for plant_sim and the '
+                                   'relay (1-99; needs the privilege; 0: normal scheduling)',
+                                   lo=0, hi=99)
     master_from_bag: str = param('', '', 'lock-step: replay the master side (joint states and '
                                  'wrench) from this bag instead of simulating it; no master '
                                  'controller runs')

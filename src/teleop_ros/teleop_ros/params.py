@@ -14,7 +14,10 @@ from __future__ import annotations
 from typing import Any
 
 import yaml
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
+import sys
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                             ParameterType)
 from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -78,6 +81,21 @@ def _constraints(info: ParamInfo) -> str:
     return ', '.join(parts)
 
 
+def _add_range(desc: ParameterDescriptor, default: Any, info: ParamInfo) -> None:
+    """ROS ranges for scalar numbers with a lower bound (inclusive there; strict bounds and
+    per-element list limits are the schema's, checked on every value)."""
+    if info.lo is None or isinstance(default, (bool, list, tuple)):
+        return
+    if isinstance(default, int):
+        desc.integer_range = [IntegerRange(from_value=int(info.lo),
+                                           to_value=int(info.hi) if info.hi is not None else 2**62,
+                                           step=0)]
+    elif isinstance(default, float):
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=float(info.lo),
+            to_value=float(info.hi) if info.hi is not None else sys.float_info.max, step=0.0)]
+
+
 def declare_scenario(node: Node) -> Scenario:
     """Declare every scenario parameter on ``node`` and return the validated scenario."""
     node.declare_parameter('scenario', 'paper', ParameterDescriptor(
@@ -94,6 +112,7 @@ def declare_scenario(node: Node) -> Scenario:
                                    type=_ptype(default, info),
                                    additional_constraints=_constraints(info),
                                    dynamic_typing=True)
+        _add_range(desc, default, info)
         try:
             if isinstance(default, (list, tuple)) and not default:
                 # an empty list has no type of its own: declare it typed, without a value

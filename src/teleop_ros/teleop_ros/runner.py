@@ -24,6 +24,18 @@ from .params import ParameterError
 __all__ = ['run_node', 'make_executor']
 
 
+def realtime_priority(node: Node, priority: int) -> None:
+    """Run this process under SCHED_FIFO at ``priority`` (real-time mode); a warning, not a
+    failure, where the privilege is missing."""
+    if priority <= 0:
+        return
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        node.get_logger().info(f'SCHED_FIFO priority {priority}')
+    except (PermissionError, OSError) as exc:
+        node.get_logger().warn(f'cannot set SCHED_FIFO priority {priority}: {exc}')
+
+
 def make_executor(context: Context | None = None) -> Executor:
     """The executor every runner uses (see the module docstring)."""
     if os.environ.get('TELEOP_EXECUTOR', 'events') == 'single':

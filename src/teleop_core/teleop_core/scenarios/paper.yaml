@@ -122,4 +122,5 @@ graph:                      # the ROS graph; the monolithic simulation ignores i
   expected_observers: 0
   startup_timeout_s: 60.0
   step_timeout_s: 10.0
+  realtime_priority: 0
   master_from_bag: ''

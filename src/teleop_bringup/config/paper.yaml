@@ -1,0 +1,163 @@
+# Parameters of the teleoperation graph for scenario 'paper'.
+# Every node reads all of them; see teleop-sim --list-parameters for units.
+/**:
+  ros__parameters:
+    name: paper
+    description: Bao et al. 2022, section 4, with the defaults of REPRODUCTION.md
+    duration_s: 20.0
+    plant_dt_s: 0.001
+    control_period_s: 0.001
+    gravity_m_s2: 9.81
+    master.masses_kg:
+    - 4.0
+    - 0.5
+    master.lengths_m:
+    - 1.0
+    - 1.0
+    master.viscous_friction:
+    - 0.5
+    - 0.5
+    master.coulomb_friction:
+    - 0.2
+    - 0.2
+    master.q0_rad:
+    - 0.7853981633974483
+    - 0.7853981633974483
+    master.qd0_rad_s:
+    - 0.0
+    - 0.0
+    master.torque_limit_nm: []
+    slave.masses_kg:
+    - 3.4
+    - 0.25
+    slave.lengths_m:
+    - 1.0
+    - 1.0
+    slave.viscous_friction:
+    - 0.5
+    - 0.5
+    slave.coulomb_friction:
+    - 0.2
+    - 0.2
+    slave.q0_rad:
+    - 1.0471975511965976
+    - 0.7853981633974483
+    slave.qd0_rad_s:
+    - 0.0
+    - 0.0
+    slave.torque_limit_nm: []
+    operator.stiffness_n_per_m: 10.0
+    operator.damping_n_s_per_m: 2.0
+    operator.rest_point_m:
+    - 0.707
+    - 1.707
+    operator.force.amplitude_n:
+    - 1.0
+    - 1.0
+    operator.force.t_rise_start_s: 2.0
+    operator.force.t_rise_end_s: 3.0
+    operator.force.t_fall_start_s: 7.0
+    operator.force.t_fall_end_s: 8.0
+    environment.stiffness_n_per_m: 10.0
+    environment.damping_n_s_per_m: 2.5
+    environment.rest_point_m:
+    - 0.5
+    - 0.866
+    delay.forward.kind: sinusoid
+    delay.forward.offset_s: 0.3
+    delay.forward.amplitudes_s:
+    - 0.1
+    delay.forward.frequencies_rad_s:
+    - 1.0
+    delay.forward.phases_rad:
+    - 0.0
+    delay.forward.trace_file: ''
+    delay.forward.jitter_amplitude_s: 0.0
+    delay.forward.jitter_correlation_s: 0.05
+    delay.forward.seed: 0
+    delay.backward.kind: sinusoid
+    delay.backward.offset_s: 0.2
+    delay.backward.amplitudes_s:
+    - 0.1
+    delay.backward.frequencies_rad_s:
+    - 1.5
+    delay.backward.phases_rad:
+    - 1.0
+    delay.backward.trace_file: ''
+    delay.backward.jitter_amplitude_s: 0.0
+    delay.backward.jitter_correlation_s: 0.05
+    delay.backward.seed: 0
+    delay.scale: 1.0
+    delay.semantics: sample
+    delay.packet.loss_probability: 0.0
+    delay.packet.ordering: fifo
+    delay.packet.seed: 0
+    controller.name: proposed
+    controller.proposed.error_damping: 0.1
+    controller.proposed.damping:
+    - 10.0
+    - 10.0
+    controller.proposed.stiffness:
+    - 5.0
+    - 5.0
+    controller.proposed.lambda_w: 1.0
+    controller.proposed.lambda_b: 1.0
+    controller.proposed.leak_w: 1.0
+    controller.proposed.leak_b: 1.0
+    controller.proposed.kappa: smooth
+    controller.proposed.kappa_eps: 0.01
+    controller.proposed.rbf_nodes: 7
+    controller.proposed.rbf_span: 1.5
+    controller.proposed.rbf_width: 1.0
+    controller.proposed.force_compensation: as_printed
+    controller.nuno.damping:
+    - 10.0
+    - 10.0
+    controller.nuno.stiffness:
+    - 5.0
+    - 5.0
+    controller.nuno.gravity_compensation: true
+    controller.case1.damping:
+    - 10.0
+    - 10.0
+    controller.case1.stiffness:
+    - 5.0
+    - 5.0
+    controller.case1.gravity_model_scale: 1.0
+    controller.case2.damping:
+    - 10.0
+    - 10.0
+    controller.case2.stiffness:
+    - 5.0
+    - 5.0
+    controller.case2.adaptation_rate: 1.0
+    controller.case2.leakage: 0.0
+    controller.case2.initial_fraction: 0.0
+    controller.case2.force_compensation: as_printed
+    controller.case3.damping:
+    - 10.0
+    - 10.0
+    controller.case3.stiffness:
+    - 5.0
+    - 5.0
+    controller.case3.derivative:
+    - 2.0
+    - 2.0
+    controller.case3.lambda_theta: 1.0
+    controller.case3.leak: 1.0
+    controller.case3.membership_count: 3
+    controller.case3.membership_span: 1.5
+    controller.case3.membership_width: 1.0
+    controller.master: '{}'
+    controller.slave: '{}'
+    metrics.settling_band_rad: 0.01
+    metrics.settling_band_m: 0.01
+    metrics.steady_state_window_s: 5.0
+    graph.mode: lockstep
+    graph.ros2_control_commands: false
+    graph.diagnostics_every: 10
+    graph.expected_observers: 0
+    graph.startup_timeout_s: 60.0
+    graph.step_timeout_s: 10.0
+    graph.realtime_priority: 0
+    graph.master_from_bag: ''
