@@ -194,22 +194,22 @@ def test_sigkill_then_recover(tmp_path, domain_id):
         assert sum(1 for _ in r.messages()) > 5000
 
 
-def test_stepped_replay_delivers_everything_in_order(recorded, domain_id):
-    """--step: a subscriber gets every message of the chosen topics, in the recorded order,
-    every time."""
+def test_stepped_replay_delivers_every_topic_complete_and_in_order(recorded, domain_id):
+    """--step: every replayed topic arrives complete and in the recorded order, the same on
+    every replay. (Across topics, callbacks may interleave either way: an acknowledgement means
+    the message is in the reader's queue.)"""
     bag, _ = recorded
+    topics = ['/master/joint_states', '/channel/to_slave/joint_states']
     runs = []
     for _ in range(2):
         ctx = Context()
         rclpy.init(context=ctx, domain_id=domain_id)
-        got: list[tuple[str, int]] = []
+        got: dict[str, list[int]] = {t: [] for t in topics}
         sub = Node('consumer', context=ctx)
-        for topic in ('/master/joint_states', '/channel/to_slave/joint_states'):
-            sub.create_subscription(JointState, topic,
-                                    lambda m, t=topic: got.append((t, m.header.stamp.nanosec)), 10000)
-        player = Player(bag, PlayOptions(step=True, topics=['/master/joint_states',
-                                                             '/channel/to_slave/joint_states']),
-                        context=ctx)
+        for topic in topics:
+            sub.create_subscription(JointState, topic, lambda m, t=topic: got[t].append(
+                m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), 10000)
+        player = Player(bag, PlayOptions(step=True, topics=topics), context=ctx)
         ex = make_executor(ctx)
         ex.add_node(sub)
         ex.add_node(player)
@@ -220,7 +220,7 @@ def test_stepped_replay_delivers_everything_in_order(recorded, domain_id):
             player.wait_for_subscribers()
             player.play()
             deadline = time.monotonic() + 10
-            while len(got) < 4002 and time.monotonic() < deadline:  # callbacks may lag the acks
+            while sum(map(len, got.values())) < 4002 and time.monotonic() < deadline:
                 time.sleep(0.05)
         finally:
             stop.set()
@@ -229,11 +229,11 @@ def test_stepped_replay_delivers_everything_in_order(recorded, domain_id):
             sub.destroy_node()
             rclpy.try_shutdown(context=ctx)
         runs.append(got)
-    assert len(runs[0]) == 4002
     assert runs[0] == runs[1]
-    expected = [(m.topic, m.log_time_ns) for m in BagReader(bag).raw(
-        topics=['/master/joint_states', '/channel/to_slave/joint_states'])]
-    assert [t for t, _ in runs[0]] == [t for t, _ in expected]
+    for t in topics:
+        expected = [round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) * 1e9)
+                    for _, m in BagReader(bag).decoded(topics=[t])]
+        assert runs[0][t] == expected
 
 
 def test_master_from_bag_reproduces_the_slave(recorded, tmp_path, domain_id):

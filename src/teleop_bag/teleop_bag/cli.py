@@ -59,7 +59,8 @@ def _play(args: argparse.Namespace) -> int:
     opts = PlayOptions(rate=args.rate, clock_hz=clock, loop=args.loop, topics=args.topics or (),
                        exclude=args.exclude or (), start_offset_s=args.start_offset,
                        remap=parse_remaps(args.remap or []), start_paused=args.start_paused,
-                       step=args.step)
+                       step=args.step, min_subscribers=args.min_subscribers,
+                       wait_for_subscribers_s=args.wait)
     rclpy.init()
     player = Player(args.bag, opts)
     ex = make_executor()
@@ -125,6 +126,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument('--start-paused', action='store_true')
     p.add_argument('--step', action='store_true', help='release each message only when every '
                    'subscriber has acknowledged the previous one (deterministic)')
+    p.add_argument('--min-subscribers', type=int, default=1, metavar='N',
+                   help='wait until every topic has N subscribers (default 1)')
+    p.add_argument('--wait', type=float, default=5.0, metavar='S',
+                   help='how long to wait for them [s] (default 5)')
     p.set_defaults(fn=_play)
     args = ap.parse_args(argv)
     try:

@@ -28,9 +28,10 @@ from .reader import BagReader
 
 __all__ = ['PlayOptions', 'Player', 'parse_remaps']
 
+# transient-local offered: matches volatile readers and the lock-step nodes' transient-local ones
 PLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 @dataclass
@@ -45,6 +46,7 @@ class PlayOptions:
     start_paused: bool = False
     step: bool = False
     wait_for_subscribers_s: float = 5.0
+    min_subscribers: int = 1
 
 
 def parse_remaps(items: Sequence[str]) -> dict[str, str]:
@@ -94,7 +96,8 @@ class Player(Node):
     def wait_for_subscribers(self) -> None:
         deadline = time.monotonic() + self.opts.wait_for_subscribers_s
         while time.monotonic() < deadline:
-            if all(p.get_subscription_count() > 0 for p in self.pubs.values()):
+            if all(p.get_subscription_count() >= self.opts.min_subscribers
+                   for p in self.pubs.values()):
                 return
             time.sleep(0.02)
 
