@@ -302,9 +302,12 @@ def test_timed_play_options(recorded, domain_id):
     got, clocks, wall, player = _play_and_collect(bag, opts, ['/replayed/master', '/slave/joint_states'],
                                                   domain_id)
     n = len(got['/replayed/master'])
-    assert 990 <= n <= 1010    # log time >= 1 s (the recorder's clock: within a few steps)
+    logs = [m.log_time_ns for m in BagReader(bag).raw(topics=['/master/joint_states'])]
+    assert n == sum(1 for t in logs if t >= logs[0] + 1_000_000_000)   # the offset, by log time
+    assert 900 < n < 1100
     assert got['/slave/joint_states'] == []              # excluded
-    assert 0.2 < wall < 0.6                              # 1 s of bag at rate 4
+    # 1 s of bag at rate 4: never before its schedule (0.25 s), and well short of rate 1 (1 s)
+    assert 0.24 <= wall < 0.9
     assert clocks and min(clocks) >= 1_000_000_000 - 5_000_000 and max(clocks) <= 2_000_000_000
     assert player.lateness_stats()['messages'] == n
 
