@@ -10,7 +10,7 @@ forwarded sample [s].
 
 Lock-step: each incoming state of step k yields exactly one forwarded message, the one visible
 at t_k (the initial state, stamped 0, until the first sample is old enough). Real time: a
-wall-clock timer at the control rate forwards each sample when it becomes visible.
+wall-clock timer at twice the control rate forwards each sample when it becomes visible.
 """
 
 from __future__ import annotations
@@ -65,7 +65,8 @@ class Relay(Node):
         if self.scenario.graph.mode == 'realtime':
             realtime_priority(self, self.scenario.graph.realtime_priority)
         if self.mode == 'realtime':
-            self.create_timer(self.tc, self.realtime_tick)
+            # release due samples at twice the control rate: at most half a period late
+            self.create_timer(self.tc / 2.0, self.realtime_tick)
         self.get_logger().info(f'relay: d_m {setup.forward_delay.describe()}, d_s '
                                f'{setup.backward_delay.describe()}, {scn.delay.semantics} '
                                f'semantics, {self.mode}')
