@@ -24,7 +24,6 @@ import bisect
 import csv
 import heapq
 import math
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -298,12 +297,3 @@ def visible_indices(profile: DelayProfile, send_times: Arr, recv_times: Arr, *,
     ok = pos >= 0
     out[ok] = seqs[order[pos[ok]]]
     return out
-
-
-@dataclass(frozen=True)
-class DelayStats:
-    """Counts of a delay line (for diagnostics)."""
-
-    sent: int
-    lost: int
-    delivered: int

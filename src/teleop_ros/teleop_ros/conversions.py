@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import WrenchStamped
@@ -61,7 +59,3 @@ def make_wrench(frame: str, t: float, force: np.ndarray) -> WrenchStamped:
 
 def wrench_force(msg: WrenchStamped) -> np.ndarray:
     return np.array([msg.wrench.force.x, msg.wrench.force.y])
-
-
-def finite(values: object) -> bool:
-    return all(math.isfinite(v) for v in values)  # type: ignore[attr-defined]
