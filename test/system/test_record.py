@@ -236,6 +236,54 @@ def test_stepped_replay_delivers_every_topic_complete_and_in_order(recorded, dom
         assert runs[0][t] == expected
 
 
+def _stepped_slave_commands(bag: Path, domain_id: int) -> list[tuple[int, tuple[float, ...]]]:
+    """Replay the slave's inputs with --step into a fresh slave controller; its commands."""
+    from teleop_ros import qos
+    from teleop_ros.controller_node import ControllerNode
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id)
+    got: list[tuple[int, tuple[float, ...]]] = []
+    obs = Node('command_observer', context=ctx)
+    obs.create_subscription(JointState, '/slave/effort_command', lambda m: got.append(
+        (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, tuple(m.effort))), qos.LOCKSTEP_READER)
+    ctrl = ControllerNode('slave', context=ctx)
+    player = Player(bag, PlayOptions(step=True, topics=[
+        '/slave/joint_states', '/slave/wrench', '/channel/to_slave/joint_states']), context=ctx)
+    ex = make_executor(ctx)
+    for n in (obs, ctrl, player):
+        ex.add_node(n)
+    stop = threading.Event()
+    th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
+    th.start()
+    try:
+        player.wait_for_subscribers()
+        player.play()
+        deadline = time.monotonic() + 20
+        while len(got) < 2001 and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        stop.set()
+        th.join()
+        for n in (player, ctrl, obs):
+            n.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    return got
+
+
+def test_stepped_replay_drives_a_lockstep_controller_identically(recorded, domain_id):
+    """--step replays the slave controller's three inputs into a fresh slave controller node:
+    it answers all 2001 steps, the same on every replay, and its torques equal the recorded
+    /slave/effort_command exactly (same law, same inputs, same order)."""
+    bag, _ = recorded
+    first = _stepped_slave_commands(bag, domain_id)
+    second = _stepped_slave_commands(bag, domain_id)
+    recorded_cmds = [(round((m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) * 1e9), tuple(m.effort))
+                     for _, m in BagReader(bag).decoded(topics=['/slave/effort_command'])]
+    assert len(first) == 2001
+    assert first == second
+    assert first == recorded_cmds
+
+
 def test_master_from_bag_reproduces_the_slave(recorded, tmp_path, domain_id):
     """The recorded master motion through the delay channel into a fresh slave side: with the
     same controller the slave's trajectory is the original's exactly; the master is the

@@ -61,7 +61,8 @@ class Relay(Node):
                                                               topics.delays_to(dst), q)
             self.last_sent[direction] = -math.inf
             self.create_subscription(JointState, topics.joint_states(src),
-                                     lambda m, d=direction: self.on_state(d, m), q)
+                                     lambda m, d=direction: self.on_state(d, m),
+                                     qos.reader_for_mode(self.mode))
         if self.scenario.graph.mode == 'realtime':
             realtime_priority(self, self.scenario.graph.realtime_priority)
         if self.mode == 'realtime':

@@ -53,7 +53,7 @@ class PlantSim(Node):
         self.pub_w = {s: self.create_publisher(WrenchStamped, topics.wrench(s), q) for s in SIDES}
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, q)
         self.subs = {s: self.create_subscription(
-            JointState, topics.effort_command(s), lambda m, s=s: self.on_command(s, m), q)
+            JointState, topics.effort_command(s), lambda m, s=s: self.on_command(s, m), qos.reader_for_mode(self.mode))
             for s in SIDES}
         self.done, self.exit_code = False, 0
         self.started = False

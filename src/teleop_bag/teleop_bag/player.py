@@ -2,8 +2,9 @@
 
 Options as ``ros2 bag play``: rate, /clock, loop, topic selection, start offset, remapping,
 start paused. ``step=True`` releases each message only once every matched subscriber has
-acknowledged the previous one (reliable delivery), so each consumer sees the messages of all
-topics in exactly the recorded order: a lock-step consumer is driven identically every time.
+acknowledged the previous one (reliable delivery), so every topic arrives complete and in the
+recorded order. A consumer reading with KEEP_ALL history (as the lock-step nodes do) therefore
+takes every message, and a lock-step consumer is driven identically every time.
 """
 
 from __future__ import annotations

@@ -58,7 +58,7 @@ class ControllerNode(Node):
         self.remotes: deque[JointState] = deque()
         self.next_step = 0
         self.rejected = 0
-        qn = qos.newest_for_mode(self.mode)
+        qn = qos.reader_for_mode(self.mode, newest=True)
         self.create_subscription(JointState, topics.joint_states(side), self.on_state, qn)
         self.create_subscription(WrenchStamped, topics.wrench(side), self.on_wrench, qn)
         self.create_subscription(JointState, topics.to_side(side), self.on_remote, qn)

@@ -2,6 +2,9 @@
 
 Lock-step: reliable, transient-local, deep history. Every step's message must arrive, and a
 subscriber that matches a moment late still gets what was sent (discovery takes up to seconds).
+Lock-step readers keep all samples: a reliable KEEP_LAST reader acknowledges a sample even when
+it later drops it from a full history, so only KEEP_ALL makes "acknowledged" mean "will be
+taken" (the stepped bag player relies on that).
 Real time: reliable and volatile. Writers keep a deep history (observers must be able to
 catch up); controllers read with depth 1, so they always act on the newest sample.
 """
@@ -13,6 +16,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: What lock-step nodes subscribe with (writers use LOCKSTEP; history is not part of matching).
+LOCKSTEP_READER = QoSProfile(history=HistoryPolicy.KEEP_ALL,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 REALTIME = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=200,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
@@ -39,6 +46,9 @@ def for_mode(mode: str) -> QoSProfile:
     return LOCKSTEP if mode == 'lockstep' else REALTIME
 
 
-def newest_for_mode(mode: str) -> QoSProfile:
-    """For subscriptions that act on the newest sample only (controllers in real time)."""
-    return LOCKSTEP if mode == 'lockstep' else REALTIME_NEWEST
+def reader_for_mode(mode: str, newest: bool = False) -> QoSProfile:
+    """For a node's inputs: every sample in lock-step; in real time the newest only
+    (``newest``, the controllers) or a deep queue (the plant's commands, the relay)."""
+    if mode == 'lockstep':
+        return LOCKSTEP_READER
+    return REALTIME_NEWEST if newest else REALTIME
