@@ -33,3 +33,12 @@ def domain_id(monkeypatch):
     monkeypatch.setenv('ROS_DOMAIN_ID', str(d))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     return d
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Write docs/reliability.md from what the reliability tests recorded."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).parent))
+    import reliability_report
+    reliability_report.render()

@@ -42,7 +42,8 @@ def test_batch_member_equals_single_run():
 
 def test_batch_flags_divergence():
     scns = [load_scenario('paper', ['duration_s=2', 'controller.name=nuno', 'plant_dt_s=0.01',
-                                    'control_period_s=0.01', f'controller.nuno.stiffness={p}'])
+                                    'control_period_s=0.01', f'controller.nuno.stiffness={p}',
+                                        'safety.torque_limit_nm=1e12'])
             for p in (5.0, 1e9)]
     b = simulate_batch(scns)
     assert list(b.diverged) == [False, True]

@@ -51,7 +51,8 @@ def test_halving_dt_changes_trajectories_little():
 def test_divergence_reports_time_and_state():
     """An unstable setting (huge P at a 10 ms control period) stops at once with t and state."""
     scn = load_scenario('paper', ['controller.name=nuno', 'controller.nuno.stiffness=1e9',
-                                  'control_period_s=0.01', 'plant_dt_s=0.01'])
+                                  'control_period_s=0.01', 'plant_dt_s=0.01',
+                                  'safety.torque_limit_nm=1e12'])
     with pytest.raises(SimulationDiverged) as info:
         simulate(scn)
     err = info.value

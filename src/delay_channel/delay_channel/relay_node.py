@@ -11,6 +11,10 @@ forwarded sample [s].
 Lock-step: each incoming state of step k yields exactly one forwarded message, the one visible
 at t_k (the initial state, stamped 0, until the first sample is old enough). Real time: a
 wall-clock timer at twice the control rate forwards each sample when it becomes visible.
+
+Every incoming state is validated (:mod:`teleop_ros.validation`); a rejected one is not
+forwarded (in lock-step the step is still answered, with the sample visible before it), so
+the channel never carries a message its receiver would have to reject.
 """
 
 from __future__ import annotations
@@ -25,9 +29,10 @@ from sensor_msgs.msg import JointState
 from teleop_core.delay import DelayLine
 from teleop_core.scenario import build
 from teleop_ros import qos, topics
-from teleop_ros.conversions import from_stamp, joint_names, make_joint_state, step_of, to_stamp
+from teleop_ros.conversions import joint_names, make_joint_state, to_stamp
 from teleop_ros.params import declare_scenario
 from teleop_ros.runner import realtime_priority, run_node
+from teleop_ros.validation import InputGuard
 
 # direction: (sender side, receiver side)
 DIRECTIONS = {'forward': ('master', 'slave'), 'backward': ('slave', 'master')}
@@ -41,6 +46,11 @@ class Relay(Node):
         self.tc = scn.control_period_s
         self.mode = scn.graph.mode
         n = setup.master_arm.n
+        self.names = {side: joint_names(side, n) for side in ('master', 'slave')}
+        self.guard = InputGuard(self, scn)
+        self.topic_in = {d: self.resolve_topic_name(topics.joint_states(src))
+                         for d, (src, _) in DIRECTIONS.items()}
+        self.last_step = {d: -1 for d in DIRECTIONS}
         q = qos.for_mode(self.mode)
         pk = scn.delay.packet
         self.lines: dict[str, DelayLine] = {}
@@ -72,14 +82,33 @@ class Relay(Node):
                                f'{setup.backward_delay.describe()}, {scn.delay.semantics} '
                                f'semantics, {self.mode}')
 
+    @property
+    def rejected(self) -> int:
+        return self.guard.total_rejected
+
     def on_state(self, direction: str, msg: JointState) -> None:
-        line = self.lines[direction]
+        line, topic = self.lines[direction], self.topic_in[direction]
+        src = DIRECTIONS[direction][0]
         if self.mode == 'lockstep':
-            t = step_of(msg.header.stamp, self.tc) * self.tc  # the grid time, as the core has it
-            line.push(t, msg)
+            ns = self.guard.stamp_ok(topic, msg.header.stamp, monotonic=False)
+            if ns is None:
+                return
+            k = int(round(ns * 1e-9 / self.tc))
+            if k <= self.last_step[direction]:
+                self.guard.reject(topic, 'stamp_backwards', f'step {k} already forwarded')
+                return
+            self.last_step[direction] = k
+            t = k * self.tc  # the grid time, as the core has it
+            if self.guard.joint_values(topic, msg, self.names[src]) is not None:
+                self.guard.accept(topic, ns)
+                line.push(t, msg)
             self._forward(direction, t, msg.header.stamp, *line.visible(t))
             return
-        stamp = from_stamp(msg.header.stamp)
+        ns = self.guard.stamp_ok(topic, msg.header.stamp)
+        if ns is None or self.guard.joint_values(topic, msg, self.names[src]) is None:
+            return
+        self.guard.accept(topic, ns)
+        stamp = ns * 1e-9
         if self.t0 is None:
             self.t0 = stamp
         line.push(stamp - self.t0, msg)

@@ -10,6 +10,14 @@ period each time both commands stamped with the current step have arrived, until
 duration; a missing command for ``graph.step_timeout_s`` stops it with exit status 1, naming
 the silent side. Real time: it steps on a wall-clock timer at the control rate, applying the
 newest commands.
+
+Safety: every command is validated (:mod:`teleop_ros.validation`) and clipped to the torque
+limits (saturations counted). A rejected command in lock-step is replaced by the safe torque
+-b qdot for its step, so the run goes on; in real time the previous command stays, and an arm
+whose newest command is older than ``safety.command_timeout_s`` gets the safe torque.
+
+Real time only: ``graph.plant_sides`` ``master`` or ``slave`` makes this process simulate and
+publish one side (one plant per host when the two sides run on different machines).
 """
 
 from __future__ import annotations
@@ -23,13 +31,15 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from teleop_core.scenario import build
+from teleop_core.safety import clip_torque, safe_torque
+from teleop_core.scenario import build, torque_limits
 from teleop_core.simulation import Plant
 from teleop_ros import qos, topics
 from teleop_ros.conversions import (joint_names, make_joint_state, make_wrench, stamp_ns,
                                     step_of, to_stamp)
-from teleop_ros.params import declare_scenario
+from teleop_ros.params import ParameterError, declare_scenario
 from teleop_ros.runner import realtime_priority, run_node
+from teleop_ros.validation import InputGuard
 
 SIDES = ('master', 'slave')
 
@@ -44,6 +54,15 @@ class PlantSim(Node):
         self.steps = int(round(self.scenario.duration_s / self.tc))
         self.mode = self.scenario.graph.mode
         n = self.setup.master_arm.n
+        self.n = n
+        self.safety = self.scenario.safety
+        self.limits = {s: np.array(torque_limits(self.scenario, s)) for s in SIDES}
+        self.simulated = self._simulated_sides(self.scenario.graph.plant_sides)
+        self.saturations = {s: 0 for s in SIDES}
+        self.safe_commands = {s: 0 for s in SIDES}
+        self.command_timeouts = {s: 0 for s in SIDES}
+        self.last_command_wall = {s: 0.0 for s in SIDES}
+        self.stale = {s: False for s in SIDES}
         self.names = {s: joint_names(s, n) for s in SIDES}
         self.applied = {s: np.zeros(n) for s in SIDES}
         self.commands: dict[str, dict[int, np.ndarray]] = {s: {} for s in SIDES}
@@ -52,6 +71,8 @@ class PlantSim(Node):
         self.pub_js = {s: self.create_publisher(JointState, topics.joint_states(s), q) for s in SIDES}
         self.pub_w = {s: self.create_publisher(WrenchStamped, topics.wrench(s), q) for s in SIDES}
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, q)
+        self.guard = InputGuard(self, self.scenario, self._status)
+        self.topic_cmd = {s: self.resolve_topic_name(topics.effort_command(s)) for s in SIDES}
         self.subs = {s: self.create_subscription(
             JointState, topics.effort_command(s), lambda m, s=s: self.on_command(s, m), qos.reader_for_mode(self.mode))
             for s in SIDES}
@@ -60,7 +81,6 @@ class PlantSim(Node):
         self.t_wait = time.monotonic()
         self.t_start_wall = 0.0
         self.tick_times: list[float] = []
-        self.rejected = 0
         self.replay: dict[str, dict[int, bytes]] | None = None
         if self.scenario.graph.master_from_bag:
             self.replay = self._load_master(self.scenario.graph.master_from_bag)
@@ -96,17 +116,39 @@ class PlantSim(Node):
         self.get_logger().info(f'master side replayed from {bag} ({last + 1} steps)')
         return out
 
+    def _simulated_sides(self, choice: str) -> tuple[str, ...]:
+        if choice == 'both':
+            return SIDES
+        if self.mode != 'realtime':
+            raise ParameterError('graph.plant_sides', choice, "'both' in lock-step mode (one "
+                                 'plant per side needs real time)')
+        return (choice,)
+
     @property
     def sides(self) -> tuple[str, ...]:
         """The sides whose controllers run (just the slave when the master is replayed)."""
-        return ('slave',) if self.replay is not None else SIDES
+        if self.replay is not None:
+            return ('slave',)
+        return self.simulated
+
+    @property
+    def rejected(self) -> int:
+        return self.guard.total_rejected
+
+    def _status(self) -> dict[str, object]:
+        out: dict[str, object] = {'step': self.plant.k}
+        for s in self.simulated:
+            out[f'{s} torque_saturations'] = self.saturations[s]
+            out[f'{s} safe_commands'] = self.safe_commands[s]
+            out[f'{s} command_timeouts'] = self.command_timeouts[s]
+        return out
 
     # start-up: never step before every endpoint is matched
     def check_ready(self) -> None:
         extra = self.scenario.graph.expected_observers
         own = 0 if self.replay is not None else 1  # the master controller listens too
         ok = all(self.pub_js[s].get_subscription_count() >= (1 + own if s == 'master' else 2) + extra
-                 for s in SIDES)
+                 for s in self.simulated)
         ok = ok and all(self.pub_w[s].get_subscription_count() >= 1 + extra for s in self.sides)
         ok = ok and (self.mode != 'lockstep' or self.pub_clock.get_subscription_count() >= extra)
         ok = ok and all(self.subs[s].get_publisher_count() >= 1 for s in self.sides)
@@ -114,6 +156,7 @@ class PlantSim(Node):
             self.destroy_timer(self.ready_timer)
             self.started = True
             self.t_start_wall = time.monotonic()
+            self.last_command_wall = {s: self.t_start_wall for s in SIDES}
             self.get_logger().info('graph connected; stepping')
             if self.mode == 'lockstep':
                 self.watchdog = self.create_timer(0.1, self.check_step_timeout)
@@ -122,7 +165,7 @@ class PlantSim(Node):
                 self.create_timer(self.tc, self.realtime_tick)
         elif time.monotonic() - self.t_wait > self.scenario.graph.startup_timeout_s:
             missing = [f'{s} controller' for s in self.sides if self.subs[s].get_publisher_count() < 1]
-            if any(self.pub_js[s].get_subscription_count() < 2 + extra for s in SIDES):
+            if any(self.pub_js[s].get_subscription_count() < 2 + extra for s in self.simulated):
                 missing.append('delay_channel relay or observers')
             self.get_logger().error('graph did not connect within '
                                     f'{self.scenario.graph.startup_timeout_s:g} s: missing '
@@ -137,28 +180,61 @@ class PlantSim(Node):
             self.pub_clock.publish(Clock(clock=to_stamp(t)))
         if self.replay is not None:
             self.pub_js['master'].publish(self.replay['js'][p.k])
-        else:
+        elif 'master' in self.simulated:
             self.pub_js['master'].publish(make_joint_state(self.names['master'], t, p.qm, p.qdm,
                                                            self.applied['master']))
-        self.pub_js['slave'].publish(make_joint_state(self.names['slave'], t, p.qs, p.qds,
-                                                      self.applied['slave']))
+        if 'slave' in self.simulated:
+            self.pub_js['slave'].publish(make_joint_state(self.names['slave'], t, p.qs, p.qds,
+                                                          self.applied['slave']))
         if self.replay is not None:
             self.pub_w['master'].publish(self.replay['w'][p.k])
-        else:
+        elif 'master' in self.simulated:
             self.pub_w['master'].publish(make_wrench('master_tool', t, f_h))
-        self.pub_w['slave'].publish(make_wrench('slave_tool', t, f_e))
+        if 'slave' in self.simulated:
+            self.pub_w['slave'].publish(make_wrench('slave_tool', t, f_e))
         self.t_wait = time.monotonic()
 
+    def _velocity(self, side: str) -> np.ndarray:
+        return self.plant.qdm if side == 'master' else self.plant.qds
+
+    def _safe(self, side: str) -> np.ndarray:
+        self.safe_commands[side] += 1
+        return safe_torque(self._velocity(side), self.safety.safe_damping_nm_s_rad,
+                           self.limits[side], self.n)
+
     def on_command(self, side: str, msg: JointState) -> None:
-        n = self.setup.master_arm.n
-        if len(msg.effort) != n or not np.all(np.isfinite(msg.effort)):
-            self.rejected += 1
-            return
-        tau = np.array(msg.effort)
+        topic = self.topic_cmd[side]
+        if side not in self.sides:
+            return  # not simulated here
         if self.mode == 'realtime':
+            ns = self.guard.stamp_ok(topic, msg.header.stamp)
+            tau = None if ns is None else self.guard.effort(topic, msg, self.names[side])
+            if tau is None:
+                return  # the previous command stays; the command timeout covers a silence
+            self.guard.accept(topic, ns)
+            tau, sat = clip_torque(tau, self.limits[side])
+            self.saturations[side] += sat
             self.latest[side] = tau
+            self.last_command_wall[side] = time.monotonic()
             return
-        self.commands[side][step_of(msg.header.stamp, self.tc)] = tau
+        ns = self.guard.stamp_ok(topic, msg.header.stamp, monotonic=False)
+        if ns is None:
+            return
+        k = int(round(ns * 1e-9 / self.tc))
+        if k < self.plant.k or k in self.commands[side]:
+            self.guard.reject(topic, 'stamp_backwards', f'step {k} already received or applied')
+            return
+        if k > self.plant.k:
+            self.guard.reject(topic, 'wrong_clock', f'step {k}: the plant is at step {self.plant.k}')
+            return
+        tau = self.guard.effort(topic, msg, self.names[side])
+        if tau is None:
+            tau = self._safe(side)  # this step's command was bad: the run goes on, safely
+        else:
+            self.guard.accept(topic, ns)
+            tau, sat = clip_torque(tau, self.limits[side])
+            self.saturations[side] += sat
+        self.commands[side][k] = tau
         k = self.plant.k
         if all(k in self.commands[s] for s in self.sides):
             tau_s = self.commands['slave'].pop(k)
@@ -190,6 +266,17 @@ class PlantSim(Node):
         if k >= self.steps:
             self.finish()
             return
+        for side in self.simulated:
+            stale = now - self.last_command_wall[side] > self.safety.command_timeout_s
+            if stale and not self.stale[side]:
+                self.command_timeouts[side] += 1
+                self.get_logger().warn(f'no valid {side} command for '
+                                       f'{self.safety.command_timeout_s:g} s: safe torque')
+            elif self.stale[side] and not stale:
+                self.get_logger().info(f'{side} commands are back')
+            self.stale[side] = stale
+            if stale:
+                self.latest[side] = self._safe(side)
         tau_m, tau_s = self.latest['master'], self.latest['slave']
         self.plant.advance(tau_m, tau_s)
         self.applied = {'master': tau_m, 'slave': tau_s}

@@ -153,6 +153,14 @@
     metrics.settling_band_rad: 0.01
     metrics.settling_band_m: 0.01
     metrics.steady_state_window_s: 5.0
+    safety.torque_limit_nm: 100.0
+    safety.watchdog_timeout_s: 0.2
+    safety.safe_damping_nm_s_rad: 2.0
+    safety.command_timeout_s: 0.1
+    safety.max_position_rad: 100.0
+    safety.max_velocity_rad_s: 100.0
+    safety.max_force_n: 1000.0
+    safety.clock_tolerance_s: 1.0
     graph.mode: lockstep
     graph.ros2_control_commands: false
     graph.diagnostics_every: 10
@@ -160,4 +168,5 @@
     graph.startup_timeout_s: 60.0
     graph.step_timeout_s: 10.0
     graph.realtime_priority: 0
+    graph.plant_sides: both
     graph.master_from_bag: ''

@@ -27,7 +27,7 @@ from .forces import SpringDamper, Trapezoid
 from .schema import from_dict, param, section, to_dict
 
 __all__ = ['Scenario', 'load_scenario', 'apply_overrides', 'scenario_names', 'dump_scenario',
-           'Setup', 'build', 'SCENARIO_DIR']
+           'Setup', 'build', 'torque_limits', 'SCENARIO_DIR']
 
 SCENARIO_DIR = Path(__file__).resolve().parent / 'scenarios'
 PI = math.pi
@@ -47,7 +47,8 @@ class ArmConfig:
                                       min_length=1)
     qd0_rad_s: tuple[float, ...] = param((0.0, 0.0), 'rad/s', 'initial joint velocities',
                                          min_length=1)
-    torque_limit_nm: tuple[float, ...] = param((), 'N m', 'per-joint torque limit; empty: none',
+    torque_limit_nm: tuple[float, ...] = param((), 'N m', 'per-joint torque limit; empty: '
+                                               'safety.torque_limit_nm on every joint',
                                                lo=0.0, lo_open=True)
 
 
@@ -148,6 +149,32 @@ class MetricsConfig:
 
 
 @dataclass(frozen=True)
+class SafetyConfig:
+    torque_limit_nm: float = param(100.0, 'N m', 'torque limit of every joint whose arm gives '
+                                   'none (<side>.torque_limit_nm); always enforced, saturations '
+                                   'counted', lo=0.0, lo_open=True)
+    watchdog_timeout_s: float = param(0.2, 's', 'a controller that has had no message from the '
+                                      'channel for longer enters safe mode (local damping, no '
+                                      'coupling) until data returns', lo=0.0, lo_open=True)
+    safe_damping_nm_s_rad: float = param(2.0, 'N m s/rad', 'safe mode torque -b qdot, per joint '
+                                         '(controllers in safe mode; plant_sim for an arm whose '
+                                         'command is stale or rejected)', lo=0.0)
+    command_timeout_s: float = param(0.1, 's', 'real time: plant_sim applies the safe torque to '
+                                     'an arm whose newest command is older than this (wall time)',
+                                     lo=0.0, lo_open=True)
+    max_position_rad: float = param(100.0, 'rad', 'inputs with a larger |joint position| are '
+                                    'rejected', lo=0.0, lo_open=True)
+    max_velocity_rad_s: float = param(100.0, 'rad/s', 'inputs with a larger |joint velocity| '
+                                      'are rejected', lo=0.0, lo_open=True)
+    max_force_n: float = param(1000.0, 'N', 'wrenches with a larger |force component| are '
+                               'rejected', lo=0.0, lo_open=True)
+    clock_tolerance_s: float = param(1.0, 's', 'wrong-clock check: real time, stamps further '
+                                     'than this from the node clock (plus the delay bound for '
+                                     'the channel) are rejected; lock-step, stamps outside '
+                                     '[0, duration_s + this]', lo=0.0, lo_open=True)
+
+
+@dataclass(frozen=True)
 class GraphConfig:
     mode: str = param('lockstep', '', 'lockstep: plant_sim owns /clock and steps when every '
                       'controller has answered (deterministic); realtime: the plant steps on the '
@@ -165,6 +192,9 @@ class GraphConfig:
     realtime_priority: int = param(0, '1', 'real time: SCHED_FIFO priority for plant_sim and the '
                                    'relay (1-99; needs the privilege; 0: normal scheduling)',
                                    lo=0, hi=99)
+    plant_sides: str = param('both', '', 'real time: the arms this plant_sim simulates and '
+                             'publishes (one plant per host: master or slave)',
+                             choices=('both', 'master', 'slave'))
     master_from_bag: str = param('', '', 'lock-step: replay the master side (joint states and '
                                  'wrench) from this bag instead of simulating it; no master '
                                  'controller runs')
@@ -188,6 +218,8 @@ class Scenario:
     delay: DelayConfig = section(DelayConfig, 'communication delays')
     controller: ControllerConfig = section(ControllerConfig, 'control law and gains')
     metrics: MetricsConfig = section(MetricsConfig, 'metric settings')
+    safety: SafetyConfig = section(SafetyConfig, 'limits, input validation, watchdog (the '
+                                   'torque limit applies everywhere; the rest to the ROS graph)')
     graph: GraphConfig = section(GraphConfig, 'the ROS graph (ignored by the monolithic simulation)')
     base_dir: str = field(default='', metadata={'info': None, 'internal': True}, repr=False,
                           compare=False)
@@ -403,7 +435,13 @@ def make_side_controller(scn: Scenario, side: str, arm: PlanarArm) -> Controller
     a: ArmConfig = getattr(scn, side)
     cls = CONTROLLERS[scn.controller.name]
     return cls(arm, controller_gains(scn, side), control_period_s=scn.control_period_s,
-               torque_limit_nm=a.torque_limit_nm or None)
+               torque_limit_nm=torque_limits(scn, side))
+
+
+def torque_limits(scn: Scenario, side: str) -> tuple[float, ...]:
+    """Per-joint torque limits of one side [N m]: the arm's own, else the safety default."""
+    a: ArmConfig = getattr(scn, side)
+    return a.torque_limit_nm or (scn.safety.torque_limit_nm,) * len(a.masses_kg)
 
 
 def build(scn: Scenario) -> Setup:

@@ -10,23 +10,33 @@ ros2_control JointGroupEffortController convention).
 Lock-step: step k is computed once the local state and wrench stamped t_k and the relay's k-th
 message have arrived (the relay sends exactly one message per step, in order). Real time: each
 new local state is answered at once, with the newest remote state and wrench.
+
+Safety (see :mod:`teleop_ros.validation`): every input is validated; a rejected remote state or
+wrench leaves the previous one in use, a rejected local state is answered with the safe torque
+(-b qdot of the last valid velocity). The watchdog: no valid message from the channel for
+``safety.watchdog_timeout_s`` (wall time in real time, sim time in lock-step) switches to safe
+mode (local damping, no coupling, no adaptation) until data returns; ``<side>/controller/mode``
+says which. Torques are always within the limits and finite.
 """
 
 from __future__ import annotations
 
+import time
 from collections import deque
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 
-from teleop_core.scenario import build
+from teleop_core.safety import Watchdog, clip_torque, safe_torque
+from teleop_core.scenario import build, torque_limits
 
 from . import qos, topics
-from .conversions import joint_names, make_joint_state, stamp_ns, step_of, wrench_force
+from .conversions import joint_names, make_joint_state, stamp_ns
 from .params import declare_scenario
+from .validation import MAX_STEPS_AHEAD, InputGuard
 
 __all__ = ['ControllerNode']
 
@@ -41,11 +51,26 @@ class ControllerNode(Node):
         self.n = self.controller.arm.n
         self.tc = self.scenario.control_period_s
         self.mode = self.scenario.graph.mode
+        self.safety = self.scenario.safety
+        self.limit = np.array(torque_limits(self.scenario, side))
         self.names = joint_names(side, self.n)
+        self.remote_names = joint_names(self.remote, self.n)
         remote_cfg = getattr(self.scenario, self.remote)
         self.remote_q = np.array(remote_cfg.q0_rad, dtype=np.float64)
         self.remote_qd = np.array(remote_cfg.qd0_rad_s, dtype=np.float64)
         self.force = np.zeros(2)
+        self.last_qd: np.ndarray | None = None
+        # the channel towards this side: its delay bound widens the real-time clock check
+        towards = setup.forward_delay if side == 'slave' else setup.backward_delay
+        self.remote_age_s = float(towards.bound)
+        self.remote_monotonic = not (self.scenario.delay.semantics == 'packet'
+                                     and self.scenario.delay.packet.ordering == 'reorder')
+        self.watchdog = Watchdog(self.safety.watchdog_timeout_s)
+        self.safe_mode: bool | None = None
+        self.safe_outputs = 0
+        self.topic_state = self.resolve_topic_name(topics.joint_states(side))
+        self.topic_wrench = self.resolve_topic_name(topics.wrench(side))
+        self.topic_remote = self.resolve_topic_name(topics.to_side(side))
         q = qos.for_mode(self.mode)
         self.pub = self.create_publisher(JointState, topics.effort_command(side), q)
         self.pub_ros2c = (self.create_publisher(Float64MultiArray,
@@ -53,52 +78,96 @@ class ControllerNode(Node):
                           if self.scenario.graph.ros2_control_commands else None)
         self.pub_diag = self.create_publisher(Float64MultiArray,
                                               topics.controller_diagnostics(side), qos.OBSERVER)
+        self.pub_mode = self.create_publisher(String, topics.controller_mode(side), qos.LATCHED)
+        self.guard = InputGuard(self, self.scenario, self._status)
         self.states: dict[int, JointState] = {}
         self.wrenches: dict[int, WrenchStamped] = {}
         self.remotes: deque[JointState] = deque()
         self.next_step = 0
-        self.rejected = 0
         qn = qos.reader_for_mode(self.mode, newest=True)
         self.create_subscription(JointState, topics.joint_states(side), self.on_state, qn)
         self.create_subscription(WrenchStamped, topics.wrench(side), self.on_wrench, qn)
         self.create_subscription(JointState, topics.to_side(side), self.on_remote, qn)
-        self.get_logger().info(f'{side} controller {self.controller.name} ready ({self.mode})')
+        self.get_logger().info(f'{side} controller {self.controller.name} ready ({self.mode}); '
+                               f'torque limits {list(self.limit)} N m, watchdog '
+                               f'{self.safety.watchdog_timeout_s:g} s')
 
-    # message -> arrays, with the checks every input gets
-    def _arrays(self, msg: JointState) -> tuple[np.ndarray, np.ndarray] | None:
-        if len(msg.position) != self.n or len(msg.velocity) != self.n:
-            self.rejected += 1
+    @property
+    def rejected(self) -> int:
+        return self.guard.total_rejected
+
+    def _status(self) -> dict[str, object]:
+        return {'mode': 'safe' if self.safe_mode else 'normal',
+                'watchdog_trips': self.watchdog.trips,
+                'safe_outputs': self.safe_outputs,
+                'torque_saturations': self.controller.saturations,
+                'steps_answered': self.next_step}
+
+    def _now(self) -> float:
+        return time.monotonic()
+
+    # ---- inputs
+    def _lockstep_key(self, topic: str, msg: JointState | WrenchStamped,
+                      pending: dict[int, object]) -> int | None:
+        ns = self.guard.stamp_ok(topic, msg.header.stamp, monotonic=False)
+        if ns is None:
             return None
-        q, qd = np.array(msg.position), np.array(msg.velocity)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            self.rejected += 1
+        k = int(round(ns * 1e-9 / self.tc))
+        if k < self.next_step or k in pending:
+            self.guard.reject(topic, 'stamp_backwards', f'step {k} already received or answered')
             return None
-        return q, qd
+        if k > self.next_step + MAX_STEPS_AHEAD:
+            self.guard.reject(topic, 'wrong_clock', f'step {k} is more than {MAX_STEPS_AHEAD} '
+                              f'steps ahead of step {self.next_step}')
+            return None
+        return k
 
     def on_state(self, msg: JointState) -> None:
         if self.mode == 'lockstep':
-            self.states[step_of(msg.header.stamp, self.tc)] = msg
-            self._lockstep()
-        else:
-            self._answer(msg, self.force, self.remote_q, self.remote_qd)
+            k = self._lockstep_key(self.topic_state, msg, self.states)
+            if k is not None:
+                self.states[k] = msg
+                self._lockstep()
+            return
+        ns = self.guard.stamp_ok(self.topic_state, msg.header.stamp)
+        if ns is None:
+            self._publish_safe(self.get_clock().now().to_msg())
+            return
+        self._answer(msg, self._now())
 
     def on_wrench(self, msg: WrenchStamped) -> None:
         if self.mode == 'lockstep':
-            self.wrenches[step_of(msg.header.stamp, self.tc)] = msg
-            self._lockstep()
-        else:
-            f = wrench_force(msg)
-            if np.all(np.isfinite(f)):
-                self.force = f
+            k = self._lockstep_key(self.topic_wrench, msg, self.wrenches)
+            if k is not None:
+                self.wrenches[k] = msg
+                self._lockstep()
+            return
+        ns = self.guard.stamp_ok(self.topic_wrench, msg.header.stamp)
+        if ns is None:
+            return
+        f = self.guard.force(self.topic_wrench, msg)
+        if f is not None:
+            self.guard.accept(self.topic_wrench, ns)
+            self.force = f
 
     def on_remote(self, msg: JointState) -> None:
         if self.mode == 'lockstep':
             self.remotes.append(msg)
             self._lockstep()
-        else:
-            arr = self._arrays(msg)
-            if arr is not None:
-                self.remote_q, self.remote_qd = arr
+            return
+        self._take_remote(msg, self._now())
+
+    def _take_remote(self, msg: JointState, now: float) -> None:
+        ns = self.guard.stamp_ok(self.topic_remote, msg.header.stamp,
+                                 extra_age_s=self.remote_age_s, monotonic=self.remote_monotonic)
+        if ns is None:
+            return
+        arr = self.guard.joint_values(self.topic_remote, msg, self.remote_names)
+        if arr is None:
+            return
+        self.guard.accept(self.topic_remote, ns)
+        self.remote_q, self.remote_qd = arr
+        self.watchdog.feed(now)
 
     def _lockstep(self) -> None:
         while True:
@@ -106,28 +175,73 @@ class ControllerNode(Node):
             if k not in self.states or k not in self.wrenches or not self.remotes:
                 return
             state, wrench, remote = self.states.pop(k), self.wrenches.pop(k), self.remotes.popleft()
-            arr = self._arrays(remote)
-            if arr is not None:
-                self.remote_q, self.remote_qd = arr
-            self._answer(state, wrench_force(wrench), self.remote_q, self.remote_qd)
+            t_k = k * self.tc
+            f = self.guard.force(self.topic_wrench, wrench)
+            if f is not None:
+                self.guard.accept(self.topic_wrench)
+                self.force = f
+            self._take_remote(remote, t_k)
+            self._answer(state, t_k)
             self.next_step = k + 1
 
-    def _answer(self, state: JointState, force: np.ndarray, q_r: np.ndarray,
-                qd_r: np.ndarray) -> None:
-        arr = self._arrays(state)
-        if arr is None:
+    # ---- output
+    def _set_mode(self, safe: bool, now: float) -> None:
+        if safe == self.safe_mode:
             return
+        self.safe_mode = safe
+        self.pub_mode.publish(String(data='safe' if safe else 'normal'))
+        if safe:
+            self.get_logger().warn(f'safe mode: no data from the channel for '
+                                   f'{self.watchdog.silent_for(now):.3f} s (watchdog '
+                                   f'{self.safety.watchdog_timeout_s:g} s); local damping only')
+        else:
+            self.get_logger().info('channel data is back: normal mode')
+
+    def _publish(self, stamp: object, tau: np.ndarray) -> None:
+        cmd = make_joint_state(self.names, 0.0, effort=tau)
+        cmd.header.stamp = stamp  # the step it answers
+        self.pub.publish(cmd)
+        if self.pub_ros2c is not None:
+            self.pub_ros2c.publish(Float64MultiArray(data=[float(v) for v in tau]))
+
+    def _publish_safe(self, stamp: object) -> None:
+        self.safe_outputs += 1
+        self._publish(stamp, safe_torque(self.last_qd, self.safety.safe_damping_nm_s_rad,
+                                         self.limit, self.n))
+
+    def _answer(self, state: JointState, now: float) -> None:
+        arr = self.guard.joint_values(self.topic_state, state, self.names)
+        if arr is None:
+            self._publish_safe(state.header.stamp)
+            return
+        self.guard.accept(self.topic_state, stamp_ns(state.header.stamp))
         q, qd = arr
+        self.last_qd = qd
+        safe = self.watchdog.check(now)
+        self._set_mode(safe, now)
+        if safe:
+            self._publish_safe(state.header.stamp)
+            return
         norms = self.controller.estimate_norms()
-        tau = self.controller.step(q, qd, q_r, qd_r, force)
-        k = step_of(state.header.stamp, self.tc)
+        tau = self.controller.step(q, qd, self.remote_q, self.remote_qd, self.force)
+        if not np.all(np.isfinite(tau)):
+            self.guard.reject(self.topic_state, 'non_finite', 'the control law gave a non-finite '
+                              'torque for this input; safe torque instead')
+            self._publish_safe(state.header.stamp)
+            return
+        tau, _ = clip_torque(tau, self.limit)  # the core limits it already; never trust one layer
+        k = int(round(stamp_ns(state.header.stamp) * 1e-9 / self.tc))
         if k % self.scenario.graph.diagnostics_every == 0:
             # [t_s, estimate norm 1, estimate norm 2, torque saturations, rejected messages]
             self.pub_diag.publish(Float64MultiArray(data=[
                 stamp_ns(state.header.stamp) * 1e-9, norms[0], norms[1],
                 float(self.controller.saturations), float(self.rejected)]))
-        cmd = make_joint_state(self.names, 0.0, effort=tau)
-        cmd.header.stamp = state.header.stamp  # the step it answers
-        self.pub.publish(cmd)
-        if self.pub_ros2c is not None:
-            self.pub_ros2c.publish(Float64MultiArray(data=[float(v) for v in tau]))
+        self._publish(state.header.stamp, tau)
+
+    def destroy_node(self) -> None:
+        try:
+            self.guard.publish()
+        except Exception:  # noqa: BLE001  the context may already be gone
+            pass
+        super().destroy_node()
+

@@ -36,6 +36,11 @@ OBSERVER_LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                                reliability=ReliabilityPolicy.RELIABLE,
                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
+#: Latched state (a controller's mode): the newest value, to late subscribers too.
+LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
 
 def observer_for(mode: str, per_step: bool) -> QoSProfile:
     """Observer QoS for a topic: transient-local only where the writers are (lock-step)."""

@@ -26,6 +26,11 @@ def controller_diagnostics(side: str) -> str:
     return f'{side}/controller/diagnostics'
 
 
+def controller_mode(side: str) -> str:
+    """std_msgs/String, transient-local: 'normal' or 'safe' (watchdog), on every change."""
+    return f'{side}/controller/mode'
+
+
 def to_side(side: str) -> str:
     """What the relay delivers to ``side``: the other side's delayed joint states."""
     return f'channel/to_{side}/joint_states'

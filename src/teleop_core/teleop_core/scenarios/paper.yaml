@@ -115,6 +115,16 @@ metrics:
   settling_band_m: 0.01
   steady_state_window_s: 5.0
 
+safety:                     # limits and input validation (the torque limit applies everywhere)
+  torque_limit_nm: 100.0
+  watchdog_timeout_s: 0.2
+  safe_damping_nm_s_rad: 2.0
+  command_timeout_s: 0.1
+  max_position_rad: 100.0
+  max_velocity_rad_s: 100.0
+  max_force_n: 1000.0
+  clock_tolerance_s: 1.0
+
 graph:                      # the ROS graph; the monolithic simulation ignores it
   mode: lockstep
   ros2_control_commands: false
@@ -123,4 +133,5 @@ graph:                      # the ROS graph; the monolithic simulation ignores i
   startup_timeout_s: 60.0
   step_timeout_s: 10.0
   realtime_priority: 0
+  plant_sides: both
   master_from_bag: ''

@@ -1,0 +1,205 @@
+"""What every input message must satisfy before it reaches the core.
+
+A rejected message is counted by topic and reason, logged (at most once a second per node),
+and never reaches the core; the node keeps running. Reasons:
+
+=================  ==========================================================================
+``joint_count``    position/velocity (states) or effort (commands) not one value per joint
+``joint_names``    names given but not the expected ones, in order
+``non_finite``     NaN or Inf anywhere in the numbers used
+``out_of_limits``  |q| > safety.max_position_rad, |qdot| > safety.max_velocity_rad_s,
+                   |force| > safety.max_force_n
+``stamp_backwards`` older than the last accepted stamp on the topic (or, in lock-step, a step
+                   already received or answered)
+``wrong_clock``    not on this graph's clock: in lock-step outside [0, duration + tolerance]
+                   or off the step grid; in real time further than the tolerance from now
+=================  ==========================================================================
+
+Counts are published as ``diagnostic_msgs/DiagnosticArray`` on ``/diagnostics`` (the ROS
+convention; the recorder records it), once a second and on shutdown.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from typing import Any, Callable
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import WrenchStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from teleop_core.scenario import Scenario
+
+from . import qos
+from .conversions import stamp_ns
+
+__all__ = ['InputGuard', 'REASONS', 'DIAGNOSTICS']
+
+REASONS = ('joint_count', 'joint_names', 'non_finite', 'out_of_limits', 'stamp_backwards',
+           'wrong_clock')
+DIAGNOSTICS = '/diagnostics'
+#: lock-step: how far ahead of the step being computed a message may be
+MAX_STEPS_AHEAD = 10_000
+
+
+class InputGuard:
+    """Validation, counts, throttled logging and the diagnostics publisher of one node."""
+
+    def __init__(self, node: Node, scenario: Scenario,
+                 extra_status: Callable[[], dict[str, Any]] | None = None) -> None:
+        self.node = node
+        self.scn = scenario
+        self.safety = scenario.safety
+        self.mode = scenario.graph.mode
+        self.tc = scenario.control_period_s
+        self.accepted: Counter[str] = Counter()
+        self.rejected: Counter[tuple[str, str]] = Counter()
+        self.last_stamp: dict[str, int] = {}
+        self.extra_status = extra_status
+        self._reported = 0
+        self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, qos.OBSERVER)
+        self.timer = node.create_timer(1.0, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    # ---- bookkeeping
+    @property
+    def total_rejected(self) -> int:
+        return sum(self.rejected.values())
+
+    def reject(self, topic: str, reason: str, detail: str) -> None:
+        self.rejected[(topic, reason)] += 1
+        self.node.get_logger().warn(
+            f'rejected a message on {topic}: {reason} ({detail}); {self.total_rejected} '
+            'rejected so far', throttle_duration_sec=1.0)
+
+    def accept(self, topic: str, stamp: int | None = None) -> None:
+        self.accepted[topic] += 1
+        if stamp is not None:
+            self.last_stamp[topic] = max(stamp, self.last_stamp.get(topic, stamp))
+
+    # ---- stamps
+    def stamp_ok(self, topic: str, stamp: Any, *, extra_age_s: float = 0.0,
+                 monotonic: bool = True) -> int | None:
+        """The stamp [ns] if it is on this graph's clock and not going backwards, else None."""
+        try:
+            ns = stamp_ns(stamp)
+        except (TypeError, ValueError, AttributeError) as exc:
+            self.reject(topic, 'wrong_clock', f'unreadable stamp: {exc}')
+            return None
+        if int(stamp.nanosec) >= 1_000_000_000:
+            self.reject(topic, 'wrong_clock', f'nanosec {stamp.nanosec} >= 1e9')
+            return None
+        tol = self.safety.clock_tolerance_s
+        t = ns * 1e-9
+        if self.mode == 'lockstep':
+            if not (0.0 <= t <= self.scn.duration_s + tol):
+                self.reject(topic, 'wrong_clock', f'stamp {t:.9g} s is not on the run\'s sim time '
+                            f'[0, {self.scn.duration_s + tol:g}] s')
+                return None
+            k = t / self.tc
+            if abs(k - round(k)) > 1e-3:
+                self.reject(topic, 'wrong_clock', f'stamp {t:.9g} s is off the {self.tc:g} s '
+                            'step grid')
+                return None
+        else:
+            now = self.node.get_clock().now().nanoseconds * 1e-9
+            if not (now - tol - extra_age_s <= t <= now + tol):
+                self.reject(topic, 'wrong_clock', f'stamp {t:.6f} s is {t - now:+.3f} s from the '
+                            f'node clock (tolerance {tol:g} s)')
+                return None
+        if monotonic and ns < self.last_stamp.get(topic, ns):
+            self.reject(topic, 'stamp_backwards', f'stamp {t:.9g} s after '
+                        f'{self.last_stamp[topic] * 1e-9:.9g} s')
+            return None
+        return ns
+
+    # ---- contents
+    def _names(self, topic: str, got: Any, names: list[str]) -> bool:
+        if len(got) and list(got) != names:
+            shown = list(got)[:4]
+            self.reject(topic, 'joint_names', f'{shown} instead of {names}')
+            return False
+        return True
+
+    def joint_values(self, topic: str, msg: JointState,
+                     names: list[str]) -> tuple[np.ndarray, np.ndarray] | None:
+        """(q [rad], qdot [rad/s]) of a joint state, or None (rejected and counted)."""
+        n = len(names)
+        if len(msg.position) != n or len(msg.velocity) != n:
+            self.reject(topic, 'joint_count', f'{len(msg.position)} positions and '
+                        f'{len(msg.velocity)} velocities for {n} joints')
+            return None
+        if not self._names(topic, msg.name, names):
+            return None
+        q = np.array(msg.position, dtype=np.float64)
+        qd = np.array(msg.velocity, dtype=np.float64)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            self.reject(topic, 'non_finite', 'NaN or Inf in position or velocity')
+            return None
+        if np.abs(q).max() > self.safety.max_position_rad or \
+                np.abs(qd).max() > self.safety.max_velocity_rad_s:
+            self.reject(topic, 'out_of_limits', f'|q| {np.abs(q).max():.4g} rad, |qdot| '
+                        f'{np.abs(qd).max():.4g} rad/s (limits {self.safety.max_position_rad:g}, '
+                        f'{self.safety.max_velocity_rad_s:g})')
+            return None
+        return q, qd
+
+    def force(self, topic: str, msg: WrenchStamped) -> np.ndarray | None:
+        """The planar force (x, y) [N] of a wrench, or None."""
+        w = msg.wrench
+        vals = np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z])
+        if not np.all(np.isfinite(vals)):
+            self.reject(topic, 'non_finite', 'NaN or Inf in the wrench')
+            return None
+        if np.abs(vals[:3]).max() > self.safety.max_force_n:
+            self.reject(topic, 'out_of_limits', f'|force| {np.abs(vals[:3]).max():.4g} N (limit '
+                        f'{self.safety.max_force_n:g} N)')
+            return None
+        return vals[:2].copy()
+
+    def effort(self, topic: str, msg: JointState, names: list[str]) -> np.ndarray | None:
+        """The torques [N m] of an effort command, or None (limits are the caller's: clip)."""
+        n = len(names)
+        if len(msg.effort) != n:
+            self.reject(topic, 'joint_count', f'{len(msg.effort)} efforts for {n} joints')
+            return None
+        if not self._names(topic, msg.name, names):
+            return None
+        tau = np.array(msg.effort, dtype=np.float64)
+        if not np.all(np.isfinite(tau)):
+            self.reject(topic, 'non_finite', 'NaN or Inf in effort')
+            return None
+        return tau
+
+    # ---- diagnostics
+    def status(self) -> DiagnosticStatus:
+        extra = self.extra_status() if self.extra_status else {}
+        st = DiagnosticStatus()
+        st.name = f'{self.node.get_fully_qualified_name()}: inputs'
+        new = self.total_rejected - self._reported
+        safe = extra.get('mode') == 'safe'
+        st.level = DiagnosticStatus.WARN if (new or safe) else DiagnosticStatus.OK
+        st.message = (f'{new} messages rejected in the last report period' if new else
+                      'safe mode' if safe else 'ok')
+        values = {'rejected_total': self.total_rejected}
+        values.update({f'accepted {t}': c for t, c in sorted(self.accepted.items())})
+        values.update({f'rejected {t} {r}': c for (t, r), c in sorted(self.rejected.items())})
+        values.update(extra)
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        return st
+
+    def publish(self) -> None:
+        arr = DiagnosticArray()
+        arr.header.stamp = self.node.get_clock().now().to_msg()
+        arr.status = [self.status()]
+        self.pub.publish(arr)
+        self._reported = self.total_rejected
+
+    def summary(self) -> dict[str, Any]:
+        """Counts as plain data (tests, reports)."""
+        return {'accepted': dict(self.accepted),
+                'rejected': {f'{t} {r}': c for (t, r), c in self.rejected.items()},
+                'rejected_total': self.total_rejected, 'wall_time': time.time()}

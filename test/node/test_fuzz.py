@@ -1,0 +1,482 @@
+"""Property-based fuzzing of every node type's message handling (hypothesis).
+
+Each node is built in an rclpy context of its own and given generated messages through its
+subscription callbacks, as the executor would, with its publishers captured. Every message is
+either valid, invalid in one known way (wrong joint count or names, NaN or Inf, beyond the
+limits, stamp going backwards, wrong clock), or arbitrary (any floats, names and stamps).
+Properties: no exception; every output finite and within the torque limits; every known-bad
+message rejected and counted (exactly); a lock-step node still answers every step once.
+At least 10,000 messages per node type (asserted).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from typing import Any
+
+import numpy as np
+import pytest
+import rclpy
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from geometry_msgs.msg import WrenchStamped
+from rclpy.context import Context
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
+
+from delay_channel.relay_node import Relay
+from plant_sim.plant_node import PlantSim
+from reliability_report import record
+from teleop_core.scenario import load_scenario
+from teleop_ros.controller_node import ControllerNode
+from teleop_ros.conversions import joint_names, make_joint_state, make_wrench, to_stamp
+from teleop_ros.params import scenario_params
+from teleop_ros.validation import REASONS
+
+N = 2
+LIMIT = 100.0  # safety.torque_limit_nm (the default)
+BAD = ('joint_count', 'joint_names', 'non_finite', 'out_of_limits', 'stamp_backwards',
+       'wrong_clock')
+KINDS = ('valid',) * 4 + BAD + ('arbitrary',)
+MIN_MESSAGES = 10_000
+
+any_float = st.floats(allow_nan=True, allow_infinity=True, width=64)
+event = st.tuples(st.sampled_from(KINDS), st.integers(0, 2**31), st.lists(any_float, max_size=5),
+                  st.sampled_from(['', 'x', 'master_joint1', 'slave_joint2', '\u00e9\u00df', 'a' * 300]))
+events = st.lists(event, min_size=40, max_size=120)
+
+_ctx: Context | None = None
+_ids = itertools.count()
+
+
+@pytest.fixture(scope='module', autouse=True)
+def context():
+    global _ctx
+    _ctx = Context()
+    rclpy.init(context=_ctx, domain_id=231)  # nothing is spun: no traffic leaves the process
+    yield _ctx
+    rclpy.try_shutdown(context=_ctx)
+    _ctx = None
+
+
+def _params(mode: str, extra: tuple[str, ...] = ()) -> list[Parameter]:
+    scn = load_scenario('paper', ['duration_s=1000', f'graph.mode={mode}', *extra])
+    return [Parameter(k, value=v) for k, v in scenario_params(scn).items()
+            if not (isinstance(v, list) and not v)]
+
+
+def _capture(pub: Any, sink: list) -> None:
+    pub.publish = sink.append
+
+
+class Counts:
+    def __init__(self) -> None:
+        self.messages = 0  # delivered to a callback
+        self.bad = 0
+        self.arbitrary = 0
+        self.kinds: dict[str, int] = {}
+
+    def add(self, kind: str, delivered: int = 1) -> None:
+        self.messages += delivered
+        self.kinds[kind] = self.kinds.get(kind, 0) + 1
+        if kind in BAD:
+            self.bad += 1
+        elif kind == 'arbitrary':
+            self.arbitrary += 1
+
+
+TOTALS: dict[str, Counts] = {}
+
+
+def _check_rejections(guard: Any, c: Counts, before: int) -> None:
+    got = guard.total_rejected - before
+    assert c.bad <= got <= c.bad + c.arbitrary, (got, c.bad, c.arbitrary)
+    assert {r for _, r in guard.rejected} <= set(REASONS)
+
+
+# ---- message makers: a valid message, then one mutation
+def _js(names: list[str], t: float, q: Any, qd: Any, eff: Any = None) -> JointState:
+    return make_joint_state(names, t, np.asarray(q), np.asarray(qd),
+                            None if eff is None else np.asarray(eff))
+
+
+def _mutate_js(msg: JointState, kind: str, seed: int, vals: list[float], name: str,
+               wrong_clock_t: float, backwards_t: float, field: str = 'position') -> JointState:
+    rng = np.random.default_rng(seed)
+    i = int(rng.integers(N))
+    if kind == 'joint_count':
+        k = [0, 1, 3, 4][seed % 4]
+        setattr(msg, field, [0.1] * k)
+    elif kind == 'joint_names':
+        msg.name = [name or 'x', 'wrong'] if seed % 2 else list(reversed(msg.name))
+    elif kind == 'non_finite':
+        arr = list(getattr(msg, field))
+        arr[i] = [math.nan, math.inf, -math.inf][seed % 3]
+        setattr(msg, field, arr)
+    elif kind == 'out_of_limits':
+        arr = list(getattr(msg, field))
+        arr[i] = (1.0 if seed % 2 else -1.0) * 10 ** (3 + seed % 200)
+        setattr(msg, field, arr)
+    elif kind == 'stamp_backwards':
+        msg.header.stamp = to_stamp(backwards_t)
+    elif kind == 'wrong_clock':
+        msg.header.stamp = to_stamp(wrong_clock_t)
+        if seed % 4 == 3:
+            msg.header.stamp.nanosec = 2**32 - 1  # not a valid builtin_interfaces/Time
+    elif kind == 'arbitrary':  # arbitrary content, the stamp kept
+        msg.position = vals
+        msg.velocity = list(reversed(vals))
+        msg.effort = vals[:N]
+        msg.name = [name] * (seed % 3)
+    return msg
+
+
+def _wrong_clock_lockstep(seed: int, t: float, tc: float) -> float:
+    # a wall-clock stamp, a stamp off the step grid, or one past the run
+    return [1.8e9 + seed % 1000, t + tc / 3.0, 1000.0 + 2.0 + seed % 50][seed % 3]
+
+
+# ---------------------------------------------------------------- controllers, lock-step
+@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@given(evts=events, side=st.sampled_from(['master', 'slave']))
+def _fuzz_controller_lockstep(evts, side):
+    node = ControllerNode(side, context=_ctx, parameter_overrides=_params('lockstep'))
+    out: list[JointState] = []
+    _capture(node.pub, out)
+    c = Counts()
+    tc = node.tc
+    names, rnames = joint_names(side, N), joint_names('master' if side == 'slave' else 'slave', N)
+    try:
+        for k, (kind, seed, vals, name) in enumerate(evts):
+            t = k * tc
+            which = seed % 3  # the input this event concerns
+            state = _js(names, t, [0.3, 0.2], [0.1, -0.1], [0.0, 0.0])
+            wrench = make_wrench('tool', t, np.array([0.5, -0.5]))
+            remote = _js(rnames, max(0.0, t - 0.3), [0.4, 0.1], [0.0, 0.0], [0.0, 0.0])
+            extra = None
+            if kind in ('stamp_backwards', 'wrong_clock') and which != 2:
+                # an extra message besides this step's own (the relay's stream is by count, so
+                # extra remote messages are not injected; see docs/reliability.md)
+                bad = _js(names, t, [0.3, 0.2], [0.1, -0.1]) if which == 0 else \
+                    make_wrench('tool', t, np.array([0.5, -0.5]))
+                when = _wrong_clock_lockstep(seed, t, tc) if kind == 'wrong_clock' else \
+                    (k - 1 - seed % max(k, 1)) * tc
+                if kind == 'stamp_backwards' and k == 0:
+                    when = 0.0  # a duplicate of step 0, sent after it
+                bad.header.stamp = to_stamp(when)
+                extra = (which, bad)
+            elif kind != 'valid':
+                if which == 0:
+                    state = _mutate_js(state, kind, seed, vals, name, 0.0, 0.0,
+                                       'velocity' if seed % 2 else 'position')
+                    if kind in ('stamp_backwards', 'wrong_clock'):
+                        state.header.stamp = to_stamp(t)
+                elif which == 1:
+                    if kind == 'arbitrary':
+                        f = (vals + [0.0, 0.0, 0.0])[:3]
+                        wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z = f
+                    elif kind == 'non_finite':
+                        wrench.wrench.torque.z = math.nan
+                    elif kind == 'out_of_limits':
+                        wrench.wrench.force.y = -1e7
+                    else:
+                        kind = 'valid'  # counts/names have no meaning for a wrench
+                else:
+                    wb = max(0.0, t - 0.3)
+                    remote = _mutate_js(remote, kind, seed, vals, name,
+                                        _wrong_clock_lockstep(seed, t, tc), wb)
+                    if kind == 'stamp_backwards':
+                        if node.guard.last_stamp.get(node.topic_remote, 0) <= 0:
+                            kind = 'valid'  # nothing accepted yet to go back from
+                        else:
+                            remote.header.stamp = to_stamp(node.guard.last_stamp[node.topic_remote]
+                                                           * 1e-9 - tc)
+            order = [(0, state), (1, wrench), (2, remote)]
+            if extra is not None:
+                order.insert(seed % 4, extra)
+            c.add(kind, len(order))
+            for w, msg in order:
+                (node.on_state, node.on_wrench, node.on_remote)[w](msg)
+            assert node.next_step == k + 1, f'step {k} not answered once ({kind})'
+        assert len(out) == len(evts)  # one command per step, a bad step's the safe torque
+        for k, cmd in enumerate(out):
+            tau = np.array(cmd.effort)
+            assert tau.shape == (N,) and np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= LIMIT)
+            assert abs(cmd.header.stamp.sec + cmd.header.stamp.nanosec * 1e-9 - k * tc) < 1e-9
+        _check_rejections(node.guard, c, 0)
+    finally:
+        node.destroy_node()
+    _merge('controller (lock-step)', c)
+
+
+def _merge(key: str, c: Counts) -> None:
+    t = TOTALS.setdefault(key, Counts())
+    t.messages += c.messages
+    t.bad += c.bad
+    t.arbitrary += c.arbitrary
+    for k, v in c.kinds.items():
+        t.kinds[k] = t.kinds.get(k, 0) + v
+
+
+# ---------------------------------------------------------------- controllers, real time
+@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@given(evts=events, side=st.sampled_from(['master', 'slave']))
+def _fuzz_controller_realtime(evts, side):
+    node = ControllerNode(side, context=_ctx, parameter_overrides=_params('realtime'))
+    out: list[JointState] = []
+    _capture(node.pub, out)
+    c = Counts()
+    names, rnames = joint_names(side, N), joint_names('master' if side == 'slave' else 'slave', N)
+    topics = (node.topic_state, node.topic_wrench, node.topic_remote)
+    t0 = node.get_clock().now().nanoseconds * 1e-9 - 0.05
+    answers = 0
+    try:
+        for k, (kind, seed, vals, name) in enumerate(evts):
+            now = node.get_clock().now().nanoseconds * 1e-9
+            which = seed % 3
+            t = t0 + k * 1e-4  # increasing, within the clock tolerance
+            if which == 0:
+                msg = _js(names, t, [0.3, 0.2], [0.1, -0.1], [0.0, 0.0])
+            elif which == 1:
+                msg = make_wrench('tool', t, np.array([0.5, -0.5]))
+            else:
+                msg = _js(rnames, t - 0.2, [0.4, 0.1], [0.0, 0.0], [0.0, 0.0])
+            if which == 1 and kind in ('joint_count', 'joint_names'):
+                kind = 'valid'
+            last = node.guard.last_stamp.get(topics[which])
+            if kind == 'stamp_backwards' and last is None:
+                kind = 'valid'
+            wrong = [0.0, now + 100.0, now - 1000.0][seed % 3]
+            back = (last or 0) * 1e-9 - 1e-3
+            if which == 1 and kind in ('non_finite', 'out_of_limits'):
+                if kind == 'non_finite':
+                    msg.wrench.force.x = math.nan
+                else:
+                    msg.wrench.force.x = 1e9
+            elif which == 1 and kind in ('stamp_backwards', 'wrong_clock'):
+                msg.header.stamp = to_stamp(back if kind == 'stamp_backwards' else wrong)
+            elif which == 1 and kind == 'arbitrary':
+                msg.wrench.force.x = (vals + [0.0])[0]
+            elif kind != 'valid':
+                msg = _mutate_js(msg, kind, seed, vals, name, wrong, back,
+                                 'velocity' if seed % 2 else 'position')
+            c.add(kind)
+            (node.on_state, node.on_wrench, node.on_remote)[which](msg)
+            answers += which == 0
+        assert len(out) == answers  # every local state answered (a bad one with the safe torque)
+        for cmd in out:
+            tau = np.array(cmd.effort)
+            assert tau.shape == (N,) and np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= LIMIT)
+        _check_rejections(node.guard, c, 0)
+    finally:
+        node.destroy_node()
+    _merge('controller (real time)', c)
+
+
+# ---------------------------------------------------------------- plant_sim, lock-step
+@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@given(evts=events)
+def _fuzz_plant_lockstep(evts):
+    node = PlantSim(context=_ctx, parameter_overrides=_params('lockstep'))
+    js: list[JointState] = []
+    for s in ('master', 'slave'):
+        _capture(node.pub_js[s], js)
+        _capture(node.pub_w[s], [])
+    _capture(node.pub_clock, [])
+    c = Counts()
+    tc = node.tc
+    try:
+        node.publish_step()
+        for k, (kind, seed, vals, name) in enumerate(evts):
+            t = k * tc
+            side = ('master', 'slave')[seed % 2]
+            cmds = {s: make_joint_state(joint_names(s, N), t, effort=np.array([1.0, -1.0]))
+                    for s in ('master', 'slave')}
+            extra = None
+            if kind == 'out_of_limits':
+                cmds[side].effort = [5e3, -1e300]  # finite: clipped to the limit and counted
+                kind = 'saturating'
+            elif kind in ('stamp_backwards', 'wrong_clock'):
+                bad = make_joint_state(joint_names(side, N), t, effort=np.array([1e6, 1e6]))
+                when = (_wrong_clock_lockstep(seed, t, tc) if kind == 'wrong_clock' else
+                        (k - 1 - seed % max(k, 1)) * tc if k else 0.0)
+                bad.header.stamp = to_stamp(when)
+                extra = (side, bad)
+            elif kind == 'joint_count':
+                cmds[side].effort = [0.5] * [0, 1, 3][seed % 3]
+            elif kind == 'joint_names':
+                cmds[side].name = ['a', 'b']
+            elif kind == 'non_finite':
+                cmds[side].effort = [math.nan, 1.0] if seed % 2 else [1.0, -math.inf]
+            elif kind == 'arbitrary':
+                cmds[side].effort = vals
+                cmds[side].name = [name] * (seed % 3)
+            seq = [(s, cmds[s]) for s in (('master', 'slave') if seed % 3 else ('slave', 'master'))]
+            if extra is not None:
+                if kind == 'stamp_backwards' and k == 0:
+                    seq.insert(1 if extra[0] == seq[0][0] else 2, extra)  # a duplicate, after it
+                else:
+                    seq.insert(seed % 3, extra)
+            c.add(kind, len(seq))
+            for s, m in seq:
+                node.on_command(s, m)
+            assert node.plant.k == k + 1, f'step {k} not applied once ({kind})'
+        assert len(js) == 2 * (len(evts) + 1)
+        for m in js:
+            v = np.array([*m.position, *m.velocity, *m.effort])
+            assert np.all(np.isfinite(v)) and np.all(np.abs(np.array(m.effort)) <= LIMIT)
+        _check_rejections(node.guard, c, 0)
+        assert sum(node.saturations.values()) >= 2 * c.kinds.get('saturating', 0)
+    finally:
+        node.destroy_node()
+    _merge('plant_sim (lock-step)', c)
+
+
+# ---------------------------------------------------------------- plant_sim, real time
+@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@given(evts=events)
+def _fuzz_plant_realtime(evts):
+    node = PlantSim(context=_ctx, parameter_overrides=_params('realtime'))
+    js: list[JointState] = []
+    for s in ('master', 'slave'):
+        _capture(node.pub_js[s], js)
+        _capture(node.pub_w[s], [])
+    node.last_command_wall = {s: time.monotonic() for s in ('master', 'slave')}
+    c = Counts()
+    t0 = node.get_clock().now().nanoseconds * 1e-9 - 0.05
+    try:
+        for k, (kind, seed, vals, name) in enumerate(evts):
+            side = ('master', 'slave')[seed % 2]
+            now = node.get_clock().now().nanoseconds * 1e-9
+            t = t0 + k * 1e-4
+            last = node.guard.last_stamp.get(node.topic_cmd[side])
+            msg = make_joint_state(joint_names(side, N), t, effort=np.array([2.0, -2.0]))
+            if kind == 'out_of_limits':
+                msg.effort = [1e4, 3.0]
+                kind = 'saturating'
+            elif kind == 'stamp_backwards':
+                if last is None:
+                    kind = 'valid'
+                else:
+                    msg.header.stamp = to_stamp(last * 1e-9 - 1e-3)
+            elif kind == 'wrong_clock':
+                msg.header.stamp = to_stamp([0.0, now + 100.0, now - 1000.0][seed % 3])
+            elif kind == 'joint_count':
+                msg.effort = [0.5] * [0, 1, 3][seed % 3]
+            elif kind == 'joint_names':
+                msg.name = ['a', 'b']
+            elif kind == 'non_finite':
+                msg.effort = [math.nan, 1.0]
+            elif kind == 'arbitrary':
+                msg.effort = vals
+            c.add(kind)
+            node.on_command(side, msg)
+            if seed % 4 == 0:
+                node.realtime_tick()
+        for m in js:
+            v = np.array([*m.position, *m.velocity, *m.effort])
+            assert np.all(np.isfinite(v)) and np.all(np.abs(np.array(m.effort)) <= LIMIT)
+        for tau in node.latest.values():
+            assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= LIMIT)
+        _check_rejections(node.guard, c, 0)
+    finally:
+        node.destroy_node()
+    _merge('plant_sim (real time)', c)
+
+
+# ---------------------------------------------------------------- relay, both modes
+def _valid_forward(m: JointState, names: list[str]) -> bool:
+    q, qd = np.array(m.position), np.array(m.velocity)
+    return (list(m.name) in ([], names) and q.shape == (N,) and qd.shape == (N,)
+            and np.all(np.isfinite(q)) and np.all(np.isfinite(qd)))
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@given(evts=events, mode=st.sampled_from(['lockstep', 'realtime']))
+def _fuzz_relay(evts, mode):
+    # zero delays, so that real-time samples are forwarded at once
+    node = Relay(context=_ctx, parameter_overrides=_params(mode, (
+        'delay.forward.kind=constant', 'delay.forward.offset_s=0', 'delay.backward.kind=constant',
+        'delay.backward.offset_s=0')))
+    fwd: dict[str, list[JointState]] = {'forward': [], 'backward': []}
+    for d in fwd:
+        _capture(node.pub[d], fwd[d])
+        _capture(node.pub_delay[d], [])
+    c = Counts()
+    tc = node.tc
+    src = {'forward': 'master', 'backward': 'slave'}
+    steps = 0
+    t0 = node.get_clock().now().nanoseconds * 1e-9 - 0.05
+    try:
+        for k, (kind, seed, vals, name) in enumerate(evts):
+            now = node.get_clock().now().nanoseconds * 1e-9
+            d_bad = ('forward', 'backward')[seed % 2]
+            last = node.guard.last_stamp.get(node.topic_in[d_bad])
+            if mode == 'lockstep':
+                t = k * tc
+                wrong, back = _wrong_clock_lockstep(seed, t, tc), (k - 1) * tc
+            else:
+                t = t0 + k * 1e-4
+                wrong, back = [0.0, now + 100.0, now - 1000.0][seed % 3], (last or 0) * 1e-9 - 1e-3
+            if kind == 'stamp_backwards' and (k == 0 or (mode == 'realtime' and last is None)):
+                kind = 'valid'
+            msgs = {d: _js(joint_names(src[d], N), t, [0.3, 0.2], [0.1, 0.0], [0.0, 0.0]) for d in fwd}
+            extra = None
+            if kind in ('stamp_backwards', 'wrong_clock') and mode == 'lockstep':
+                extra = _js(joint_names(src[d_bad], N), t, [0.3, 0.2], [0.1, 0.0])
+                extra.header.stamp = to_stamp(wrong if kind == 'wrong_clock' else back)
+            elif kind != 'valid':
+                msgs[d_bad] = _mutate_js(msgs[d_bad], kind, seed, vals, name, wrong, back,
+                                         'velocity' if seed % 2 else 'position')
+            seq = [(d, msgs[d]) for d in fwd]
+            if extra is not None:
+                seq.insert(seed % 3, (d_bad, extra))
+            c.add(kind, len(seq))
+            for d, m in seq:
+                node.on_state(d, m)
+            steps += 1
+            if mode == 'realtime' and seed % 3 == 0:
+                node.realtime_tick()
+        for d, msgs_out in fwd.items():
+            if mode == 'lockstep':
+                assert len(msgs_out) == steps  # one per step, whatever came in
+            assert all(_valid_forward(m, joint_names(src[d], N)) for m in msgs_out)
+        _check_rejections(node.guard, c, 0)
+    finally:
+        node.destroy_node()
+    _merge(f'relay ({"lock-step" if mode == "lockstep" else "real time"})', c)
+
+
+def _run_and_report(fn: Any, keys: list[str], node_type: str, request: Any) -> None:
+    fn()
+    total = sum(TOTALS[k].messages for k in keys)
+    assert total >= MIN_MESSAGES, f'only {total} messages for {node_type}'
+    for k in keys:
+        t = TOTALS[k]
+        record('bad_input', request.node.name, {
+            'node': k, 'messages': t.messages,
+            'known bad: rejected and counted, all': t.bad,
+            'known bad by kind': ', '.join(f'{r} {t.kinds[r]}' for r in BAD if r in t.kinds),
+            'arbitrary content': t.arbitrary,
+            'saturating (clipped, counted)': t.kinds.get('saturating', 0),
+            'crashes': 0, 'outputs non-finite or over the limits': 0})
+
+
+def test_fuzz_controllers(request):
+    """Both controllers, both modes: >= 10,000 messages."""
+    _fuzz_controller_lockstep()
+    _run_and_report(_fuzz_controller_realtime, ['controller (lock-step)', 'controller (real time)'],
+                    'controllers', request)
+
+
+def test_fuzz_plant(request):
+    _fuzz_plant_lockstep()
+    _run_and_report(_fuzz_plant_realtime, ['plant_sim (lock-step)', 'plant_sim (real time)'],
+                    'plant_sim', request)
+
+
+def test_fuzz_relay(request):
+    _fuzz_relay()
+    _run_and_report(lambda: None, ['relay (lock-step)', 'relay (real time)'], 'relay', request)

@@ -1,0 +1,75 @@
+"""docs/reliability.md is written by the tests: each reliability test records what it tried and
+what happened with :func:`record`; at the end of the session conftest renders the page from
+every record kept so far (a test that runs again replaces its own rows)."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+STORE = Path(os.environ.get('TELEOP_RELIABILITY_STORE', ROOT / 'build' / 'reliability' / 'records.json'))
+DOC = Path(os.environ.get('TELEOP_RELIABILITY_DOC', ROOT / 'docs' / 'reliability.md'))
+
+SECTIONS = {
+    'bad_input': ('Bad input', 'Messages given to each node type through its subscription '
+                  'callbacks (hypothesis-generated), and injected on the wire into running graphs.'),
+    'files': ('Invalid files and parameters', 'Each invalid input on the command line of the '
+              'tool named; every one must end with a clear one-line error and a non-zero exit, '
+              'never a traceback.'),
+    'faults': ('Faults injected', 'Processes killed, channels cut, recorders killed, while the '
+               'graph runs.'),
+    'network': ('Real networks', 'Two network namespaces joined by a veth pair, as two hosts; '
+                'tc netem on the link.'),
+}
+
+_session: dict[str, list[dict[str, Any]]] = {}
+
+
+def record(section: str, test_id: str, row: dict[str, Any]) -> None:
+    """Add one row (a dict of column -> value) under ``section`` for the test ``test_id``."""
+    if section not in SECTIONS:
+        raise KeyError(f'unknown report section {section!r}')
+    _session.setdefault(f'{section}|{test_id}', []).append(row)
+
+
+def _cell(v: Any) -> str:
+    if isinstance(v, float):
+        return f'{v:.4g}'
+    return str(v).replace('|', '\\|').replace('\n', ' ')
+
+
+def render() -> None:
+    """Merge this session's rows into the store and write the page."""
+    if not _session:
+        return
+    STORE.parent.mkdir(parents=True, exist_ok=True)
+    store = json.loads(STORE.read_text()) if STORE.exists() else {}
+    stamp = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
+    for key, rows in _session.items():
+        store[key] = {'rows': rows, 'when': stamp}
+    STORE.write_text(json.dumps(store, indent=1))
+    out = ['# Reliability report', '',
+           'Written by the test suite (`make test`; see `test/reliability_report.py`), from the '
+           f'last run of each test. Machine: {platform.machine()}, Python {platform.python_version()}, '
+           f'{os.cpu_count()} CPUs; last written {stamp}.', '']
+    for section, (title, intro) in SECTIONS.items():
+        keys = sorted(k for k in store if k.startswith(section + '|'))
+        if not keys:
+            continue
+        out += [f'## {title}', '', intro, '']
+        by_columns: dict[tuple[str, ...], list[tuple[str, dict[str, Any]]]] = {}
+        for k in keys:
+            for row in store[k]['rows']:
+                by_columns.setdefault(tuple(row), []).append((k.split('|', 1)[1], row))
+        for cols, rows in by_columns.items():
+            out.append('| test | ' + ' | '.join(cols) + ' |')
+            out.append('|---' * (len(cols) + 1) + '|')
+            for test_id, row in rows:
+                out.append(f'| `{test_id}` | ' + ' | '.join(_cell(row[c]) for c in cols) + ' |')
+            out.append('')
+    DOC.write_text('\n'.join(out))
