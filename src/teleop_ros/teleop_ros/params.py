@@ -11,6 +11,8 @@ naming the parameter.
 
 from __future__ import annotations
 
+import re
+
 from typing import Any
 
 import yaml
@@ -122,8 +124,8 @@ def declare_scenario(node: Node) -> Scenario:
             else:
                 value = node.declare_parameter(key, default, desc).value
         except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
-            raise ParameterError(key, getattr(exc, 'parameter', '?'),
-                                 f'{_constraints(info) or "a valid value"}{unit} ({exc})') from None
+            raise ParameterError(key, _rejected_value(exc), f'{_constraints(info) or "a valid value"}'
+                                 f'{unit}') from None
         if key in ('controller.master', 'controller.slave'):
             try:
                 value = yaml.safe_load(value) if isinstance(value, str) else value
@@ -143,6 +145,18 @@ def declare_scenario(node: Node) -> Scenario:
     except ScenarioError as exc:
         raise ParameterError(exc.key, exc.value, exc.expected) from None
     return scn
+
+
+def _rejected_value(exc: Exception) -> Any:
+    """The value rclpy refused, as its message gives it."""
+    m = re.search(r"Invalid parameter value \((.*?)\) for parameter|to '(.*?)' of type", str(exc))
+    if not m:
+        return '?'
+    text = m.group(1) if m.group(1) is not None else m.group(2)
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
 
 
 def write_params_file(scn: Scenario, path: str, nodes: str = '/**') -> None:

@@ -19,6 +19,10 @@ from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+
+from teleop_core.errors import TeleopError
+
 from .params import ParameterError
 
 __all__ = ['run_node', 'make_executor']
@@ -45,11 +49,20 @@ def make_executor(context: Context | None = None) -> Executor:
 
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except _rclpy.RCLError as exc:  # a bad --ros-args (an unreadable or malformed params file, ...)
+        reason = str(exc).split(', at ')[0].replace('failed to initialize rcl: ', '')
+        print(f'[{name}] cannot start: {reason}', file=sys.stderr)
+        return 2
     try:
         node = factory()
     except ParameterError as exc:
         print(f'[{name}] invalid parameter {exc}', file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    except TeleopError as exc:  # e.g. a scenario file named by the 'scenario' parameter
+        print(f'[{name}] {exc}', file=sys.stderr)
         rclpy.try_shutdown()
         return 2
     executor = make_executor()
