@@ -57,6 +57,10 @@ def analyze_bag(bag: str | Path, out: str | Path | None = None,
         if h is not None:
             h(msg)
     res = run.result()
+    # what the bag holds but the analysis could not use: undecodable bytes, and messages off
+    # the step grid, non-finite or duplicated (lock-step)
+    res.extra['undecodable_messages'] = dict(reader.undecodable)
+    res.extra['ignored_messages'] = run.ignored
     metrics: dict[str, Any] = {}
     if out is not None:
         out = Path(out)

@@ -46,20 +46,40 @@ class RunAssembler:
         self.delay_pairs: dict[str, list[tuple[float, float]]] = {s: [] for s in SIDES}
         self.commands_seen = {s: 0 for s in SIDES}
         self.latest_step = -1
+        self.ignored = 0  # messages off the step grid, non-finite, or a step's second message
 
     def _row(self, stamp: Any) -> int | None:
-        k = int(round(stamp_s(stamp) / self.tc))
-        return k if 0 <= k <= self.steps else None
+        x = stamp_s(stamp) / self.tc
+        k = int(round(x))
+        if not (0 <= k <= self.steps) or abs(x - k) > 1e-3:
+            self.ignored += 1
+            return None
+        return k
+
+    def _free(self, key: str, k: int, values: Any) -> bool:
+        """Lock-step: a row takes the first finite message of its step only."""
+        if np.isfinite(self.data[key][k]).all() or not np.all(np.isfinite(values)):
+            self.ignored += 1
+            return False
+        return True
 
     def on_state(self, side: str, msg: Any) -> None:
-        t = stamp_s(msg.header.stamp)
-        self.state_times[side].append(t)
-        k = self._row(msg.header.stamp) if self.lockstep else len(self.state_times[side]) - 1
-        if k is None or k > self.steps:
-            return
         tag = 'm' if side == 'master' else 's'
-        if len(msg.position) != self.n or len(msg.velocity) != self.n:
+        if len(msg.position) != self.n or len(msg.velocity) != self.n or \
+                not np.all(np.isfinite([*msg.position, *msg.velocity])):
+            self.ignored += 1
             return
+        t = stamp_s(msg.header.stamp)
+        if self.lockstep:
+            k = self._row(msg.header.stamp)
+            if k is None or not self._free(f'q_{tag}', k, msg.position):
+                return
+            self.state_times[side].append(t)
+        else:
+            self.state_times[side].append(t)
+            k = len(self.state_times[side]) - 1
+            if k > self.steps:
+                return
         self.data[f'q_{tag}'][k] = msg.position
         self.data[f'qd_{tag}'][k] = msg.velocity
         replayed = side == 'master' and self.master_replayed
@@ -74,15 +94,17 @@ class RunAssembler:
         if not self.lockstep:
             return
         k = self._row(msg.header.stamp)
-        if k is not None and len(msg.effort) == self.n:
-            self.data[f'tau_{"m" if side == "master" else "s"}'][k] = msg.effort
+        key = f'tau_{"m" if side == "master" else "s"}'
+        if k is not None and len(msg.effort) == self.n and self._free(key, k, msg.effort):
+            self.data[key][k] = msg.effort
 
     def on_wrench(self, side: str, msg: Any) -> None:
         k = (self._row(msg.header.stamp) if self.lockstep
              else self.rt_rows[side].get(stamp_s(msg.header.stamp)))
-        if k is not None and k >= 0:
-            self.data['f_h' if side == 'master' else 'f_e'][k] = (msg.wrench.force.x,
-                                                                  msg.wrench.force.y)
+        key = 'f_h' if side == 'master' else 'f_e'
+        f = (msg.wrench.force.x, msg.wrench.force.y)
+        if k is not None and k >= 0 and (not self.lockstep or self._free(key, k, f)):
+            self.data[key][k] = f
 
     def on_delay(self, receiver: str, msg: Any) -> None:
         if not self.lockstep:

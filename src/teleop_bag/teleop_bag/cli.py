@@ -32,6 +32,11 @@ def _analyze(args: argparse.Namespace) -> int:
     print(f'bag {args.bag}: {res.scenario.name} / {res.controller}, {res.t[-1]:g} s, '
           f'{res.scenario.graph.mode}')
     print(format_table([(f'{res.controller} (bag)', metrics)]))
+    bad = res.extra.get('undecodable_messages') or {}
+    if bad or res.extra.get('ignored_messages'):
+        print(f'not used: {sum(bad.values())} undecodable messages '
+              f'({", ".join(f"{t} {c}" for t, c in bad.items()) or "none"}), '
+              f'{res.extra.get("ignored_messages", 0)} off the step grid, non-finite or repeated')
     print(f'wrote {out}/: metrics.json, timeseries.csv, scenario.yaml, figures *.png, '
           'applied_delays.png, applied_delays.csv')
     return 0

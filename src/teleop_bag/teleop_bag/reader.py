@@ -90,14 +90,29 @@ class BagReader:
                 raise BagError(self.file, f'read error ({exc}); try teleop-bag recover') from None
 
     def decoded(self, topics: Sequence[str] | None = None) -> Iterator[tuple[RawMessage, Any]]:
+        """Every message with its decoded form. A message that does not decode (bytes that
+        were on the wire but are not valid CDR of its type; the recorder keeps them, as
+        rosbag2 does) is skipped and counted in ``self.undecodable`` by topic."""
+        self.undecodable: dict[str, int] = {}
+        factory = DecoderFactory()
+        decoders: dict[int, Any] = {}
         with self.file.open('rb') as fh:
-            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            reader = make_reader(fh)
             try:
-                for schema, channel, message, decoded in reader.iter_decoded_messages(
-                        topics=topics, log_time_order=True):
+                for schema, channel, message in reader.iter_messages(topics=topics,
+                                                                     log_time_order=True):
+                    dec = decoders.get(channel.id)
+                    if dec is None:
+                        dec = decoders[channel.id] = factory.decoder_for(
+                            channel.message_encoding, schema)
+                    try:
+                        msg = dec(message.data)
+                    except Exception:  # noqa: BLE001  any malformed payload
+                        self.undecodable[channel.topic] = self.undecodable.get(channel.topic, 0) + 1
+                        continue
                     yield (RawMessage(channel.topic, schema.name if schema else '',
                                       message.log_time, message.publish_time, message.data,
-                                      channel.id), decoded)
+                                      channel.id), msg)
             except McapError as exc:
                 raise BagError(self.file, f'read error ({exc}); try teleop-bag recover') from None
 

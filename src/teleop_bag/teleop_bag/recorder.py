@@ -31,7 +31,8 @@ __all__ = ['Recorder', 'GRAPH_TOPICS']
 
 SIDES = ('master', 'slave')
 #: Every topic of the graph with its type (recorded from the first message, no discovery wait).
-GRAPH_TOPICS = {'/clock': 'rosgraph_msgs/msg/Clock'}
+GRAPH_TOPICS = {'/clock': 'rosgraph_msgs/msg/Clock',
+                '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
 for _s in SIDES:
     GRAPH_TOPICS.update({
         f'/{_s}/joint_states': 'sensor_msgs/msg/JointState',
@@ -40,9 +41,10 @@ for _s in SIDES:
         f'/channel/to_{_s}/joint_states': 'sensor_msgs/msg/JointState',
         f'/channel/delays/to_{_s}': 'geometry_msgs/msg/Vector3Stamped',
         f'/{_s}/controller/diagnostics': 'std_msgs/msg/Float64MultiArray',
+        f'/{_s}/controller/mode': 'std_msgs/msg/String',
     })
 IGNORED = {'/rosout', '/parameter_events'}
-PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t}
+PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t and not t.endswith('/mode')}
 PLANT_TOPICS = {'/clock', '/master/joint_states', '/slave/joint_states', '/master/wrench',
                 '/slave/wrench'}
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,

@@ -45,6 +45,7 @@ class Collector(Node):
                 if 'diagnostics' not in topic:
                     self.phase1.append(sub)
         self.phase2_done = False
+        self.undecodable = 0
         self.gate = self.create_timer(0.02, self._open_phase2)
 
     def _subscribe(self, mtype: type, topic: str) -> Any:
@@ -73,7 +74,12 @@ class Collector(Node):
     def decode(self) -> None:
         pending, self.raw = self.raw, []
         for handler, mtype, data in pending:
-            handler(deserialize_message(data, mtype))
+            try:
+                msg = deserialize_message(data, mtype)
+            except Exception:  # noqa: BLE001  bytes on the wire that are not valid CDR
+                self.undecodable += 1
+                continue
+            handler(msg)
 
     @property
     def latest_step(self) -> int:

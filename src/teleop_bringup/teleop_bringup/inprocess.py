@@ -43,11 +43,14 @@ class GraphError(TeleopError, RuntimeError):
 def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (), *,
               duration: float | None = None, domain_id: int | None = None,
               timeout_s: float = 600.0,
-              extra_nodes: Sequence[Callable[[Context], Node]] = ()) -> SimResult:
+              extra_nodes: Sequence[Callable[[Context], Node]] = (),
+              inspect: Callable[[dict[str, Node]], None] | None = None) -> SimResult:
     """Start every node in this process, run the scenario, return the collected time series.
 
     ``extra_nodes``: factories ``f(context) -> Node`` for nodes of your own (observers, a
-    replacement controller's helpers) spun in the same executor.
+    replacement controller's helpers, fault injectors) spun in the same executor.
+    ``inspect``: called with the nodes by name (plant_sim, delay_channel, master_controller,
+    slave_controller, and the extra nodes' names) after the run, before they are destroyed.
     """
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, list(overrides))
     if isinstance(scenario, Scenario) and overrides:
@@ -80,6 +83,8 @@ def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (),
             if time.monotonic() > deadline:
                 raise GraphError(f'run not complete after {timeout_s:g} s wall (at step '
                                  f'{collector.latest_step} of {collector.steps})')
+        if inspect is not None:
+            inspect({n.get_name(): n for n in nodes})
         return collector.result()
     finally:
         for node in nodes:

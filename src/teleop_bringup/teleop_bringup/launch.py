@@ -6,7 +6,9 @@ Writes ``params.yaml`` for the scenario into DIR and starts each node as ``ros2 
 (``<prefix>/lib/<pkg>/<exe> --ros-args --params-file DIR/params.yaml``). It collects the run in
 this process, shows progress in sim time, and writes metrics.json, timeseries.csv and the
 figures to DIR. Ctrl-C stops every child cleanly (SIGINT, then SIGTERM, then SIGKILL; no
-orphans). If a node fails, it exits non-zero naming the node.
+orphans). If a node fails, it exits non-zero naming the node; with ``--respawn`` (real time,
+as ``respawn=True`` in ros2 launch) a node other than plant_sim that dies is started again and
+the run goes on. Each child's pid is in DIR/logs/<node>.pid.
 
 ``teleop-params --scenario X [--set k=v ...] [-o FILE]`` writes the params YAML that
 configures the whole graph for a scenario.
@@ -54,6 +56,8 @@ class Child:
     label: str
     proc: subprocess.Popen
     log: Path
+    cmd: list[str]
+    restarts: int = 0
 
 
 class Graph:
@@ -61,31 +65,53 @@ class Graph:
 
     def __init__(self, params_file: Path, env: dict[str, str], log_dir: Path,
                  extra_args: Sequence[str] = (), recorder_params: Path | None = None,
-                 skip: Sequence[str] = ()) -> None:
+                 skip: Sequence[str] = (), respawn: bool = False) -> None:
         self.children: list[Child] = []
+        self.env, self.log_dir, self.respawn = env, log_dir, respawn
         log_dir.mkdir(parents=True, exist_ok=True)
         if recorder_params is not None:
             # first, so that it is up when the plant counts its observers
-            log = log_dir / 'recorder.log'
-            cmd = [str(executable('teleop_bag', 'recorder')), '--ros-args', '--params-file',
-                   str(recorder_params)]
-            proc = subprocess.Popen(cmd, env=env, stdout=log.open('w'), stderr=subprocess.STDOUT,
-                                    start_new_session=True)
-            self.children.append(Child('recorder', proc, log))
+            self._start('recorder', [str(executable('teleop_bag', 'recorder')), '--ros-args',
+                                     '--params-file', str(recorder_params)])
         for package, exe in NODES:
             if exe in skip:
                 continue
-            log = log_dir / f'{exe}.log'
-            cmd = [str(executable(package, exe)), '--ros-args', '--params-file',
-                   str(params_file), *extra_args]
-            fh = log.open('w')
-            # own session: a terminal's Ctrl-C reaches the launcher, which stops the children
-            proc = subprocess.Popen(cmd, env=env, stdout=fh, stderr=subprocess.STDOUT,
-                                    start_new_session=True)
-            self.children.append(Child(exe, proc, log))
+            self._start(exe, [str(executable(package, exe)), '--ros-args', '--params-file',
+                              str(params_file), *extra_args])
+
+    def _popen(self, label: str, cmd: list[str], mode: str) -> tuple[subprocess.Popen, Path]:
+        log = self.log_dir / f'{label}.log'
+        fh = log.open(mode)
+        # own session: a terminal's Ctrl-C reaches the launcher, which stops the children
+        proc = subprocess.Popen(cmd, env=self.env, stdout=fh, stderr=subprocess.STDOUT,
+                                start_new_session=True)
+        fh.close()
+        (self.log_dir / f'{label}.pid').write_text(f'{proc.pid}\n')
+        return proc, log
+
+    def _start(self, label: str, cmd: list[str]) -> None:
+        proc, log = self._popen(label, cmd, 'w')
+        self.children.append(Child(label, proc, log, cmd))
 
     def child(self, label: str) -> Child | None:
         return next((c for c in self.children if c.label == label), None)
+
+    def respawn_dead(self) -> list[Child]:
+        """With respawn on: start again every node that has exited (not plant_sim, which owns
+        the run, nor the recorder, which would start a new bag)."""
+        if not self.respawn:
+            return []
+        again = []
+        for c in self.children:
+            rc = c.proc.poll()
+            if rc is None or c.label in ('plant_sim', 'recorder'):
+                continue
+            with c.log.open('a') as fh:
+                fh.write(f'\n[teleop-launch] {c.label} exited with status {rc}; respawning\n')
+            c.proc, _ = self._popen(c.label, c.cmd, 'a')
+            c.restarts += 1
+            again.append(c)
+        return again
 
     def failed(self) -> Child | None:
         """A child that exited with a failure (or a node other than plant_sim and the
@@ -167,7 +193,7 @@ def _recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
 
 
 def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: bool = False,
-                 timeout_s: float | None = None) -> int:
+                 timeout_s: float | None = None, respawn: bool = False) -> int:
     """Launch the graph with the recorder (no collector); the bag is the record."""
     from teleop_ros.params import write_params_file
 
@@ -178,7 +204,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
         raise ScenarioError('--record', str(bag), 'a new or empty directory')
     graph = Graph(params, ros_env(domain_id), out / 'logs',
                   recorder_params=_recorder_params(scn, bag, out / 'recorder_params.yaml'),
-                  skip=_skipped(scn))
+                  skip=_skipped(scn), respawn=respawn)
     interrupted = False
 
     def on_sigint(signum: int, frame: object) -> None:
@@ -206,6 +232,10 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
                       'finalised)', file=sys.stderr)
                 status = 130
                 break
+            if graph.plant_exit() is None:
+                for c in graph.respawn_dead():
+                    print(f'\n[teleop-launch] {c.label} died; respawned (restart {c.restarts})',
+                          file=sys.stderr)
             bad = graph.failed()
             if bad is not None:
                 print(f'\n[teleop-launch] node {bad.label} failed (exit status '
@@ -233,7 +263,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
 
 
 def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
-        timeout_s: float | None = None) -> tuple[int, object]:
+        timeout_s: float | None = None, respawn: bool = False) -> tuple[int, object]:
     """Launch, collect, stop. Returns (exit status, SimResult or None)."""
     import rclpy
     from rclpy.context import Context
@@ -254,7 +284,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     collector = Collector(scn, context=ctx)
     executor = make_executor(ctx)
     executor.add_node(collector)
-    graph = Graph(params, env, out / 'logs', skip=_skipped(scn))
+    graph = Graph(params, env, out / 'logs', skip=_skipped(scn), respawn=respawn)
     status, result = 1, None
     interrupted = False
 
@@ -283,6 +313,10 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
                 print('\n[teleop-launch] interrupted: stopping every node', file=sys.stderr)
                 status = 130
                 break
+            if graph.plant_exit() is None:
+                for c in graph.respawn_dead():
+                    print(f'\n[teleop-launch] {c.label} died; respawned (restart {c.restarts})',
+                          file=sys.stderr)
             bad = graph.failed()
             if bad is not None:
                 rc = bad.proc.returncode
@@ -341,6 +375,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--record', type=Path, metavar='BAG',
                         help='record every topic to this rosbag2 MCAP bag; the results are then '
                         'analysed from the bag')
+    parser.add_argument('--respawn', action='store_true',
+                        help='real time: start again any node other than plant_sim that dies')
     parser.add_argument('--no-figures', action='store_true')
     parser.add_argument('--quiet', action='store_true')
     args = parser.parse_args(argv)
@@ -348,6 +384,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         scn, out = prepare(args)
     except ScenarioError as exc:
         print(f'teleop-launch: error: {exc}', file=sys.stderr)
+        return 2
+    if args.respawn and scn.graph.mode != 'realtime':
+        print('teleop-launch: error: --respawn: needs --real-time (a lock-step run cannot resume '
+              'a node\'s state deterministically)', file=sys.stderr)
         return 2
     domain = args.domain_id if args.domain_id is not None else random.randint(100, 200)
     if not 0 <= domain <= 232:
@@ -357,7 +397,8 @@ def main(argv: Sequence[str] | None = None) -> int:
           f'{scn.graph.mode}, ROS_DOMAIN_ID={domain}; logs in {out}/logs')
     if args.record is not None:
         try:
-            status = run_recorded(scn, out, args.record, domain, quiet=args.quiet)
+            status = run_recorded(scn, out, args.record, domain, quiet=args.quiet,
+                                  respawn=args.respawn)
         except ScenarioError as exc:
             print(f'teleop-launch: error: {exc}', file=sys.stderr)
             return 2
@@ -379,7 +420,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'wrote {out}/: params.yaml, scenario.yaml, metrics.json, timeseries.csv'
               + ('' if args.no_figures else ', figures *.png, applied_delays.*') + ', logs/')
         return 0
-    status, res = run(scn, out, domain, quiet=args.quiet)
+    status, res = run(scn, out, domain, quiet=args.quiet, respawn=args.respawn)
     if status != 0 or res is None:
         return status or 1
     from teleop_core.metrics import format_table, write_metrics
