@@ -31,6 +31,7 @@ from teleop_core.report import result_metrics
 from teleop_core.scenario import load_scenario
 from teleop_core.simulation import simulate
 from teleop_ros.runner import make_executor
+from reliability_report import record
 
 LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
 BAGCLI = str(Path(get_package_prefix('teleop_bag')) / 'lib' / 'teleop_bag' / 'teleop-bag')
@@ -163,6 +164,11 @@ def test_sigint_mid_run_loses_nothing(tmp_path, domain_id):
     assert n > 100
     m = _steps_contiguous(bag, '/master/effort_command')
     assert n - 2 <= m <= n
+    record('faults', 'test_sigint_mid_run_loses_nothing', {
+        'fault': 'Ctrl-C (SIGINT) to a recorded lock-step run after 3 s', 'node': 'teleop-launch, recorder',
+        'what happened': f'bag finalised; /master/joint_states steps 0..{n - 1} all present, '
+                         f'/master/effort_command {m} (the last step in flight may be missing)',
+        'detected after [s]': '', 'back to normal after [s]': ''})
 
 
 def test_sigkill_then_recover(tmp_path, domain_id):
@@ -184,6 +190,7 @@ def test_sigkill_then_recover(tmp_path, domain_id):
     assert proc.returncode == 1  # the launcher names the dead recorder
     size = BagReader(bag).file.stat().st_size
     assert size > 0
+    in_chunks = _messages_in_complete_chunks(BagReader(bag).file)
     p = subprocess.run([BAGCLI, 'recover', str(bag)], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     assert 'cut off' in p.stdout
@@ -191,7 +198,32 @@ def test_sigkill_then_recover(tmp_path, domain_id):
     n = _steps_contiguous(bag, '/master/joint_states')
     assert n > 500
     with AnyReader([bag], default_typestore=TYPESTORE) as r:
-        assert sum(1 for _ in r.messages()) > 5000
+        recovered = sum(1 for _ in r.messages())
+    assert recovered >= in_chunks > 5000
+    record('faults', 'test_sigkill_then_recover', {
+        'fault': 'recorder SIGKILL after 4 s of a recorded lock-step run', 'node': 'recorder',
+        'what happened': f'file cut off; teleop-bag recover: {recovered} messages, every one of '
+                         f'the {in_chunks} in complete chunks; steps 0..{n - 1} contiguous',
+        'detected after [s]': '', 'back to normal after [s]': ''})
+
+
+def _messages_in_complete_chunks(path: Path) -> int:
+    """Messages in the chunks of a cut-off MCAP file that are complete (read before the
+    damage), counted with the mcap library's own stream reader."""
+    from mcap.exceptions import McapError
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import StreamReader, breakup_chunk
+    count = 0
+    with path.open('rb') as fh:
+        try:
+            for rec in StreamReader(fh, emit_chunks=True).records:
+                if isinstance(rec, Chunk):
+                    count += sum(isinstance(r, Message) for r in breakup_chunk(rec))
+                elif isinstance(rec, Message):
+                    count += 1
+        except (McapError, EOFError, ValueError, OSError):
+            pass
+    return count
 
 
 def test_stepped_replay_delivers_every_topic_complete_and_in_order(recorded, domain_id):

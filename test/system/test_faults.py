@@ -1,0 +1,149 @@
+"""Faults in a running real-time graph (one OS process per node, recorded).
+
+- The channel is cut (the relay frozen with SIGSTOP) and restored (SIGCONT): both controllers
+  switch to safe mode within the watchdog timeout and back to normal when data returns.
+  ("Back to normal" is measured from the restore for the cut, from the kill for the restart.)
+- The slave controller is killed (SIGKILL) and respawned by ``teleop-launch --respawn``:
+  plant_sim, the relay, the master side and the recorder keep running; the plant holds the
+  slave arm with the safe torque while no command comes; the new controller's commands resume.
+The bag shows every switch, the gaps, and that the arms stay bounded.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+from ament_index_python.packages import get_package_prefix
+
+from reliability_report import record
+from teleop_bag.reader import BagReader
+
+LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
+DURATION = 11.0
+CUT_AT, CUT_FOR = 3.0, 1.0
+KILL_AT = 6.0
+WATCHDOG = 0.2
+
+
+def _wait_for(path: Path, text: str, timeout: float) -> float:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists() and text in path.read_text():
+            return time.monotonic()
+        time.sleep(0.02)
+    raise AssertionError(f'{text!r} never appeared in {path}')
+
+
+def _pid(logs: Path, label: str) -> int:
+    return int((logs / f'{label}.pid').read_text())
+
+
+def _series(reader: BagReader, topic: str) -> list[tuple[float, object]]:
+    return [(raw.log_time_ns * 1e-9, msg) for raw, msg in reader.decoded(topics=[topic])]
+
+
+def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
+    out, bag = tmp_path / 'out', tmp_path / 'bag'
+    logs = out / 'logs'
+    proc = subprocess.Popen([LAUNCH, '--real-time', '--respawn', '--duration', str(DURATION),
+                             '--record', str(bag), '--out', str(out), '--domain-id',
+                             str(domain_id), '--quiet', '--no-figures',
+                             '--set', f'safety.watchdog_timeout_s={WATCHDOG}'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        t0 = _wait_for(logs / 'plant_sim.log', 'stepping', 120)
+        wall0 = time.time()
+        time.sleep(max(0.0, t0 + CUT_AT - time.monotonic()))
+        relay = _pid(logs, 'relay')
+        os.kill(relay, signal.SIGSTOP)
+        cut_wall = time.time()
+        time.sleep(CUT_FOR)
+        os.kill(relay, signal.SIGCONT)
+        restore_wall = time.time()
+        time.sleep(max(0.0, t0 + KILL_AT - time.monotonic()))
+        slave = _pid(logs, 'slave_controller')
+        os.kill(slave, signal.SIGKILL)
+        kill_wall = time.time()
+        stdout, stderr = proc.communicate(timeout=180)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, stdout + stderr
+    assert 'slave_controller died; respawned (restart 1)' in stderr
+    assert _pid(logs, 'slave_controller') != slave
+    plant_log = (logs / 'plant_sim.log').read_text()
+    assert 'no valid slave command for' in plant_log and 'slave commands are back' in plant_log
+
+    reader = BagReader(bag)
+    # the bag's log times are the recorder's clock: wall time in real time
+    modes = {s: [(t, m.data) for t, m in _series(reader, f'/{s}/controller/mode')]
+             for s in ('master', 'slave')}
+    rows = []
+    for side in ('master', 'slave'):
+        seq = modes[side]
+        entered = [t for t, m in seq if m == 'safe' and cut_wall <= t <= restore_wall + 0.5]
+        left = [t for t, m in seq if m == 'normal' and t > restore_wall - 0.05]
+        assert entered, (side, seq)
+        assert left and left[0] > entered[0], (side, seq)
+        # the relay is frozen: detection takes the timeout plus the time to the next local state
+        assert entered[0] - cut_wall < WATCHDOG + 0.3, (side, entered[0] - cut_wall)
+        rows.append({'fault': f'channel cut {CUT_FOR:g} s (relay SIGSTOP, SIGCONT)',
+                     'node': f'{side}_controller',
+                     'what happened': 'safe mode, then normal',
+                     'detected after [s]': entered[0] - cut_wall,
+                     'back to normal after [s]': left[0] - restore_wall})
+
+    def gaps(topic: str, after: float = 0.0) -> tuple[int, float]:
+        ts = np.array([t for t, _ in _series(reader, topic) if t >= after])
+        return ts.size, float(np.diff(ts).max()) if ts.size > 1 else float('inf')
+
+    start = wall0 + 0.5
+    n_js, gap_js = gaps('/slave/joint_states', start)
+    n_cmd, gap_cmd = gaps('/slave/effort_command', start)
+    cmds = [t for t, _ in _series(reader, '/slave/effort_command')]
+    after_kill = [t for t in cmds if t > kill_wall]
+    assert after_kill, 'the respawned slave controller never commanded'
+    resumed = after_kill[0] - kill_wall
+    assert gap_js < 0.5, gap_js      # the plant kept stepping through both faults
+    assert gap_cmd >= resumed * 0.9  # the one long silence: the controller's restart
+    # the arms stayed bounded and finite
+    for side in ('master', 'slave'):
+        q = np.array([m.position for _, m in _series(reader, f'/{side}/joint_states')])
+        assert np.all(np.isfinite(q)) and np.abs(q).max() < 2 * np.pi, side
+    detected = [_log_time(ln) for ln in plant_log.splitlines() if 'no valid slave command' in ln]
+    detected = [t for t in detected if t > kill_wall]
+    assert detected and detected[0] - kill_wall < 0.1 + 0.3
+    rows.append({'fault': 'slave controller SIGKILL, respawned', 'node': 'slave_controller',
+                 'what happened': 'plant_sim: safe torque on the slave arm until the new '
+                 'controller commands; the rest kept running',
+                 'detected after [s]': detected[0] - kill_wall,
+                 'back to normal after [s]': resumed})
+    counts = {t: c.message_count for t, c in _topic_counts(reader).items()}
+    rows.append({'fault': 'both (bag)', 'node': 'recorder',
+                 'what happened': f'/slave/joint_states {counts["/slave/joint_states"]} messages, '
+                 f'longest gap {gap_js * 1e3:.0f} ms; /slave/effort_command '
+                 f'{counts["/slave/effort_command"]}, longest gap {gap_cmd:.2f} s',
+                 'detected after [s]': '', 'back to normal after [s]': ''})
+    for r in rows:
+        record('faults', 'test_channel_cut_and_controller_restart_in_real_time', r)
+
+
+def _log_time(line: str) -> float:
+    """The wall time of an rclpy log line: '[WARN] [1797156491.608578088] [node]: ...'."""
+    return float(line.split('] [', 1)[1].split(']', 1)[0])
+
+
+def _topic_counts(reader: BagReader):
+    class C:
+        def __init__(self) -> None:
+            self.message_count = 0
+    out: dict[str, C] = {}
+    for raw in reader.raw():
+        out.setdefault(raw.topic, C()).message_count += 1
+    return out
