@@ -23,8 +23,9 @@ SECTIONS = {
               'never a traceback.'),
     'faults': ('Faults injected', 'Processes killed, channels cut, recorders killed, while the '
                'graph runs.'),
-    'network': ('Real networks', 'Two network namespaces joined by a veth pair, as two hosts; '
-                'tc netem on the link.'),
+    'network': ('Real networks', 'Two network namespaces as two hosts, joined by a link that '
+                'delays, jitters, drops and is cut: tc netem where the kernel has it, else the '
+                'user-space bridge test/multihost/linkem.py (the backend used is in the first row).'),
 }
 
 _session: dict[str, list[dict[str, Any]]] = {}

@@ -179,7 +179,8 @@ def _skipped(scn: Scenario) -> tuple[str, ...]:
     return ('master_controller',) if scn.graph.master_from_bag else ()
 
 
-def _recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
+def recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
+    """The recorder's params file for recording ``scn`` to ``bag`` (written to ``path``)."""
     import yaml
 
     from teleop_core.scenario import scenario_dict
@@ -203,7 +204,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     if bag.exists() and any(bag.iterdir()):
         raise ScenarioError('--record', str(bag), 'a new or empty directory')
     graph = Graph(params, ros_env(domain_id), out / 'logs',
-                  recorder_params=_recorder_params(scn, bag, out / 'recorder_params.yaml'),
+                  recorder_params=recorder_params(scn, bag, out / 'recorder_params.yaml'),
                   skip=_skipped(scn), respawn=respawn)
     interrupted = False
 

@@ -1,0 +1,307 @@
+"""Two hosts: the master side and the slave side in two network namespaces joined by a veth
+link, DDS discovering across it, the link adding delay, jitter and loss on top of the relay's
+delays, and cut completely for a while. The link is ``tc netem`` where the kernel has it, else
+the user-space bridge ``linkem.py`` in a third namespace (the same settings).
+
+Control at 200 Hz (``control_period_s`` 5 ms; this machine has two cores for seven
+processes). Operator station (namespace ``m``): plant_sim for the master arm only
+(``graph.plant_sides: master``), master_controller, and the relay. Remote robot (namespace
+``s``): plant_sim for the slave arm, slave_controller, and the recorder, which records every
+topic as it arrives on that host. Real time (the only mode that spans hosts).
+
+Runs only as root with network namespaces available; otherwise it skips, saying why. Traffic
+stays inside the namespaces this test creates.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from ament_index_python.packages import get_package_prefix
+
+from reliability_report import record
+from teleop_bag.reader import BagReader
+from teleop_bringup.launch import recorder_params
+from teleop_core.scenario import load_scenario
+from teleop_ros.params import write_params_file
+
+DURATION = 9.0
+IMPAIRED = {'delay_ms': 20.0, 'jitter_ms': 5.0, 'loss': 0.02, 'cut': False}
+PHASES = [  # (from t [s], link settings, both directions)
+    (0.0, IMPAIRED),
+    (3.5, dict(IMPAIRED, cut=True)),
+    (4.5, IMPAIRED),
+]
+WATCHDOG = 0.3
+#: 200 Hz: seven processes and the user-space link share this machine's two cores
+CONTROL_PERIOD = 0.005
+LINKEM = Path(__file__).with_name('linkem.py')
+
+
+def _sh(*cmd: str, check: bool = True) -> subprocess.CompletedProcess:
+    return subprocess.run(list(cmd), capture_output=True, text=True, check=check)
+
+
+def _why_not() -> str | None:
+    if os.geteuid() != 0:
+        return 'network namespaces need root'
+    if not shutil.which('ip') or not shutil.which('tc'):
+        return 'iproute2 (ip, tc) is not installed'
+    probe = f'tqprobe{os.getpid()}'
+    p = _sh('ip', 'netns', 'add', probe, check=False)
+    if p.returncode != 0:
+        return f'cannot create a network namespace: {p.stderr.strip()}'
+    _sh('ip', 'netns', 'del', probe, check=False)
+    return None
+
+
+class Link:
+    """The link between the two hosts: tc netem where the kernel has it, else the user-space
+    bridge linkem.py in a third namespace (this kernel: CONFIG_NET_SCH_NETEM is not set)."""
+
+    def __init__(self, tag: str, workdir: Path) -> None:
+        self.ns = {'m': f'tq{tag}m', 's': f'tq{tag}s', 'l': f'tq{tag}l'}
+        self.dev = {'m': f'tqv{tag}m', 's': f'tqv{tag}s', 'lm': f'tqv{tag}lm', 'ls': f'tqv{tag}ls'}
+        net = 10 + int(tag) % 200
+        self.ip = {'m': f'10.231.{net}.1', 's': f'10.231.{net}.2'}
+        self.control = workdir / 'link.json'
+        self.bridge: subprocess.Popen | None = None
+        for h in 'ms':
+            _sh('ip', 'netns', 'add', self.ns[h])
+        _sh('ip', 'link', 'add', self.dev['m'], 'type', 'veth', 'peer', 'name', self.dev['s'])
+        self._place('m', self.dev['m'])
+        self._place('s', self.dev['s'])
+        ok = _sh('tc', '-n', self.ns['m'], 'qdisc', 'add', 'dev', self.dev['m'], 'root', 'netem',
+                 'delay', '1ms', check=False)
+        if ok.returncode == 0:
+            self.backend = 'tc netem'
+            _sh('tc', '-n', self.ns['s'], 'qdisc', 'add', 'dev', self.dev['s'], 'root', 'netem',
+                'delay', '1ms')
+        else:
+            self.backend = 'linkem.py (user-space bridge; the kernel has no sch_netem)'
+            self.netem_error = ok.stderr.strip()
+            # m <-> l <-> s: two veth pairs, frames bridged in the "link" namespace
+            _sh('ip', '-n', self.ns['m'], 'link', 'del', self.dev['m'])
+            _sh('ip', 'netns', 'add', self.ns['l'])
+            _sh('ip', 'link', 'add', self.dev['m'], 'type', 'veth', 'peer', 'name', self.dev['lm'])
+            _sh('ip', 'link', 'add', self.dev['s'], 'type', 'veth', 'peer', 'name', self.dev['ls'])
+            self._place('m', self.dev['m'])
+            self._place('s', self.dev['s'])
+            for d in ('lm', 'ls'):
+                _sh('ip', 'link', 'set', self.dev[d], 'netns', self.ns['l'])
+                _sh('ip', '-n', self.ns['l'], 'link', 'set', self.dev[d], 'up')
+            self.control.write_text(json.dumps({'delay_ms': 0, 'jitter_ms': 0, 'loss': 0, 'cut': False}))
+            self.bridge = subprocess.Popen(
+                ['ip', 'netns', 'exec', self.ns['l'], sys.executable, str(LINKEM), self.dev['lm'],
+                 self.dev['ls'], '--control', str(self.control)],
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            deadline = time.monotonic() + 10
+            while not self.control.with_suffix('.ready').exists():
+                assert self.bridge.poll() is None, self.bridge.communicate()[0]
+                assert time.monotonic() < deadline, 'linkem did not start'
+                time.sleep(0.02)
+
+    def _place(self, h: str, dev: str) -> None:
+        _sh('ip', 'link', 'set', dev, 'netns', self.ns[h])
+        _sh('ip', '-n', self.ns[h], 'addr', 'add', f'{self.ip[h]}/24', 'dev', dev)
+        _sh('ip', '-n', self.ns[h], 'link', 'set', dev, 'up')
+        _sh('ip', '-n', self.ns[h], 'link', 'set', 'lo', 'up')
+        # DDS discovery multicasts: route it onto the link
+        _sh('ip', '-n', self.ns[h], 'route', 'add', '224.0.0.0/4', 'dev', dev)
+
+    def set(self, delay_ms: float, jitter_ms: float, loss: float, cut: bool) -> None:
+        if self.bridge is None:
+            args = (['loss', '100%'] if cut else
+                    ['delay', f'{delay_ms}ms', f'{jitter_ms}ms', 'distribution', 'normal',
+                     'loss', f'{loss * 100:g}%'])
+            for h in 'ms':
+                _sh('tc', '-n', self.ns[h], 'qdisc', 'change', 'dev', self.dev[h], 'root',
+                    'netem', *args)
+        else:
+            tmp = self.control.with_suffix('.tmp')
+            tmp.write_text(json.dumps({'delay_ms': delay_ms, 'jitter_ms': jitter_ms,
+                                       'loss': loss, 'cut': cut}))
+            tmp.replace(self.control)
+
+    def close(self) -> dict:
+        if getattr(self, 'closed', None) is not None:
+            return self.closed
+        stats = {}
+        if self.bridge is not None and self.bridge.poll() is None:
+            self.bridge.send_signal(signal.SIGTERM)
+            try:
+                self.bridge.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                self.bridge.kill()
+            st = self.control.with_suffix('.stats')
+            if st.exists():
+                stats = json.loads(st.read_text())
+        for h in 'msl':
+            _sh('ip', 'netns', 'del', self.ns[h], check=False)
+        self.closed = stats
+        return stats
+
+
+@pytest.fixture
+def link(tmp_path):
+    why = _why_not()
+    if why:
+        pytest.skip(why)
+    lk = Link(f'{os.getpid() % 10000}', tmp_path)
+    try:
+        yield lk
+    finally:
+        lk.close()
+
+
+def _exe(pkg: str, name: str) -> str:
+    return str(Path(get_package_prefix(pkg)) / 'lib' / pkg / name)
+
+
+def _wait_for(path: Path, text: str, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists() and text in path.read_text():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f'{text!r} never appeared in {path}:\n' +
+                         (path.read_text()[-2000:] if path.exists() else '(no log)'))
+
+
+def test_two_hosts_over_an_impaired_link(link, tmp_path, domain_id):
+    ns = link.ns
+    scn = load_scenario('paper', [f'duration_s={DURATION}', 'graph.mode=realtime',
+                                  f'control_period_s={CONTROL_PERIOD}',
+                                  'graph.expected_observers=1', 'graph.startup_timeout_s=90',
+                                  f'safety.watchdog_timeout_s={WATCHDOG}'])
+    params = tmp_path / 'params.yaml'
+    write_params_file(scn, str(params))
+    bag = tmp_path / 'bag'
+    rparams = recorder_params(scn, bag, tmp_path / 'recorder.yaml')
+    logs = tmp_path / 'logs'
+    logs.mkdir()
+    # UDP only: the namespaces share /dev/shm, and shared-memory transport would bypass the link
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE='SUBNET',
+               FASTDDS_BUILTIN_TRANSPORTS='UDPv4', PYTHONUNBUFFERED='1')
+    env.pop('ROS_STATIC_PEERS', None)
+    procs: dict[str, subprocess.Popen] = {}
+
+    def start(host: str, label: str, cmd: list[str]) -> None:
+        fh = (logs / f'{label}.log').open('w')
+        procs[label] = subprocess.Popen(['ip', 'netns', 'exec', ns[host], *cmd], env=env,
+                                        stdout=fh, stderr=subprocess.STDOUT,
+                                        start_new_session=True)
+        fh.close()
+
+    node_args = ['--ros-args', '--params-file', str(params)]
+    try:
+        start('s', 'recorder', [_exe('teleop_bag', 'recorder'), '--ros-args', '--params-file',
+                                str(rparams)])
+        start('m', 'plant_master', [_exe('plant_sim', 'plant_sim'), *node_args, '-p',
+                                    'graph.plant_sides:=master', '-r', '__node:=plant_master'])
+        start('s', 'plant_slave', [_exe('plant_sim', 'plant_sim'), *node_args, '-p',
+                                   'graph.plant_sides:=slave', '-r', '__node:=plant_slave'])
+        start('m', 'relay', [_exe('delay_channel', 'relay'), *node_args])
+        start('m', 'master_controller', [_exe('teleop_master', 'master_controller'), *node_args])
+        start('s', 'slave_controller', [_exe('teleop_slave', 'slave_controller'), *node_args])
+        for plant in ('plant_master', 'plant_slave'):
+            _wait_for(logs / f'{plant}.log', 'stepping', 120)
+        t0 = time.time()
+        applied = []
+        for at, setting in PHASES:
+            time.sleep(max(0.0, t0 + at - time.time()))
+            link.set(**setting)
+            applied.append((time.time(), setting))
+        for plant in ('plant_master', 'plant_slave'):
+            procs[plant].wait(timeout=DURATION + 60)
+        time.sleep(1.0)  # the last messages reach the recorder
+    finally:
+        for label, p in procs.items():
+            if p.poll() is None:
+                try:
+                    os.killpg(p.pid, signal.SIGINT)
+                except ProcessLookupError:
+                    pass
+        for label, p in procs.items():
+            try:
+                p.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+    frames = link.close()
+    for plant in ('plant_master', 'plant_slave'):
+        assert procs[plant].returncode == 0, (logs / f'{plant}.log').read_text()[-3000:]
+    cut_wall, restore_wall = applied[1][0], applied[2][0]
+
+    reader = BagReader(bag)
+    counts: dict[str, int] = {}
+    for raw in reader.raw():
+        counts[raw.topic] = counts.get(raw.topic, 0) + 1
+
+    def series(topic):
+        return [(r.log_time_ns * 1e-9, m) for r, m in reader.decoded(topics=[topic])]
+
+    # the master side's topics crossed the link: their arrival minus stamp is the link delay
+    mjs = series('/master/joint_states')
+    assert len(mjs) > 1000, counts
+    lat = np.array([t - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) for t, m in mjs
+                    if applied[0][0] + 0.3 < t < cut_wall - 0.1])
+    # at least the link's delay (20 ms, sd 5 ms); above it, DDS and the recorder's own lag on a
+    # loaded machine (log time is when the recorder took the message)
+    assert np.percentile(lat, 10) > 0.010, np.percentile(lat, 10)
+    # the cut: no master state arrives across the link while it lasts
+    during = [t for t, _ in mjs if cut_wall + 0.1 < t < restore_wall]
+    assert not during, f'{len(during)} messages crossed a cut link'
+    after = [t for t, _ in mjs if t > restore_wall]
+    assert after, 'nothing crossed the link after it was restored'
+    # the slave controller (remote host) went to safe mode and back
+    modes = [(t, m.data) for t, m in series('/slave/controller/mode')]
+    safe = [t for t, m in modes if m == 'safe' and t > cut_wall]
+    normal = [t for t, m in modes if m == 'normal' and safe and t > safe[0]]
+    assert safe and normal, modes
+    assert safe[0] - cut_wall < WATCHDOG + 0.4
+    # stable: both arms finite and bounded
+    for side in ('master', 'slave'):
+        q = np.array([m.position for _, m in series(f'/{side}/joint_states')])
+        assert q.size and np.all(np.isfinite(q)) and np.abs(q).max() < 2 * np.pi, side
+    ticks = {}
+    for plant in ('plant_master', 'plant_slave'):
+        text = (logs / f'{plant}.log').read_text()
+        ticks[plant] = int(text.split(' missed ')[1].split(' of ')[1].split(' ')[0]) + 1
+    m_rec, s_rec = counts.get('/master/joint_states', 0), counts.get('/slave/joint_states', 0)
+    rows = [
+        {'phase': f'link emulation: {link.backend}', 'observed': ''},
+        {'phase': 'delay 20 ms +- 5 ms (normal), 2 % loss, both ways',
+         'observed': f'/master/joint_states recorded on the slave host, log time minus stamp '
+                     f'(the link, DDS and the recorder\'s lag): p10 '
+                     f'{np.percentile(lat, 10) * 1e3:.1f} ms, median {np.median(lat) * 1e3:.1f} ms, '
+                     f'p99 {np.percentile(lat, 99) * 1e3:.1f} ms'},
+        {'phase': f'link cut (netem loss 100 %) for {restore_wall - cut_wall:.2f} s',
+         'observed': f'no message crossed; slave_controller safe mode after '
+                     f'{safe[0] - cut_wall:.3f} s, normal {normal[0] - restore_wall:.3f} s after '
+                     'the restore'},
+        {'phase': 'whole run (delivered / published)',
+         'observed': f'/master/joint_states across the link {m_rec} of {ticks["plant_master"]} '
+                     f'({100 * m_rec / ticks["plant_master"]:.1f} %); /slave/joint_states on its '
+                     f'own host {s_rec} of {ticks["plant_slave"]}; lost: the samples queued '
+                     'beyond the writers\' history while the link was cut, and what the '
+                     'real-time readers skipped'},
+        {'phase': 'stability', 'observed': 'both arms finite and within 2 pi rad throughout'},
+    ]
+    if frames:
+        rows.append({'phase': 'link frames (linkem counts)', 'observed': '; '.join(
+            f'{d}: forwarded {c["forwarded"]}, lost {c["dropped_loss"]}, cut {c["dropped_cut"]}'
+            for d, c in frames.items())})
+    for r in rows:
+        record('network', 'test_two_hosts_over_an_impaired_link', r)
+    (tmp_path / 'summary.yaml').write_text(yaml.safe_dump({'counts': counts, 'ticks': ticks}))
