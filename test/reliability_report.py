@@ -57,7 +57,13 @@ def render() -> None:
     out = ['# Reliability report', '',
            'Written by the test suite (`make test`; see `test/reliability_report.py`), from the '
            f'last run of each test. Machine: {platform.machine()}, Python {platform.python_version()}, '
-           f'{os.cpu_count()} CPUs; last written {stamp}.', '']
+           f'{os.cpu_count()} CPUs; last written {stamp}.', '',
+           'Every node validates what it receives (joint count and names, NaN or Inf, '
+           'magnitudes over the `safety.*` limits, stamps going backwards, stamps on the wrong '
+           'clock), rejects and counts bad messages by topic and reason on `/diagnostics`, and '
+           'keeps running; the controllers fall back to local damping when the channel is '
+           'quiet for `safety.watchdog_timeout_s`. Design and parameters: '
+           '[deployment.md](deployment.md#safety).', '']
     for section, (title, intro) in SECTIONS.items():
         keys = sorted(k for k in store if k.startswith(section + '|'))
         if not keys:

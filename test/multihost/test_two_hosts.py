@@ -286,7 +286,7 @@ def test_two_hosts_over_an_impaired_link(link, tmp_path, domain_id):
                      f'(the link, DDS and the recorder\'s lag): p10 '
                      f'{np.percentile(lat, 10) * 1e3:.1f} ms, median {np.median(lat) * 1e3:.1f} ms, '
                      f'p99 {np.percentile(lat, 99) * 1e3:.1f} ms'},
-        {'phase': f'link cut (netem loss 100 %) for {restore_wall - cut_wall:.2f} s',
+        {'phase': f'link cut (loss 100 %) for {restore_wall - cut_wall:.2f} s',
          'observed': f'no message crossed; slave_controller safe mode after '
                      f'{safe[0] - cut_wall:.3f} s, normal {normal[0] - restore_wall:.3f} s after '
                      'the restore'},
