@@ -178,9 +178,11 @@ def _wait_for(path: Path, text: str, timeout: float) -> None:
                          (path.read_text()[-2000:] if path.exists() else '(no log)'))
 
 
-def test_two_hosts_over_an_impaired_link(link, tmp_path, domain_id):
+@pytest.mark.parametrize('reliability', ['reliable', 'best_effort'])
+def test_two_hosts_over_an_impaired_link(reliability, link, tmp_path, domain_id):
     ns = link.ns
     scn = load_scenario('paper', [f'duration_s={DURATION}', 'graph.mode=realtime',
+                                  f'graph.realtime_reliability={reliability}',
                                   f'control_period_s={CONTROL_PERIOD}',
                                   'graph.expected_observers=1', 'graph.startup_timeout_s=90',
                                   f'safety.watchdog_timeout_s={WATCHDOG}'])
@@ -266,10 +268,18 @@ def test_two_hosts_over_an_impaired_link(link, tmp_path, domain_id):
     assert after, 'nothing crossed the link after it was restored'
     # the slave controller (remote host) went to safe mode and back
     modes = [(t, m.data) for t, m in series('/slave/controller/mode')]
-    safe = [t for t, m in modes if m == 'safe' and t > cut_wall]
-    normal = [t for t, m in modes if m == 'normal' and safe and t > safe[0]]
-    assert safe and normal, modes
-    assert safe[0] - cut_wall < WATCHDOG + 0.4
+
+    def mode_at(t: float) -> str:
+        return ([m for tm, m in modes if tm <= t] or ['none'])[-1]
+
+    # in safe mode by the watchdog timeout after the cut (or already: a stream stalled by
+    # retransmissions just before it), normal again after the restore
+    assert mode_at(cut_wall + WATCHDOG + 0.4) == 'safe', modes
+    normal = [t for t, m in modes if m == 'normal' and t > cut_wall + WATCHDOG]
+    assert normal, modes
+    entered = [t for t, m in modes if m == 'safe' and t > cut_wall]
+    detect = ('already in safe mode at the cut (a stalled stream)' if mode_at(cut_wall) == 'safe'
+              else f'safe mode after {entered[0] - cut_wall:.3f} s')
     # stable: both arms finite and bounded
     for side in ('master', 'slave'):
         q = np.array([m.position for _, m in series(f'/{side}/joint_states')])
@@ -280,15 +290,15 @@ def test_two_hosts_over_an_impaired_link(link, tmp_path, domain_id):
         ticks[plant] = int(text.split(' missed ')[1].split(' of ')[1].split(' ')[0]) + 1
     m_rec, s_rec = counts.get('/master/joint_states', 0), counts.get('/slave/joint_states', 0)
     rows = [
-        {'phase': f'link emulation: {link.backend}', 'observed': ''},
+        {'phase': f'link emulation: {link.backend}; QoS {reliability}', 'observed': ''},
         {'phase': 'delay 20 ms +- 5 ms (normal), 2 % loss, both ways',
          'observed': f'/master/joint_states recorded on the slave host, log time minus stamp '
                      f'(the link, DDS and the recorder\'s lag): p10 '
                      f'{np.percentile(lat, 10) * 1e3:.1f} ms, median {np.median(lat) * 1e3:.1f} ms, '
                      f'p99 {np.percentile(lat, 99) * 1e3:.1f} ms'},
         {'phase': f'link cut (loss 100 %) for {restore_wall - cut_wall:.2f} s',
-         'observed': f'no message crossed; slave_controller safe mode after '
-                     f'{safe[0] - cut_wall:.3f} s, normal {normal[0] - restore_wall:.3f} s after '
+         'observed': f'no message crossed; slave_controller {detect}, normal '
+                     f'{normal[0] - restore_wall:.3f} s after '
                      'the restore'},
         {'phase': 'whole run (delivered / published)',
          'observed': f'/master/joint_states across the link {m_rec} of {ticks["plant_master"]} '
@@ -303,5 +313,5 @@ def test_two_hosts_over_an_impaired_link(link, tmp_path, domain_id):
             f'{d}: forwarded {c["forwarded"]}, lost {c["dropped_loss"]}, cut {c["dropped_cut"]}'
             for d, c in frames.items())})
     for r in rows:
-        record('network', 'test_two_hosts_over_an_impaired_link', r)
+        record('network', f'test_two_hosts_over_an_impaired_link[{reliability}]', r)
     (tmp_path / 'summary.yaml').write_text(yaml.safe_dump({'counts': counts, 'ticks': ticks}))

@@ -51,7 +51,8 @@ class Relay(Node):
         self.topic_in = {d: self.resolve_topic_name(topics.joint_states(src))
                          for d, (src, _) in DIRECTIONS.items()}
         self.last_step = {d: -1 for d in DIRECTIONS}
-        q = qos.for_mode(self.mode)
+        rel = scn.graph.realtime_reliability
+        q = qos.for_mode(self.mode, rel)
         pk = scn.delay.packet
         self.lines: dict[str, DelayLine] = {}
         self.pub: dict[str, object] = {}
@@ -72,7 +73,7 @@ class Relay(Node):
             self.last_sent[direction] = -math.inf
             self.create_subscription(JointState, topics.joint_states(src),
                                      lambda m, d=direction: self.on_state(d, m),
-                                     qos.reader_for_mode(self.mode))
+                                     qos.reader_for_mode(self.mode, reliability=rel))
         if self.scenario.graph.mode == 'realtime':
             realtime_priority(self, self.scenario.graph.realtime_priority)
         if self.mode == 'realtime':

@@ -67,14 +67,16 @@ class PlantSim(Node):
         self.applied = {s: np.zeros(n) for s in SIDES}
         self.commands: dict[str, dict[int, np.ndarray]] = {s: {} for s in SIDES}
         self.latest = {s: np.zeros(n) for s in SIDES}
-        q = qos.for_mode(self.mode)
+        rel = self.scenario.graph.realtime_reliability
+        q = qos.for_mode(self.mode, rel)
         self.pub_js = {s: self.create_publisher(JointState, topics.joint_states(s), q) for s in SIDES}
         self.pub_w = {s: self.create_publisher(WrenchStamped, topics.wrench(s), q) for s in SIDES}
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, q)
         self.guard = InputGuard(self, self.scenario, self._status)
         self.topic_cmd = {s: self.resolve_topic_name(topics.effort_command(s)) for s in SIDES}
         self.subs = {s: self.create_subscription(
-            JointState, topics.effort_command(s), lambda m, s=s: self.on_command(s, m), qos.reader_for_mode(self.mode))
+            JointState, topics.effort_command(s), lambda m, s=s: self.on_command(s, m),
+            qos.reader_for_mode(self.mode, reliability=rel))
             for s in SIDES}
         self.done, self.exit_code = False, 0
         self.started = False

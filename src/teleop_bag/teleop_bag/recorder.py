@@ -95,6 +95,9 @@ class Recorder(Node):
             description='finish the bag and exit once both effort commands stamped at or after '
                         'this time [s] are recorded (the end of a lock-step run); < 0: run '
                         'until SIGINT')).value
+        self.best_effort = self.declare_parameter('best_effort', False, ParameterDescriptor(
+            description='subscribe best-effort (a real-time graph with '
+                        'graph.realtime_reliability: best_effort)')).value
         sides = self.declare_parameter('command_sides', ['master', 'slave'], ParameterDescriptor(
             description='whose effort commands end a lock-step run')).value
         self.waiting_for = set(sides)
@@ -143,6 +146,9 @@ class Recorder(Node):
     def _subscribe(self, topic: str, mtype: str) -> None:
         cls = get_message(mtype)
         qos = RECORD_QOS_LATCHED if (self.lockstep and topic in PER_STEP) else RECORD_QOS
+        if self.best_effort and not self.lockstep:
+            qos = QoSProfile(history=qos.history, depth=qos.depth, durability=qos.durability,
+                             reliability=ReliabilityPolicy.BEST_EFFORT)
         self.subscribed[topic] = self.create_subscription(
             cls, topic, lambda data, t=topic, m=mtype: self.on_message(t, m, data), qos, raw=True)
         self.stamped[topic] = _starts_with_stamp(cls)

@@ -168,5 +168,6 @@
     graph.startup_timeout_s: 60.0
     graph.step_timeout_s: 10.0
     graph.realtime_priority: 0
+    graph.realtime_reliability: reliable
     graph.plant_sides: both
     graph.master_from_bag: ''

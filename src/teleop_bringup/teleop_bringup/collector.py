@@ -30,6 +30,7 @@ class Collector(Node):
         self.steps = self.run.steps
         self.raw: list[tuple[Callable[[Any], None], type, bytes]] = []
         self.mode = scenario.graph.mode
+        self.reliability = scenario.graph.realtime_reliability
         # Phase 1: the topics of the relay and the controllers. Phase 2, once each of those has
         # matched its writer: plant_sim's own topics. plant_sim waits for its observers before
         # the first step, so it cannot start before this node listens everywhere.
@@ -52,7 +53,7 @@ class Collector(Node):
         handler = self.run.handler(topic)
         return self.create_subscription(
             mtype, topic, lambda b, h=handler, t=mtype: self._keep(h, t, b),
-            qos.observer_for(self.mode, 'diagnostics' not in topic), raw=True)
+            qos.observer_for(self.mode, 'diagnostics' not in topic, self.reliability), raw=True)
 
     def _open_phase2(self) -> None:
         if self.phase2_done or not all(s.get_publisher_count() >= 1 for s in self.phase1):
@@ -62,7 +63,7 @@ class Collector(Node):
             self._subscribe(WrenchStamped, topics.wrench(s))
         # plant_sim counts its observers on /clock too (a recorder records it); nothing to keep
         self.create_subscription(Clock, topics.CLOCK, lambda b: None,
-                                 qos.observer_for(self.mode, True), raw=True)
+                                 qos.observer_for(self.mode, True, self.reliability), raw=True)
         self.phase2_done = True
         self.destroy_timer(self.gate)
 

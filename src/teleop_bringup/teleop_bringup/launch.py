@@ -188,6 +188,7 @@ def recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
     params = {'bag': str(bag), 'use_sim_time': lockstep, 'lockstep': lockstep,
               'scenario_yaml': yaml.safe_dump(scenario_dict(scn), sort_keys=False),
               'stop_at_s': scn.duration_s if lockstep else -1.0,
+              'best_effort': scn.graph.realtime_reliability == 'best_effort',
               'command_sides': ['slave'] if scn.graph.master_from_bag else ['master', 'slave']}
     path.write_text(yaml.safe_dump({'teleop_recorder': {'ros__parameters': params}}))
     return path

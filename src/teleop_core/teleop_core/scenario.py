@@ -192,6 +192,10 @@ class GraphConfig:
     realtime_priority: int = param(0, '1', 'real time: SCHED_FIFO priority for plant_sim and the '
                                    'relay (1-99; needs the privilege; 0: normal scheduling)',
                                    lo=0, hi=99)
+    realtime_reliability: str = param('reliable', '', 'real time: QoS reliability of the '
+                                      "graph's topics; best_effort avoids head-of-line blocking "
+                                      'on lossy links (a lost sample stays lost)',
+                                      choices=('reliable', 'best_effort'))
     plant_sides: str = param('both', '', 'real time: the arms this plant_sim simulates and '
                              'publishes (one plant per host: master or slave)',
                              choices=('both', 'master', 'slave'))

@@ -71,7 +71,8 @@ class ControllerNode(Node):
         self.topic_state = self.resolve_topic_name(topics.joint_states(side))
         self.topic_wrench = self.resolve_topic_name(topics.wrench(side))
         self.topic_remote = self.resolve_topic_name(topics.to_side(side))
-        q = qos.for_mode(self.mode)
+        rel = self.scenario.graph.realtime_reliability
+        q = qos.for_mode(self.mode, rel)
         self.pub = self.create_publisher(JointState, topics.effort_command(side), q)
         self.pub_ros2c = (self.create_publisher(Float64MultiArray,
                                                 topics.ros2_control_commands(side), q)
@@ -84,7 +85,7 @@ class ControllerNode(Node):
         self.wrenches: dict[int, WrenchStamped] = {}
         self.remotes: deque[JointState] = deque()
         self.next_step = 0
-        qn = qos.reader_for_mode(self.mode, newest=True)
+        qn = qos.reader_for_mode(self.mode, newest=True, reliability=rel)
         self.create_subscription(JointState, topics.joint_states(side), self.on_state, qn)
         self.create_subscription(WrenchStamped, topics.wrench(side), self.on_wrench, qn)
         self.create_subscription(JointState, topics.to_side(side), self.on_remote, qn)

@@ -5,8 +5,9 @@ subscriber that matches a moment late still gets what was sent (discovery takes 
 Lock-step readers keep all samples: a reliable KEEP_LAST reader acknowledges a sample even when
 it later drops it from a full history, so only KEEP_ALL makes "acknowledged" mean "will be
 taken" (the stepped bag player relies on that).
-Real time: reliable and volatile. Writers keep a deep history (observers must be able to
-catch up); controllers read with depth 1, so they always act on the newest sample.
+Real time: reliable (or best-effort, ``graph.realtime_reliability``) and volatile. Writers
+keep a deep history (observers must be able to catch up); controllers read with depth 1, so
+they always act on the newest sample.
 """
 
 from __future__ import annotations
@@ -42,18 +43,30 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def observer_for(mode: str, per_step: bool) -> QoSProfile:
-    """Observer QoS for a topic: transient-local only where the writers are (lock-step)."""
-    return OBSERVER_LOCKSTEP if mode == 'lockstep' and per_step else OBSERVER
+def _best_effort(profile: QoSProfile) -> QoSProfile:
+    return QoSProfile(history=profile.history, depth=profile.depth,
+                      reliability=ReliabilityPolicy.BEST_EFFORT, durability=profile.durability)
 
 
-def for_mode(mode: str) -> QoSProfile:
-    return LOCKSTEP if mode == 'lockstep' else REALTIME
+def observer_for(mode: str, per_step: bool, reliability: str = 'reliable') -> QoSProfile:
+    """Observer QoS for a topic: transient-local only where the writers are (lock-step);
+    best-effort when the real-time graph is (a reliable reader would not match)."""
+    if mode == 'lockstep':
+        return OBSERVER_LOCKSTEP if per_step else OBSERVER
+    return _best_effort(OBSERVER) if reliability == 'best_effort' else OBSERVER
 
 
-def reader_for_mode(mode: str, newest: bool = False) -> QoSProfile:
+def for_mode(mode: str, reliability: str = 'reliable') -> QoSProfile:
+    """Writers of the graph's topics (``reliability`` applies in real time only)."""
+    if mode == 'lockstep':
+        return LOCKSTEP
+    return _best_effort(REALTIME) if reliability == 'best_effort' else REALTIME
+
+
+def reader_for_mode(mode: str, newest: bool = False, reliability: str = 'reliable') -> QoSProfile:
     """For a node's inputs: every sample in lock-step; in real time the newest only
     (``newest``, the controllers) or a deep queue (the plant's commands, the relay)."""
     if mode == 'lockstep':
         return LOCKSTEP_READER
-    return REALTIME_NEWEST if newest else REALTIME
+    q = REALTIME_NEWEST if newest else REALTIME
+    return _best_effort(q) if reliability == 'best_effort' else q
