@@ -45,7 +45,7 @@ def main() -> int:
 
     def send() -> None:
         k = sent[1]
-        msg = JointState(name=['j1', 'j2'], position=[0.1, 0.2], velocity=[0.0, 0.0],
+        msg = JointState(name=['master_joint1', 'master_joint2'], position=[0.1, 0.2], velocity=[0.0, 0.0],
                          effort=[0.0, 0.0])
         msg.header.stamp = to_stamp(k * 1e-3)
         sent[0] = time.perf_counter()

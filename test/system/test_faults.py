@@ -127,6 +127,17 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
                  'controller commands; the rest kept running',
                  'detected after [s]': detected[0] - kill_wall,
                  'back to normal after [s]': resumed})
+    # the diagnostics are in the bag: every node's counts, the watchdog trips among them
+    trips: dict[str, int] = {}
+    for _, arr in _series(reader, '/diagnostics'):
+        for st in arr.status:
+            kv = {k.key: k.value for k in st.values}
+            assert 'rejected_total' in kv, st.name
+            trips[st.name] = max(trips.get(st.name, 0), int(kv.get('watchdog_trips', 0)))
+    names = ' '.join(trips)
+    for node in ('plant_sim', 'delay_channel', 'master_controller', 'slave_controller'):
+        assert node in names, (node, names)
+    assert any(v >= 1 for k, v in trips.items() if 'master_controller' in k), trips
     counts = {t: c.message_count for t, c in _topic_counts(reader).items()}
     rows.append({'fault': 'both (bag)', 'node': 'recorder',
                  'what happened': f'/slave/joint_states {counts["/slave/joint_states"]} messages, '

@@ -21,6 +21,7 @@ convention; the recorder records it), once a second and on shutdown.
 
 from __future__ import annotations
 
+import math
 import time
 from collections import Counter
 from typing import Any, Callable
@@ -134,31 +135,32 @@ class InputGuard:
             return None
         if not self._names(topic, msg.name, names):
             return None
-        q = np.array(msg.position, dtype=np.float64)
-        qd = np.array(msg.velocity, dtype=np.float64)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        # plain Python on a handful of floats is several times faster than numpy here
+        sq, sv = sum(map(abs, msg.position)), sum(map(abs, msg.velocity))
+        if not math.isfinite(sq + sv):  # NaN and Inf propagate through the sums
             self.reject(topic, 'non_finite', 'NaN or Inf in position or velocity')
             return None
-        if np.abs(q).max() > self.safety.max_position_rad or \
-                np.abs(qd).max() > self.safety.max_velocity_rad_s:
-            self.reject(topic, 'out_of_limits', f'|q| {np.abs(q).max():.4g} rad, |qdot| '
-                        f'{np.abs(qd).max():.4g} rad/s (limits {self.safety.max_position_rad:g}, '
+        mq, mv = max(map(abs, msg.position)), max(map(abs, msg.velocity))
+        if mq > self.safety.max_position_rad or mv > self.safety.max_velocity_rad_s:
+            self.reject(topic, 'out_of_limits', f'|q| {mq:.4g} rad, |qdot| {mv:.4g} rad/s '
+                        f'(limits {self.safety.max_position_rad:g}, '
                         f'{self.safety.max_velocity_rad_s:g})')
             return None
-        return q, qd
+        return np.array(msg.position, dtype=np.float64), np.array(msg.velocity, dtype=np.float64)
 
     def force(self, topic: str, msg: WrenchStamped) -> np.ndarray | None:
         """The planar force (x, y) [N] of a wrench, or None."""
-        w = msg.wrench
-        vals = np.array([w.force.x, w.force.y, w.force.z, w.torque.x, w.torque.y, w.torque.z])
-        if not np.all(np.isfinite(vals)):
+        f, tq = msg.wrench.force, msg.wrench.torque
+        vals = (f.x, f.y, f.z, tq.x, tq.y, tq.z)
+        if not math.isfinite(sum(map(abs, vals))):
             self.reject(topic, 'non_finite', 'NaN or Inf in the wrench')
             return None
-        if np.abs(vals[:3]).max() > self.safety.max_force_n:
-            self.reject(topic, 'out_of_limits', f'|force| {np.abs(vals[:3]).max():.4g} N (limit '
+        big = max(abs(f.x), abs(f.y), abs(f.z))
+        if big > self.safety.max_force_n:
+            self.reject(topic, 'out_of_limits', f'|force| {big:.4g} N (limit '
                         f'{self.safety.max_force_n:g} N)')
             return None
-        return vals[:2].copy()
+        return np.array((f.x, f.y))
 
     def effort(self, topic: str, msg: JointState, names: list[str]) -> np.ndarray | None:
         """The torques [N m] of an effort command, or None (limits are the caller's: clip)."""
@@ -168,11 +170,10 @@ class InputGuard:
             return None
         if not self._names(topic, msg.name, names):
             return None
-        tau = np.array(msg.effort, dtype=np.float64)
-        if not np.all(np.isfinite(tau)):
+        if not math.isfinite(sum(map(abs, msg.effort))):
             self.reject(topic, 'non_finite', 'NaN or Inf in effort')
             return None
-        return tau
+        return np.array(msg.effort, dtype=np.float64)
 
     # ---- diagnostics
     def status(self) -> DiagnosticStatus:
