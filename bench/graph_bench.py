@@ -133,6 +133,39 @@ def delay_accuracy(duration: float) -> dict[str, float]:
             'rt_messages': int(e.size)}
 
 
+def validation_cost(n: int = 20000) -> dict[str, float]:
+    """Per-message cost [s] of the input checks, beside one step of the control law."""
+    import timeit
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.parameter import Parameter
+
+    from teleop_ros.controller_node import ControllerNode
+    from teleop_ros.conversions import joint_names, make_joint_state, make_wrench
+    from teleop_ros.params import scenario_params
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=_domain())
+    try:
+        params = [Parameter(k, value=v) for k, v in scenario_params(load_scenario('paper')).items()
+                  if not (isinstance(v, list) and not v)]
+        node = ControllerNode('slave', context=ctx, parameter_overrides=params)
+        g, names = node.guard, joint_names('slave', 2)
+        js = make_joint_state(names, 0.5, np.array([0.1, 0.2]), np.array([0.0, 0.1]), np.zeros(2))
+        w = make_wrench('tool', 0.5, np.array([1.0, 2.0]))
+        q = np.array([0.1, 0.2])
+        out = {
+            'state': timeit.timeit(lambda: (g.stamp_ok('/t', js.header.stamp, monotonic=False),
+                                            g.joint_values('/t', js, names)), number=n) / n,
+            'wrench': timeit.timeit(lambda: g.force('/t', w), number=n) / n,
+            'law': timeit.timeit(lambda: node.controller.step(q, q, q, q, np.zeros(2)), number=n) / n,
+        }
+        node.destroy_node()
+        return out
+    finally:
+        rclpy.try_shutdown(context=ctx)
+
+
 def rows(reps: int) -> list[dict[str, str]]:
     from bench import row
     bare = [bare_round_trip() for _ in range(max(1, reps // 3))]
@@ -147,8 +180,13 @@ def rows(reps: int) -> list[dict[str, str]]:
     rtp = graph_alone(10.0, 'realtime', priority=80)
     hop = relay_hop()
     acc = delay_accuracy(5.0)
+    val = validation_cost()
     nan = float('nan')
     return [
+        row('input validation per message (stamp, count, names, finite, limits)',
+            f"JointState {val['state'] * 1e6:.1f} us, WrenchStamped {val['wrench'] * 1e6:.1f} us",
+            f"one step of the proposed law {val['law'] * 1e6:.1f} us",
+            f"{val['state'] / val['law']:.2f}x the law per state"),
         row('bare rclpy: two-process publish/answer round trip (JointState)',
             f'median {rtt * 1e6:.0f} us, p99 {p99 * 1e6:.0f} us, {per_s:,.0f}/s',
             bar='the reference for the rows below'),
