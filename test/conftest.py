@@ -41,4 +41,5 @@ def pytest_sessionfinish(session, exitstatus):
     from pathlib import Path
     sys.path.insert(0, str(Path(__file__).parent))
     import reliability_report
-    reliability_report.render()
+    modules = {Path(str(item.fspath)).stem for item in getattr(session, 'items', [])}
+    reliability_report.render(modules)

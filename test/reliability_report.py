@@ -44,12 +44,20 @@ def _cell(v: Any) -> str:
     return str(v).replace('|', '\\|').replace('\n', ' ')
 
 
-def render() -> None:
-    """Merge this session's rows into the store and write the page."""
+#: the modules whose tests record rows; a session that ran all of them starts the store afresh
+MODULES = ('test_fuzz', 'test_invalid_files', 'test_injection', 'test_faults', 'test_record',
+           'test_two_hosts')
+
+
+def render(modules_run: set[str] | frozenset[str] = frozenset()) -> None:
+    """Merge this session's rows into the store (or replace it, when every recording module
+    ran) and write the page."""
     if not _session:
         return
     STORE.parent.mkdir(parents=True, exist_ok=True)
     store = json.loads(STORE.read_text()) if STORE.exists() else {}
+    if set(MODULES) <= set(modules_run):
+        store = {}
     stamp = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
     for key, rows in _session.items():
         store[key] = {'rows': rows, 'when': stamp}
