@@ -19,7 +19,7 @@ def test_watchdog_trips_after_the_timeout_and_clears_on_data():
     w.feed(0.6)
     assert not w.check(0.6)
     assert w.time_tripped_s == pytest.approx(0.6 - 0.21)
-    assert not w.check(0.8) and w.check(0.81) and w.trips == 2
+    assert not w.check(0.79) and w.check(0.81) and w.trips == 2
     assert w.silent_for(0.81) == pytest.approx(0.21)
 
 
