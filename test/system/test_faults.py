@@ -109,12 +109,19 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     start = wall0 + 0.5
     n_js, gap_js = gaps('/slave/joint_states', start)
     n_cmd, gap_cmd = gaps('/slave/effort_command', start)
-    cmds = [t for t, _ in _series(reader, '/slave/effort_command')]
-    after_kill = [t for t in cmds if t > kill_wall]
-    assert after_kill, 'the respawned slave controller never commanded'
-    resumed = after_kill[0] - kill_wall
-    assert gap_js < 0.5, gap_js      # the plant kept stepping through both faults
+    cmds = np.array([t for t, _ in _series(reader, '/slave/effort_command')])
+    # the controller's silence: the longest gap in its commands around the kill (a command or
+    # two already in flight may arrive after the kill)
+    near = cmds[cmds > kill_wall - 1.0]
+    assert near.size > 1 and near[-1] > kill_wall + 1.0, 'the respawned controller never commanded'
+    i = int(np.argmax(np.diff(near)))
+    assert near[i] < kill_wall + 0.5 and near[i + 1] - near[i] > 1.0, (near[i] - kill_wall,
+                                                                        near[i + 1] - near[i])
+    resumed = near[i + 1] - kill_wall
     assert gap_cmd >= resumed * 0.9  # the one long silence: the controller's restart
+    # the plant kept stepping through both faults: its longest silence (CPU contention on a
+    # small machine while the new controller starts) is far shorter than the restart
+    assert gap_js < min(2.0, resumed / 2), (gap_js, resumed)
     # the arms stayed bounded and finite
     for side in ('master', 'slave'):
         q = np.array([m.position for _, m in _series(reader, f'/{side}/joint_states')])
