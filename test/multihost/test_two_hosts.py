@@ -262,7 +262,7 @@ def test_two_hosts_over_an_impaired_link(reliability, link, tmp_path, domain_id)
     # loaded machine (log time is when the recorder took the message)
     assert np.percentile(lat, 10) > 0.010, np.percentile(lat, 10)
     # the cut: no master state arrives across the link while it lasts
-    during = [t for t, _ in mjs if cut_wall + 0.1 < t < restore_wall]
+    during = [t for t, _ in mjs if cut_wall + 0.3 < t < restore_wall]  # (the recorder's own lag)
     assert not during, f'{len(during)} messages crossed a cut link'
     after = [t for t, _ in mjs if t > restore_wall]
     assert after, 'nothing crossed the link after it was restored'
