@@ -164,6 +164,18 @@ def link(tmp_path):
         lk.close()
 
 
+def mode_log(path: Path) -> list[tuple[float, str]]:
+    """(wall time, 'safe' or 'normal') of each mode switch a controller logged."""
+    out = []
+    for line in path.read_text().splitlines():
+        t = line.split('] [', 1)[1].split(']', 1)[0] if '] [' in line else None
+        if t and 'safe mode: no data' in line:
+            out.append((float(t), 'safe'))
+        elif t and 'normal mode' in line:
+            out.append((float(t), 'normal'))
+    return out
+
+
 def _exe(pkg: str, name: str) -> str:
     return str(Path(get_package_prefix(pkg)) / 'lib' / pkg / name)
 
@@ -266,15 +278,18 @@ def test_two_hosts_over_an_impaired_link(reliability, link, tmp_path, domain_id)
     assert not during, f'{len(during)} messages crossed a cut link'
     after = [t for t, _ in mjs if t > restore_wall]
     assert after, 'nothing crossed the link after it was restored'
-    # the slave controller (remote host) went to safe mode and back
-    modes = [(t, m.data) for t, m in series('/slave/controller/mode')]
+    # the slave controller (remote host) went to safe mode and back: the mode topic is in the
+    # bag, and the controller's own log (its clock; the recorder may lag) says when
+    recorded = {m.data for t, m in series('/slave/controller/mode')}
+    assert recorded == {'safe', 'normal'}, recorded
+    modes = mode_log(logs / 'slave_controller.log')
 
     def mode_at(t: float) -> str:
         return ([m for tm, m in modes if tm <= t] or ['none'])[-1]
 
     # in safe mode by the watchdog timeout after the cut (or already: a stream stalled by
     # retransmissions just before it), normal again after the restore
-    assert mode_at(cut_wall + WATCHDOG + 0.4) == 'safe', modes
+    assert mode_at(cut_wall + WATCHDOG + 0.4) == 'safe', (cut_wall, modes)
     normal = [t for t, m in modes if m == 'normal' and t > cut_wall + WATCHDOG]
     assert normal, modes
     entered = [t for t, m in modes if m == 'safe' and t > cut_wall]

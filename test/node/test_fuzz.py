@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import time
 from typing import Any
 
@@ -53,12 +54,20 @@ _ids = itertools.count()
 
 @pytest.fixture(scope='module', autouse=True)
 def context():
+    # nothing is spun, so no message leaves the process; the participants still announce
+    # themselves, so: a domain no other test takes (conftest hands out 100..232), on localhost
     global _ctx
+    saved = os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     _ctx = Context()
-    rclpy.init(context=_ctx, domain_id=231)  # nothing is spun: no traffic leaves the process
+    rclpy.init(context=_ctx, domain_id=97)
     yield _ctx
     rclpy.try_shutdown(context=_ctx)
     _ctx = None
+    if saved is None:
+        os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
+    else:
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = saved
 
 
 def _params(mode: str, extra: tuple[str, ...] = ()) -> list[Parameter]:
