@@ -29,6 +29,7 @@ import pytest
 import yaml
 from ament_index_python.packages import get_package_prefix
 
+from node_logs import mode_log
 from reliability_report import record
 from teleop_bag.reader import BagReader
 from teleop_bringup.launch import recorder_params
@@ -162,18 +163,6 @@ def link(tmp_path):
         yield lk
     finally:
         lk.close()
-
-
-def mode_log(path: Path) -> list[tuple[float, str]]:
-    """(wall time, 'safe' or 'normal') of each mode switch a controller logged."""
-    out = []
-    for line in path.read_text().splitlines():
-        t = line.split('] [', 1)[1].split(']', 1)[0] if '] [' in line else None
-        if t and 'safe mode: no data' in line:
-            out.append((float(t), 'safe'))
-        elif t and 'normal mode' in line:
-            out.append((float(t), 'normal'))
-    return out
 
 
 def _exe(pkg: str, name: str) -> str:

@@ -11,7 +11,6 @@ At least 10,000 messages per node type (asserted).
 
 from __future__ import annotations
 
-import itertools
 import math
 import os
 import time
@@ -49,7 +48,6 @@ event = st.tuples(st.sampled_from(KINDS), st.integers(0, 2**31), st.lists(any_fl
 events = st.lists(event, min_size=40, max_size=120)
 
 _ctx: Context | None = None
-_ids = itertools.count()
 
 
 @pytest.fixture(scope='module', autouse=True)

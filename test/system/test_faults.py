@@ -15,11 +15,13 @@ import os
 import signal
 import subprocess
 import time
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
 from ament_index_python.packages import get_package_prefix
 
+from node_logs import log_time, mode_log
 from reliability_report import record
 from teleop_bag.reader import BagReader
 
@@ -138,7 +140,7 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     for side in ('master', 'slave'):
         q = np.array([m.position for _, m in _series(reader, f'/{side}/joint_states')])
         assert np.all(np.isfinite(q)) and np.abs(q).max() < 2 * np.pi, side
-    detected = [_log_time(ln) for ln in plant_log.splitlines() if 'no valid slave command' in ln]
+    detected = [log_time(ln) for ln in plant_log.splitlines() if 'no valid slave command' in ln]
     detected = [t for t in detected if t > kill_wall]
     assert detected and detected[0] - kill_wall < 0.1 + 1.0  # (a loaded machine stalls the plant)
     rows.append({'fault': 'slave controller SIGKILL, respawned', 'node': 'slave_controller',
@@ -157,7 +159,7 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     for node in ('plant_sim', 'delay_channel', 'master_controller', 'slave_controller'):
         assert node in names, (node, names)
     assert any(v >= 1 for k, v in trips.items() if 'master_controller' in k), trips
-    counts = {t: c.message_count for t, c in _topic_counts(reader).items()}
+    counts = Counter(raw.topic for raw in reader.raw())
     rows.append({'fault': 'both (bag)', 'node': 'recorder',
                  'what happened': f'/slave/joint_states {counts["/slave/joint_states"]} messages, '
                  f'longest gap between plant ticks {gap_js * 1e3:.0f} ms (plant log: '
@@ -168,28 +170,3 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     for r in rows:
         record('faults', 'test_channel_cut_and_controller_restart_in_real_time', r)
 
-
-def mode_log(path: Path) -> list[tuple[float, str]]:
-    """(wall time, 'safe' or 'normal') of each mode switch a controller logged."""
-    out = []
-    for line in path.read_text().splitlines():
-        if 'safe mode: no data' in line:
-            out.append((_log_time(line), 'safe'))
-        elif 'normal mode' in line:
-            out.append((_log_time(line), 'normal'))
-    return out
-
-
-def _log_time(line: str) -> float:
-    """The wall time of an rclpy log line: '[WARN] [1797156491.608578088] [node]: ...'."""
-    return float(line.split('] [', 1)[1].split(']', 1)[0])
-
-
-def _topic_counts(reader: BagReader):
-    class C:
-        def __init__(self) -> None:
-            self.message_count = 0
-    out: dict[str, C] = {}
-    for raw in reader.raw():
-        out.setdefault(raw.topic, C()).message_count += 1
-    return out

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -53,6 +54,26 @@ def recorded(tmp_path_factory):
                        capture_output=True, text=True, timeout=300, env=env)
     assert p.returncode == 0, p.stdout + p.stderr
     return bag, out
+
+
+@contextlib.contextmanager
+def _spinning(ctx: Context, *nodes: Node):
+    """Spin ``nodes`` in a thread while the block runs (a player's play() blocks); then
+    destroy them and shut ``ctx`` down."""
+    ex = make_executor(ctx)
+    for n in nodes:
+        ex.add_node(n)
+    stop = threading.Event()
+    th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
+    th.start()
+    try:
+        yield ex
+    finally:
+        stop.set()
+        th.join()
+        for n in reversed(nodes):
+            n.destroy_node()
+        rclpy.try_shutdown(context=ctx)
 
 
 def test_no_message_lost_and_counts_match(recorded):
@@ -242,24 +263,12 @@ def test_stepped_replay_delivers_every_topic_complete_and_in_order(recorded, dom
             sub.create_subscription(JointState, topic, lambda m, t=topic: got[t].append(
                 m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), 10000)
         player = Player(bag, PlayOptions(step=True, topics=topics), context=ctx)
-        ex = make_executor(ctx)
-        ex.add_node(sub)
-        ex.add_node(player)
-        stop = threading.Event()
-        th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
-        th.start()
-        try:
+        with _spinning(ctx, sub, player):
             player.wait_for_subscribers()
             player.play()
             deadline = time.monotonic() + 10
             while sum(map(len, got.values())) < 4002 and time.monotonic() < deadline:
                 time.sleep(0.05)
-        finally:
-            stop.set()
-            th.join()
-            player.destroy_node()
-            sub.destroy_node()
-            rclpy.try_shutdown(context=ctx)
         runs.append(got)
     assert runs[0] == runs[1]
     for t in topics:
@@ -281,24 +290,12 @@ def _stepped_slave_commands(bag: Path, domain_id: int) -> list[tuple[int, tuple[
     ctrl = ControllerNode('slave', context=ctx)
     player = Player(bag, PlayOptions(step=True, topics=[
         '/slave/joint_states', '/slave/wrench', '/channel/to_slave/joint_states']), context=ctx)
-    ex = make_executor(ctx)
-    for n in (obs, ctrl, player):
-        ex.add_node(n)
-    stop = threading.Event()
-    th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
-    th.start()
-    try:
+    with _spinning(ctx, obs, ctrl, player):
         player.wait_for_subscribers()
         player.play()
         deadline = time.monotonic() + 20
         while len(got) < 2001 and time.monotonic() < deadline:
             time.sleep(0.05)
-    finally:
-        stop.set()
-        th.join()
-        for n in (player, ctrl, obs):
-            n.destroy_node()
-        rclpy.try_shutdown(context=ctx)
     return got
 
 
@@ -350,24 +347,12 @@ def _play_and_collect(bag, opts, topics, domain_id, seconds=30.0):
         sub.create_subscription(JointState, t, lambda m, t=t: got[t].append(time.monotonic()), 10000)
     sub.create_subscription(Clock, '/clock', lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec), 1000)
     player = Player(bag, opts, context=ctx)
-    ex = make_executor(ctx)
-    ex.add_node(sub)
-    ex.add_node(player)
-    stop = threading.Event()
-    th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
-    th.start()
-    try:
+    with _spinning(ctx, sub, player):
         player.wait_for_subscribers()
         t0 = time.monotonic()
         player.play()
         wall = time.monotonic() - t0
         time.sleep(0.3)
-    finally:
-        stop.set()
-        th.join()
-        player.destroy_node()
-        sub.destroy_node()
-        rclpy.try_shutdown(context=ctx)
     return got, clocks, wall, player
 
 

@@ -91,17 +91,16 @@ class Relay(Node):
         line, topic = self.lines[direction], self.topic_in[direction]
         src = DIRECTIONS[direction][0]
         if self.mode == 'lockstep':
-            ns = self.guard.stamp_ok(topic, msg.header.stamp, monotonic=False)
-            if ns is None:
+            k = self.guard.step(topic, msg.header.stamp)
+            if k is None:
                 return
-            k = int(round(ns * 1e-9 / self.tc))
             if k <= self.last_step[direction]:
                 self.guard.reject(topic, 'stamp_backwards', f'step {k} already forwarded')
                 return
             self.last_step[direction] = k
             t = k * self.tc  # the grid time, as the core has it
             if self.guard.joint_values(topic, msg, self.names[src]) is not None:
-                self.guard.accept(topic, ns)
+                self.guard.accept(topic)
                 line.push(t, msg)
             self._forward(direction, t, msg.header.stamp, *line.visible(t))
             return

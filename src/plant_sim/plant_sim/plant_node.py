@@ -219,10 +219,9 @@ class PlantSim(Node):
             self.latest[side] = tau
             self.last_command_wall[side] = time.monotonic()
             return
-        ns = self.guard.stamp_ok(topic, msg.header.stamp, monotonic=False)
-        if ns is None:
+        k = self.guard.step(topic, msg.header.stamp)
+        if k is None:
             return
-        k = int(round(ns * 1e-9 / self.tc))
         if k < self.plant.k or k in self.commands[side]:
             self.guard.reject(topic, 'stamp_backwards', f'step {k} already received or applied')
             return
@@ -233,7 +232,7 @@ class PlantSim(Node):
         if tau is None:
             tau = self._safe(side)  # this step's command was bad: the run goes on, safely
         else:
-            self.guard.accept(topic, ns)
+            self.guard.accept(topic)
             tau, sat = clip_torque(tau, self.limits[side])
             self.saturations[side] += sat
         self.commands[side][k] = tau

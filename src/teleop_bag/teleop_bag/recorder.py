@@ -23,6 +23,7 @@ from rclpy.serialization import deserialize_message
 from teleop_ros.msgtypes import message_class as get_message
 from sensor_msgs.msg import JointState
 
+from teleop_ros.qos import best_effort
 from teleop_ros.runner import run_node
 
 from .writer import BagWriter, qos_dict
@@ -147,8 +148,7 @@ class Recorder(Node):
         cls = get_message(mtype)
         qos = RECORD_QOS_LATCHED if (self.lockstep and topic in PER_STEP) else RECORD_QOS
         if self.best_effort and not self.lockstep:
-            qos = QoSProfile(history=qos.history, depth=qos.depth, durability=qos.durability,
-                             reliability=ReliabilityPolicy.BEST_EFFORT)
+            qos = best_effort(qos)
         self.subscribed[topic] = self.create_subscription(
             cls, topic, lambda data, t=topic, m=mtype: self.on_message(t, m, data), qos, raw=True)
         self.stamped[topic] = _starts_with_stamp(cls)

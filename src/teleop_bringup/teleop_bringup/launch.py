@@ -113,6 +113,19 @@ class Graph:
             again.append(c)
         return again
 
+    def check(self) -> Child | None:
+        """One supervision pass: respawn what may be respawned (while plant_sim runs), then a
+        failed child, if any, named on stderr with the end of its log."""
+        if self.plant_exit() is None:
+            for c in self.respawn_dead():
+                print(f'\n[teleop-launch] {c.label} died; respawned (restart {c.restarts})',
+                      file=sys.stderr)
+        bad = self.failed()
+        if bad is not None:
+            print(f'\n[teleop-launch] node {bad.label} failed (exit status '
+                  f'{bad.proc.returncode}); log {bad.log}:\n{self.tail(bad)}', file=sys.stderr)
+        return bad
+
     def failed(self) -> Child | None:
         """A child that exited with a failure (or a node other than plant_sim and the
         recorder that exited at all)."""
@@ -234,14 +247,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
                       'finalised)', file=sys.stderr)
                 status = 130
                 break
-            if graph.plant_exit() is None:
-                for c in graph.respawn_dead():
-                    print(f'\n[teleop-launch] {c.label} died; respawned (restart {c.restarts})',
-                          file=sys.stderr)
-            bad = graph.failed()
-            if bad is not None:
-                print(f'\n[teleop-launch] node {bad.label} failed (exit status '
-                      f'{bad.proc.returncode}); log {bad.log}:\n{graph.tail(bad)}', file=sys.stderr)
+            if graph.check() is not None:
                 break
             if graph.plant_exit() == 0:
                 if scn.graph.mode == 'lockstep':
@@ -315,15 +321,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
                 print('\n[teleop-launch] interrupted: stopping every node', file=sys.stderr)
                 status = 130
                 break
-            if graph.plant_exit() is None:
-                for c in graph.respawn_dead():
-                    print(f'\n[teleop-launch] {c.label} died; respawned (restart {c.restarts})',
-                          file=sys.stderr)
-            bad = graph.failed()
-            if bad is not None:
-                rc = bad.proc.returncode
-                print(f'\n[teleop-launch] node {bad.label} failed (exit status {rc}); log '
-                      f'{bad.log}:\n{graph.tail(bad)}', file=sys.stderr)
+            if graph.check() is not None:
                 status = 1
                 break
             if graph.plant_exit() == 0:

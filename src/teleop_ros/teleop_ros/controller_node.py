@@ -34,7 +34,7 @@ from teleop_core.safety import Watchdog, clip_torque, safe_torque
 from teleop_core.scenario import build, torque_limits
 
 from . import qos, topics
-from .conversions import joint_names, make_joint_state, stamp_ns
+from .conversions import joint_names, make_joint_state, stamp_ns, step_of
 from .params import declare_scenario
 from .validation import MAX_STEPS_AHEAD, InputGuard
 
@@ -110,10 +110,9 @@ class ControllerNode(Node):
     # ---- inputs
     def _lockstep_key(self, topic: str, msg: JointState | WrenchStamped,
                       pending: dict[int, object]) -> int | None:
-        ns = self.guard.stamp_ok(topic, msg.header.stamp, monotonic=False)
-        if ns is None:
+        k = self.guard.step(topic, msg.header.stamp)
+        if k is None:
             return None
-        k = int(round(ns * 1e-9 / self.tc))
         if k < self.next_step or k in pending:
             self.guard.reject(topic, 'stamp_backwards', f'step {k} already received or answered')
             return None
@@ -231,8 +230,7 @@ class ControllerNode(Node):
             self._publish_safe(state.header.stamp)
             return
         tau, _ = clip_torque(tau, self.limit)  # the core limits it already; never trust one layer
-        k = int(round(stamp_ns(state.header.stamp) * 1e-9 / self.tc))
-        if k % self.scenario.graph.diagnostics_every == 0:
+        if step_of(state.header.stamp, self.tc) % self.scenario.graph.diagnostics_every == 0:
             # [t_s, estimate norm 1, estimate norm 2, torque saturations, rejected messages]
             self.pub_diag.publish(Float64MultiArray(data=[
                 stamp_ns(state.header.stamp) * 1e-9, norms[0], norms[1],

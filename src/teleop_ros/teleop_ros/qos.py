@@ -43,7 +43,8 @@ LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
-def _best_effort(profile: QoSProfile) -> QoSProfile:
+def best_effort(profile: QoSProfile) -> QoSProfile:
+    """``profile`` with best-effort reliability (matches reliable and best-effort writers)."""
     return QoSProfile(history=profile.history, depth=profile.depth,
                       reliability=ReliabilityPolicy.BEST_EFFORT, durability=profile.durability)
 
@@ -53,14 +54,14 @@ def observer_for(mode: str, per_step: bool, reliability: str = 'reliable') -> Qo
     best-effort when the real-time graph is (a reliable reader would not match)."""
     if mode == 'lockstep':
         return OBSERVER_LOCKSTEP if per_step else OBSERVER
-    return _best_effort(OBSERVER) if reliability == 'best_effort' else OBSERVER
+    return best_effort(OBSERVER) if reliability == 'best_effort' else OBSERVER
 
 
 def for_mode(mode: str, reliability: str = 'reliable') -> QoSProfile:
     """Writers of the graph's topics (``reliability`` applies in real time only)."""
     if mode == 'lockstep':
         return LOCKSTEP
-    return _best_effort(REALTIME) if reliability == 'best_effort' else REALTIME
+    return best_effort(REALTIME) if reliability == 'best_effort' else REALTIME
 
 
 def reader_for_mode(mode: str, newest: bool = False, reliability: str = 'reliable') -> QoSProfile:
@@ -69,4 +70,4 @@ def reader_for_mode(mode: str, newest: bool = False, reliability: str = 'reliabl
     if mode == 'lockstep':
         return LOCKSTEP_READER
     q = REALTIME_NEWEST if newest else REALTIME
-    return _best_effort(q) if reliability == 'best_effort' else q
+    return best_effort(q) if reliability == 'best_effort' else q

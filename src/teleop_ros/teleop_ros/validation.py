@@ -117,6 +117,11 @@ class InputGuard:
             return None
         return ns
 
+    def step(self, topic: str, stamp: Any) -> int | None:
+        """Lock-step: the step a stamp is on, if it is on this run's grid, else None."""
+        ns = self.stamp_ok(topic, stamp, monotonic=False)
+        return None if ns is None else int(round(ns * 1e-9 / self.tc))
+
     # ---- contents
     def _names(self, topic: str, got: Any, names: list[str]) -> bool:
         if len(got) and list(got) != names:
