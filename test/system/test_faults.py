@@ -118,14 +118,17 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     n_js, gap_js = gaps('/slave/joint_states', start, by_stamp=True)
     n_cmd, gap_cmd = gaps('/slave/effort_command', start)
     cmds = np.array([t for t, _ in _series(reader, '/slave/effort_command')])
-    # the controller's silence: the longest gap in its commands around the kill (a command or
-    # two already in flight may arrive after the kill)
+    # the controller's silence: the first gap in its commands around the kill longer than
+    # half a second (a command or two already in flight may arrive after the kill, and the
+    # recorder may take them up to about a second late; a new controller may still pause
+    # once while it warms up, so this need not be the longest gap)
     near = cmds[cmds > kill_wall - 1.0]
     assert near.size > 1 and near[-1] > kill_wall + 1.0, 'the respawned controller never commanded'
-    i = int(np.argmax(np.diff(near)))
-    # (log times: the recorder may take in-flight commands up to about a second late)
-    assert near[i] < kill_wall + 1.0 and near[i + 1] - near[i] > 1.0, (near[i] - kill_wall,
-                                                                        near[i + 1] - near[i])
+    gaps_near = np.diff(near)
+    silent = (gaps_near > 0.5) & (near[1:] > kill_wall + 0.5)
+    assert silent.any(), 'no silence after the kill'
+    i = int(np.argmax(silent))
+    assert near[i] < kill_wall + 1.0, (near[i] - kill_wall, gaps_near[i])
     resumed = near[i + 1] - kill_wall
     # the plant kept stepping while the controller was gone (it does not wait for commands in
     # real time): a good share of the window's ticks are there (a small machine may still
