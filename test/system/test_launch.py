@@ -69,7 +69,7 @@ def test_multiprocess_lockstep_equals_monolithic_and_repeats(tmp_path, domain_id
 
 
 def test_ctrl_c_stops_every_child(tmp_path, domain_id):
-    """SIGINT to the launcher mid-run: it exits 130 and leaves no node process behind."""
+    """SIGINT to the launcher mid-run: it exits 0 and leaves no node process behind."""
     proc = subprocess.Popen([LAUNCH, '--duration', '60', '--out', str(tmp_path), '--domain-id',
                              str(domain_id), '--quiet'], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
@@ -86,7 +86,7 @@ def test_ctrl_c_stops_every_child(tmp_path, domain_id):
     assert len(children) == 4
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 0, err
     assert 'interrupted' in err
     time.sleep(0.5)
     assert _alive(children) == []

@@ -178,7 +178,7 @@ def test_sigint_mid_run_loses_nothing(tmp_path, domain_id):
     time.sleep(3)
     proc.send_signal(signal.SIGINT)
     proc.communicate(timeout=60)
-    assert proc.returncode == 130
+    assert proc.returncode == 0
     assert (bag / 'metadata.yaml').exists()
     BagReader(bag).topics()  # has a summary: finalised
     n = _steps_contiguous(bag, '/master/joint_states')

@@ -53,7 +53,7 @@ def _recover(args: argparse.Namespace) -> int:
 def _play(args: argparse.Namespace) -> int:
     import rclpy
 
-    from teleop_ros.runner import make_executor
+    from teleop_ros.runner import StopFlag, init_quietly, make_executor
 
     from .player import Player, PlayOptions, parse_remaps
     clock = None
@@ -61,44 +61,55 @@ def _play(args: argparse.Namespace) -> int:
         clock = float(args.clock) if args.clock else 100.0
         if clock <= 0:
             raise BagError('--clock', f'{clock} must be > 0 Hz')
+    if args.min_subscribers < 0:
+        raise BagError('--min-subscribers', f'{args.min_subscribers} must be >= 0')
+    if args.wait < 0:
+        raise BagError('--wait', f'{args.wait} s must be >= 0')
     opts = PlayOptions(rate=args.rate, clock_hz=clock, loop=args.loop, topics=args.topics or (),
                        exclude=args.exclude or (), start_offset_s=args.start_offset,
                        remap=parse_remaps(args.remap or []), start_paused=args.start_paused,
                        step=args.step, min_subscribers=args.min_subscribers,
                        wait_for_subscribers_s=args.wait)
-    rclpy.init()
-    player = Player(args.bag, opts)
-    ex = make_executor()
-    ex.add_node(player)
-    spin = threading.Thread(target=lambda: _spin(ex), daemon=True)
-    spin.start()
-    try:
-        player.wait_for_subscribers()
-        if opts.start_paused:
-            print('paused: press Enter (or call the service teleop_player/resume) to play',
-                  file=sys.stderr)
-            threading.Thread(target=lambda: (sys.stdin.readline(), player.resumed.set()),
-                             daemon=True).start()
-        player.play()
-    except KeyboardInterrupt:
-        pass
-    finally:
-        stats = player.lateness_stats()
-        print(f'played {player.published} messages' + (
-            f"; lateness p50 {stats['p50_ms']:.3f} ms, p99 {stats['p99_ms']:.3f} ms"
-            if stats else ''), file=sys.stderr)
-        player.destroy_node()
-        rclpy.try_shutdown()
+    init_quietly()
+    with StopFlag() as stop:
+        try:
+            player = Player(args.bag, opts, stop=stop.event)
+        except BaseException:
+            rclpy.try_shutdown()
+            raise
+        ex = make_executor()
+        ex.add_node(player)
+        spinning = threading.Event()
+        spinning.set()
+        # the executor spins in a thread of its own while this one paces the messages; it is
+        # stopped and joined before shutdown (a thread left inside the executor at interpreter
+        # exit aborts the process)
+        spin = threading.Thread(target=_spin, args=(ex, spinning), name='teleop-bag-spin')
+        spin.start()
+        try:
+            player.wait_for_subscribers()
+            if opts.start_paused and not stop:
+                print('paused: press Enter (or call the service teleop_player/resume) to play',
+                      file=sys.stderr)
+                threading.Thread(target=lambda: (sys.stdin.readline(), player.resumed.set()),
+                                 daemon=True).start()
+            player.play()
+        finally:
+            stats = player.lateness_stats()
+            print(f'played {player.published} messages' + (
+                f"; lateness p50 {stats['p50_ms']:.3f} ms, p99 {stats['p99_ms']:.3f} ms"
+                if stats else '') + ('; stopped by a signal' if stop else ''), file=sys.stderr)
+            spinning.clear()
+            spin.join()
+            ex.remove_node(player)
+            player.destroy_node()
+            rclpy.try_shutdown()
     return 0
 
 
-def _spin(ex: object) -> None:
-    import rclpy
-    try:
-        while rclpy.ok():
-            ex.spin_once(timeout_sec=0.1)  # type: ignore[attr-defined]
-    except Exception:  # noqa: BLE001  shutdown while spinning
-        pass
+def _spin(ex: object, spinning: threading.Event) -> None:
+    while spinning.is_set():
+        ex.spin_once(timeout_sec=0.05)  # type: ignore[attr-defined]
 
 
 def main(argv: Sequence[str] | None = None) -> int:

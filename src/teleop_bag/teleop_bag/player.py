@@ -61,8 +61,11 @@ def parse_remaps(items: Sequence[str]) -> dict[str, str]:
 
 
 class Player(Node):
-    def __init__(self, bag: str | Path, opts: PlayOptions, **kwargs: object) -> None:
+    def __init__(self, bag: str | Path, opts: PlayOptions,
+                 stop: threading.Event | None = None, **kwargs: object) -> None:
         super().__init__('teleop_player', **kwargs)
+        #: set from outside (a signal): playing ends after the message in flight
+        self.stop = stop if stop is not None else threading.Event()
         if opts.rate <= 0:
             raise BagError('--rate', f'{opts.rate} must be > 0')
         self.opts = opts
@@ -96,7 +99,7 @@ class Player(Node):
 
     def wait_for_subscribers(self) -> None:
         deadline = time.monotonic() + self.opts.wait_for_subscribers_s
-        while time.monotonic() < deadline:
+        while time.monotonic() < deadline and not self.stop.is_set():
             if all(p.get_subscription_count() >= self.opts.min_subscribers
                    for p in self.pubs.values()):
                 return
@@ -104,8 +107,10 @@ class Player(Node):
 
     def play(self) -> None:
         """Play once (or forever with loop); blocks. Spin the node in another thread."""
-        self.resumed.wait()
-        while True:
+        while not self.resumed.wait(0.1):
+            if self.stop.is_set():
+                return
+        while not self.stop.is_set():
             self._play_once()
             if not self.opts.loop:
                 return
@@ -115,6 +120,8 @@ class Player(Node):
         next_clock = 0.0
         period = 1.0 / self.opts.clock_hz if self.opts.clock_hz else None
         for log_ns, topic, data in self.messages:
+            if self.stop.is_set():
+                return
             bag_dt = (log_ns - self.t_first) * 1e-9
             target = t0_wall + bag_dt / self.opts.rate
             if not self.opts.step:
@@ -130,14 +137,18 @@ class Player(Node):
                     if period is not None:
                         wait = min(wait, t0_wall + next_clock - now)
                     if wait > 0.0005:
-                        time.sleep(wait - 0.0003)  # sleep most of it, spin the rest
+                        time.sleep(min(wait - 0.0003, 0.1))  # sleep most of it, spin the rest
+                    if self.stop.is_set():
+                        return
             elif period is not None:
                 self._publish_clock(log_ns)
             pub = self.pubs[topic]
             pub.publish(data)
             self.published += 1
             if self.opts.step:
-                pub.wait_for_all_acked(Duration(seconds=10))
+                for _ in range(100):  # at most 10 s, as before, in slices a signal can end
+                    if pub.wait_for_all_acked(Duration(seconds=0.1)) or self.stop.is_set():
+                        break
             else:
                 self.lateness.append(time.monotonic() - target)
 

@@ -79,32 +79,60 @@ def _cdr_stamp_ns(data: bytes) -> int | None:
     return sec * 1_000_000_000 + nsec
 
 
+#: The recorder's own parameters: (name, default, description [unit]).
+PARAMETERS: tuple[tuple[str, Any, str], ...] = (
+    ('bag', '', 'bag directory to create (must not exist or be empty); required'),
+    ('topics', [''], 'topics to record; empty: the whole graph and any topic that appears'),
+    ('compression', 'zstd', 'chunk compression: zstd, lz4 or none'),
+    ('scenario_yaml', '', 'resolved scenario to store in the bag (teleop-launch sets it); '
+     'empty: the scenario given by the scenario parameters (a params file from teleop-params), '
+     'if any'),
+    ('lockstep', False, 'the graph runs in lock-step (its per-step topics are transient-local); '
+     'default: from graph.mode when the scenario parameters are given'),
+    ('stop_at_s', -1.0, 'finish the bag and exit once both effort commands stamped at or after '
+     'this time [s] are recorded (the end of a lock-step run); < 0: run until SIGINT or '
+     'SIGTERM'),
+    ('best_effort', False, 'subscribe best-effort (a real-time graph with '
+     'graph.realtime_reliability: best_effort); default: from the scenario parameters'),
+    ('command_sides', ['master', 'slave'], 'whose effort commands end a lock-step run'),
+)
+
+
+def recorder_help() -> str:
+    from teleop_ros.params import format_parameter_help
+    return format_parameter_help(
+        'recorder', list(PARAMETERS),
+        'Record the graph to a rosbag2 MCAP bag (the bytes off the wire). Give it the graph\'s '
+        'params file too (--params-file params.yaml) and it stores the scenario, so that '
+        '`teleop-bag analyze` needs nothing else.')
+
+
 class Recorder(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('teleop_recorder', **kwargs)
-        bag = self.declare_parameter('bag', '', ParameterDescriptor(
-            description='bag directory to create (must not exist or be empty)')).value
-        chosen = self.declare_parameter('topics', [''], ParameterDescriptor(
-            description='topics to record; empty: the whole graph and any topic that appears')).value
-        compression = self.declare_parameter('compression', 'zstd', ParameterDescriptor(
-            description='chunk compression: zstd, lz4 or none')).value
-        scenario_yaml = self.declare_parameter('scenario_yaml', '', ParameterDescriptor(
-            description='resolved scenario to store in the bag (teleop-launch sets it)')).value
-        self.lockstep = self.declare_parameter('lockstep', False, ParameterDescriptor(
-            description='the graph runs in lock-step (its per-step topics are transient-local)')).value
-        self.stop_at = self.declare_parameter('stop_at_s', -1.0, ParameterDescriptor(
-            description='finish the bag and exit once both effort commands stamped at or after '
-                        'this time [s] are recorded (the end of a lock-step run); < 0: run '
-                        'until SIGINT')).value
-        self.best_effort = self.declare_parameter('best_effort', False, ParameterDescriptor(
-            description='subscribe best-effort (a real-time graph with '
-                        'graph.realtime_reliability: best_effort)')).value
-        sides = self.declare_parameter('command_sides', ['master', 'slave'], ParameterDescriptor(
-            description='whose effort commands end a lock-step run')).value
-        self.waiting_for = set(sides)
+        given = set(self._parameter_overrides)
+        p = {name: self.declare_parameter(name, default, ParameterDescriptor(
+            description=text)).value for name, default, text in PARAMETERS}
+        bag, chosen, compression = p['bag'], p['topics'], p['compression']
+        scenario_yaml = p['scenario_yaml']
+        self.lockstep, self.stop_at, self.best_effort = p['lockstep'], p['stop_at_s'], p['best_effort']
+        sides = p['command_sides']
         if not bag:
             from teleop_ros.params import ParameterError
             raise ParameterError('bag', bag, 'a bag directory path')
+        if not scenario_yaml and 'control_period_s' in given:
+            # the graph's params file: record the scenario it configures
+            import yaml
+
+            from teleop_core.scenario import scenario_dict
+            from teleop_ros.params import declare_scenario
+            scn = declare_scenario(self)
+            scenario_yaml = yaml.safe_dump(scenario_dict(scn), sort_keys=False)
+            if 'lockstep' not in given:
+                self.lockstep = scn.graph.mode == 'lockstep'
+            if 'best_effort' not in given:
+                self.best_effort = scn.graph.realtime_reliability == 'best_effort'
+        self.waiting_for = set(sides)
         self.writer = BagWriter(bag, compression=compression)
         if scenario_yaml:
             self.writer.add_metadata('teleop', {'scenario_yaml': scenario_yaml})
@@ -223,7 +251,7 @@ class Recorder(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(Recorder, 'recorder', args)
+    return run_node(Recorder, 'recorder', args, help_text=recorder_help)
 
 
 if __name__ == '__main__':

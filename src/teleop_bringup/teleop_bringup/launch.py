@@ -25,17 +25,23 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
 from teleop_core.errors import ScenarioError
 from teleop_core.scenario import Scenario, apply_overrides, dump_scenario, load_scenario
 
+if TYPE_CHECKING:
+    from teleop_ros.runner import StopFlag
+
 NODES = (('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
          ('teleop_master', 'master_controller'), ('teleop_slave', 'slave_controller'))
 
 __all__ = ['main', 'params_main', 'executable', 'Graph']
+
+#: run()'s status after SIGINT or SIGTERM: every node stopped cleanly, no result to report
+INTERRUPTED = -2
 
 
 def executable(package: str, name: str) -> Path:
@@ -208,7 +214,8 @@ def recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
 
 
 def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: bool = False,
-                 timeout_s: float | None = None, respawn: bool = False) -> int:
+                 timeout_s: float | None = None, respawn: bool = False,
+                 stop: 'StopFlag | None' = None) -> int:
     """Launch the graph with the recorder (no collector); the bag is the record."""
     from teleop_ros.params import write_params_file
 
@@ -220,14 +227,9 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     graph = Graph(params, ros_env(domain_id), out / 'logs',
                   recorder_params=recorder_params(scn, bag, out / 'recorder_params.yaml'),
                   skip=_skipped(scn), respawn=respawn)
-    interrupted = False
-
-    def on_sigint(signum: int, frame: object) -> None:
-        nonlocal interrupted
-        interrupted = True
-
-    old = signal.signal(signal.SIGINT, on_sigint)
-    old_term = signal.signal(signal.SIGTERM, on_sigint)
+    from teleop_ros.runner import StopFlag
+    flag = StopFlag().__enter__() if stop is None else None
+    stop = flag if stop is None else stop
     start = time.monotonic()
     limit = timeout_s if timeout_s is not None else scn.graph.startup_timeout_s + 50 * scn.duration_s + 60
     rec = graph.child('recorder')
@@ -242,10 +244,10 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
                 sys.stderr.write(f'\r[teleop-launch] recording: {float(done):6.2f} / '
                                  f'{scn.duration_s:g} s sim, {now - start:6.1f} s wall')
                 last_print = now
-            if interrupted:
+            if stop:
                 print('\n[teleop-launch] interrupted: stopping every node (the bag is '
                       'finalised)', file=sys.stderr)
-                status = 130
+                status = INTERRUPTED
                 break
             if graph.check() is not None:
                 break
@@ -265,13 +267,14 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
             sys.stderr.write('\n')
     finally:
         graph.stop()  # SIGINT first: a recorder still running finalises its bag
-        signal.signal(signal.SIGINT, old)
-        signal.signal(signal.SIGTERM, old_term)
+        if flag is not None:
+            flag.__exit__()
     return status
 
 
 def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
-        timeout_s: float | None = None, respawn: bool = False) -> tuple[int, object]:
+        timeout_s: float | None = None, respawn: bool = False,
+        stop: 'StopFlag | None' = None) -> tuple[int, object]:
     """Launch, collect, stop. Returns (exit status, SimResult or None)."""
     import rclpy
     from rclpy.context import Context
@@ -294,14 +297,9 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     executor.add_node(collector)
     graph = Graph(params, env, out / 'logs', skip=_skipped(scn), respawn=respawn)
     status, result = 1, None
-    interrupted = False
-
-    def on_sigint(signum: int, frame: object) -> None:
-        nonlocal interrupted
-        interrupted = True
-
-    old = signal.signal(signal.SIGINT, on_sigint)
-    old_term = signal.signal(signal.SIGTERM, on_sigint)
+    from teleop_ros.runner import StopFlag
+    flag = StopFlag().__enter__() if stop is None else None
+    stop = flag if stop is None else stop
     total = scn.duration_s
     start = time.monotonic()
     limit = timeout_s if timeout_s is not None else (
@@ -317,9 +315,9 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
                                  f'{now - start:6.1f} s wall')
                 sys.stderr.flush()
                 last_print = now
-            if interrupted:
+            if stop:
                 print('\n[teleop-launch] interrupted: stopping every node', file=sys.stderr)
-                status = 130
+                status = INTERRUPTED
                 break
             if graph.check() is not None:
                 status = 1
@@ -349,8 +347,8 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
             sys.stderr.write('\n')
     finally:
         graph.stop()
-        signal.signal(signal.SIGINT, old)
-        signal.signal(signal.SIGTERM, old_term)
+        if flag is not None:
+            flag.__exit__()
         collector.destroy_node()
         rclpy.try_shutdown(context=ctx)
     if result is not None:
@@ -380,6 +378,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--no-figures', action='store_true')
     parser.add_argument('--quiet', action='store_true')
     args = parser.parse_args(argv)
+    from teleop_ros.runner import StopFlag
+    with StopFlag() as stop:  # from here on, Ctrl-C stops the children cleanly
+        return _main(args, stop)
+
+
+def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
     try:
         scn, out = prepare(args)
     except ScenarioError as exc:
@@ -398,10 +402,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.record is not None:
         try:
             status = run_recorded(scn, out, args.record, domain, quiet=args.quiet,
-                                  respawn=args.respawn)
+                                  respawn=args.respawn, stop=stop)
         except ScenarioError as exc:
             print(f'teleop-launch: error: {exc}', file=sys.stderr)
             return 2
+        if status == INTERRUPTED:
+            print(f'[teleop-launch] stopped; the bag {args.record} is complete up to the stop '
+                  f'(teleop-bag analyze {args.record})')
+            return 0
         if status != 0:
             return status
         from teleop_bag.analyze import analyze_bag
@@ -420,7 +428,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'wrote {out}/: params.yaml, scenario.yaml, metrics.json, timeseries.csv'
               + ('' if args.no_figures else ', figures *.png, applied_delays.*') + ', logs/')
         return 0
-    status, res = run(scn, out, domain, quiet=args.quiet, respawn=args.respawn)
+    status, res = run(scn, out, domain, quiet=args.quiet, respawn=args.respawn, stop=stop)
+    if status == INTERRUPTED:
+        print(f'[teleop-launch] stopped; node logs in {out}/logs')
+        return 0
     if status != 0 or res is None:
         return status or 1
     from teleop_core.metrics import format_table, write_metrics

@@ -273,6 +273,7 @@ def load_scenario(name_or_path: str | Path = 'paper', overrides: list[str] | Non
         data = {}
     if not isinstance(data, dict):
         raise ScenarioError('scenario', str(p), 'a YAML mapping at the top level')
+    data = _from_params_file(data, p)
     if 'base_dir' in data:
         raise ScenarioError('base_dir', data['base_dir'], 'no such key in a scenario file')
     scn = from_dict(Scenario, data)
@@ -281,6 +282,43 @@ def load_scenario(name_or_path: str | Path = 'paper', overrides: list[str] | Non
         scn = apply_overrides(scn, overrides)
     validate(scn)
     return scn
+
+
+#: parameters a ROS params file may hold besides the scenario's (ignored here)
+_ROS_ONLY_PARAMS = ('use_sim_time',)
+
+
+def _from_params_file(data: dict[str, Any], path: Path) -> dict[str, Any]:
+    """A ROS 2 params file (``{node: {ros__parameters: {dotted.key: value}}}``, as
+    teleop-params writes) read as the scenario mapping it configures; any other mapping as it
+    is. The ``/**`` entry is used, else the only entry."""
+    entries = {k: v for k, v in data.items()
+               if isinstance(v, dict) and 'ros__parameters' in v}
+    if not entries:
+        return data
+    if len(entries) != len(data):
+        raise ScenarioError('scenario', str(path), 'a scenario file, or a params file whose '
+                            'every entry has ros__parameters')
+    entry = entries.get('/**') or (next(iter(entries.values())) if len(entries) == 1 else None)
+    if entry is None:
+        raise ScenarioError('scenario', str(path), "a params file with a '/**' entry or a "
+                            'single node entry')
+    flat = dict(entry['ros__parameters'] or {})
+    base = flat.pop('scenario', None)
+    out: dict[str, Any] = {}
+    if base not in (None, '', 'paper'):
+        out = _read_yaml(Path(base) if Path(base).suffix else SCENARIO_DIR / f'{base}.yaml') or {}
+    for key, value in flat.items():
+        if key in _ROS_ONLY_PARAMS:
+            continue
+        if key in ('controller.master', 'controller.slave') and isinstance(value, str):
+            value = yaml.safe_load(value) or {}
+        cur = out
+        parts = key.split('.')
+        for part in parts[:-1]:
+            cur = cur.setdefault(part, {})
+        cur[parts[-1]] = value
+    return out
 
 
 def _nested(key: str, value: Any) -> dict[str, Any]:

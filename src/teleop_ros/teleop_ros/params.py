@@ -28,7 +28,8 @@ from teleop_core.errors import ScenarioError
 from teleop_core.scenario import Scenario, load_scenario, scenario_dict, validate
 from teleop_core.schema import ParamInfo, describe, from_dict
 
-__all__ = ['declare_scenario', 'scenario_params', 'ParameterError', 'write_params_file']
+__all__ = ['declare_scenario', 'scenario_params', 'ParameterError', 'write_params_file',
+           'node_help', 'format_parameter_help']
 
 
 class ParameterError(ScenarioError):
@@ -167,3 +168,35 @@ def write_params_file(scn: Scenario, path: str, nodes: str = '/**') -> None:
         fh.write(f'# Parameters of the teleoperation graph for scenario {scn.name!r}.\n'
                  '# Every node reads all of them; see teleop-sim --list-parameters for units.\n')
         yaml.safe_dump(doc, fh, sort_keys=False)
+
+
+def format_parameter_help(executable: str, rows: list[tuple[str, Any, str]],
+                          summary: str = '') -> str:
+    """``--help`` text: usage, then one line a parameter (name, default, description)."""
+    lines = [f'usage: {executable} [--ros-args [-p NAME:=VALUE ...] [--params-file FILE] '
+             '[-r FROM:=TO ...]]', '']
+    if summary:
+        lines += [summary, '']
+    lines.append('parameters (name, default, description [unit], constraints):')
+    width = max((len(r[0]) for r in rows), default=4)
+    for key, default, text in rows:
+        shown = yaml.safe_dump(default, default_flow_style=True).strip().removesuffix('...').strip()
+        lines.append(f'  {key:<{width}}  {shown}  {text}')
+    return '\n'.join(lines)
+
+
+def node_help(executable: str, summary: str = '') -> str:
+    """The parameters every graph node declares: the scenario's, from the schema."""
+    defaults = scenario_params(load_scenario('paper'))
+    infos = {key: info for key, _, info in describe(Scenario)}
+    rows: list[tuple[str, Any, str]] = [
+        ('scenario', 'paper', 'built-in scenario name or YAML path; the other parameters '
+         'override it')]
+    for key, default in defaults.items():
+        info = infos[key]
+        unit = f' [{info.unit}]' if info.unit else ''
+        cons = _constraints(info)
+        rows.append((key, default, info.description + unit + (f'; {cons}' if cons else '')))
+    return format_parameter_help(executable, rows, summary or
+                                 'A node of the teleoperation graph; every node reads the '
+                                 'whole scenario (teleop-params writes the params file).')

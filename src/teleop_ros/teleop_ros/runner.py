@@ -1,8 +1,16 @@
 """The ``main`` of every node: init, build, spin until done, shut down cleanly.
 
-An invalid parameter ends the process with status 2 and one line naming it; Ctrl-C and an
-external shutdown end it with status 0; a node that finishes its job (plant_sim at the end of
-the run) returns its own ``exit_code``.
+An invalid parameter ends the process with status 2 and one line naming it; SIGINT (Ctrl-C)
+and SIGTERM end it with status 0; a node that finishes its job (plant_sim at the end of the
+run) returns its own ``exit_code``. ``--help`` (before ``--ros-args``) prints the node's
+parameters and exits 0.
+
+Signals: rclpy's own handlers are not installed. They shut the context down at once, while a
+callback may still be publishing (``publisher's context is invalid``), and the
+KeyboardInterrupt they raise lands inside whatever callback is running (a traceback, or an
+exit status 1 from the executor). Here SIGINT and SIGTERM only set a :class:`StopFlag`; the
+spin loop sees it between callbacks (within 0.1 s), and the node is destroyed and the context
+shut down after the last callback has returned.
 
 Executor: rclpy's EventsExecutor (experimental in Jazzy), about ten times faster than the
 SingleThreadedExecutor for our message rates; ``TELEOP_EXECUTOR=single`` selects the latter.
@@ -11,21 +19,63 @@ SingleThreadedExecutor for our message rates; ``TELEOP_EXECUTOR=single`` selects
 from __future__ import annotations
 
 import os
+import signal
 import sys
-from typing import Callable
+import threading
+from types import FrameType
+from typing import Callable, Sequence
 
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
-from rclpy.node import Node
-
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from teleop_core.errors import TeleopError
 
 from .params import ParameterError
 
-__all__ = ['run_node', 'make_executor']
+__all__ = ['run_node', 'make_executor', 'StopFlag', 'realtime_priority', 'wants_help',
+           'init_quietly']
+
+
+class StopFlag:
+    """SIGINT and SIGTERM set this flag and raise nothing, so no callback is interrupted.
+
+    ``with StopFlag() as stop:`` installs the handlers and restores the previous ones on exit.
+    """
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.signum: int | None = None
+        self._old: dict[int, object] = {}
+
+    def __enter__(self) -> 'StopFlag':
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._on_signal)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for sig, old in self._old.items():
+            signal.signal(sig, old)  # type: ignore[arg-type]
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        self.signum = signum
+        self.event.set()
+
+    def __bool__(self) -> bool:
+        return self.event.is_set()
+
+    def set(self) -> None:
+        self.event.set()
+
+
+def init_quietly(args: list[str] | None = None, context: Context | None = None,
+                 domain_id: int | None = None) -> None:
+    """``rclpy.init`` without rclpy's signal handlers (see the module docstring)."""
+    rclpy.init(args=args, context=context, domain_id=domain_id,
+               signal_handler_options=SignalHandlerOptions.NO)
 
 
 def realtime_priority(node: Node, priority: int) -> None:
@@ -48,32 +98,52 @@ def make_executor(context: Context | None = None) -> Executor:
     return EventsExecutor(context=context)
 
 
-def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
+def wants_help(args: Sequence[str] | None) -> bool:
+    """``-h`` or ``--help`` among the arguments before ``--ros-args``."""
+    argv = list(sys.argv[1:] if args is None else args)
+    if '--ros-args' in argv:
+        argv = argv[:argv.index('--ros-args')]
+    return '-h' in argv or '--help' in argv
+
+
+def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None,
+             help_text: Callable[[], str] | None = None) -> int:
+    if wants_help(args):
+        from .params import node_help
+        exe = os.path.basename(sys.argv[0]) if args is None else name
+        print(help_text() if help_text is not None else node_help(exe))
+        return 0
     try:
-        rclpy.init(args=args)
+        init_quietly(args=args)
     except _rclpy.RCLError as exc:  # a bad --ros-args (an unreadable or malformed params file, ...)
         reason = str(exc).split(', at ')[0].replace('failed to initialize rcl: ', '')
         print(f'[{name}] cannot start: {reason}', file=sys.stderr)
         return 2
-    try:
-        node = factory()
-    except ParameterError as exc:
-        print(f'[{name}] invalid parameter {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    except TeleopError as exc:  # e.g. a scenario file named by the 'scenario' parameter
-        print(f'[{name}] {exc}', file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    executor = make_executor()
-    executor.add_node(node)
-    try:
-        while rclpy.ok() and not getattr(node, 'done', False):
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        code = int(getattr(node, 'exit_code', 0))
-        node.destroy_node()
-        rclpy.try_shutdown()
+    with StopFlag() as stop:
+        try:
+            node = factory()
+        except ParameterError as exc:
+            print(f'[{name}] invalid parameter {exc}', file=sys.stderr)
+            rclpy.try_shutdown()
+            return 2
+        except TeleopError as exc:  # e.g. a scenario file named by the 'scenario' parameter
+            print(f'[{name}] {exc}', file=sys.stderr)
+            rclpy.try_shutdown()
+            return 2
+        if stop:  # a signal while the node was being built (compiled code loading, ...)
+            node.destroy_node()
+            rclpy.try_shutdown()
+            return 0
+        executor = make_executor()
+        executor.add_node(node)
+        try:
+            while not stop and rclpy.ok() and not getattr(node, 'done', False):
+                executor.spin_once(timeout_sec=0.1)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            code = int(getattr(node, 'exit_code', 0))
+            executor.remove_node(node)
+            node.destroy_node()
+            rclpy.try_shutdown()
     return code
