@@ -31,8 +31,10 @@ def test_paper_values(paper):
 
 @pytest.mark.parametrize('override, match', [
     ('controller.proposed.dampin=3', r"controller\.proposed\.dampin: got 3, expected a known key"),
-    ('duration_s=-1', r"duration_s: got -1, expected a finite number > 0 \[s\]"),
-    ('duration_s=abc', r"duration_s: got 'abc', expected a finite number"),
+    ('duration_s=-1', r"duration_s: got -1, expected a number \(or \.inf\) > 0 \[s\]"),
+    ('duration_s=.inf', r"duration_s: got inf, expected a finite number \(\.inf, until stopped, "
+                        r"needs graph\.mode: realtime\)"),
+    ('duration_s=abc', r"duration_s: got 'abc', expected a number"),
     ('master.q0_rad=[1, 2, 3]', r'master\.q0_rad: got \[1\.0, 2\.0, 3\.0\], expected a list of 2'),
     ('controller.name=pd', r"controller\.name: got 'pd', expected one of"),
     ('delay.forward.offset_s=0.05', r'delay\.forward\.offset_s: got 0\.05, expected >= sum'),

@@ -22,8 +22,10 @@ publish one side (one plant per host when the two sides run on different machine
 
 from __future__ import annotations
 
+import math
 import sys
 import time
+from collections import deque
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
@@ -42,6 +44,8 @@ from teleop_ros.runner import realtime_priority, run_node
 from teleop_ros.validation import InputGuard
 
 SIDES = ('master', 'slave')
+#: real time: the most control periods one late tick may advance (the rest is dropped)
+MAX_CATCH_UP = 20
 
 
 class PlantSim(Node):
@@ -50,8 +54,10 @@ class PlantSim(Node):
         self.scenario = declare_scenario(self)
         self.setup = build(self.scenario)
         self.plant = Plant(self.setup)
+        self.plant.warm_up()  # before any endpoint: see ControllerNode
         self.tc = self.scenario.control_period_s
-        self.steps = int(round(self.scenario.duration_s / self.tc))
+        duration = self.scenario.duration_s
+        self.steps: float = int(round(duration / self.tc)) if math.isfinite(duration) else math.inf
         self.mode = self.scenario.graph.mode
         n = self.setup.master_arm.n
         self.n = n
@@ -81,8 +87,11 @@ class PlantSim(Node):
         self.done, self.exit_code = False, 0
         self.started = False
         self.t_wait = time.monotonic()
-        self.t_start_wall = 0.0
-        self.tick_times: list[float] = []
+        self.t_start_wall = self.t_first_wall = self.t_end_wall = 0.0
+        self.tick_times: deque[float] = deque(maxlen=1_000_000)  # an endless run: the newest
+        self.stamp0 = 0.0
+        self.late_ticks = self.periods_caught_up = 0
+        self.time_lost_s = 0.0
         self.replay: dict[str, dict[int, bytes]] | None = None
         if self.scenario.graph.master_from_bag:
             self.replay = self._load_master(self.scenario.graph.master_from_bag)
@@ -139,6 +148,8 @@ class PlantSim(Node):
 
     def _status(self) -> dict[str, object]:
         out: dict[str, object] = {'step': self.plant.k}
+        if self.mode == 'realtime':
+            out.update(self.clock_stats())
         for s in self.simulated:
             out[f'{s} torque_saturations'] = self.saturations[s]
             out[f'{s} safe_commands'] = self.safe_commands[s]
@@ -157,13 +168,15 @@ class PlantSim(Node):
         if ok:
             self.destroy_timer(self.ready_timer)
             self.started = True
-            self.t_start_wall = time.monotonic()
+            self.t_start_wall = self.t_first_wall = time.monotonic()
             self.last_command_wall = {s: self.t_start_wall for s in SIDES}
             self.get_logger().info('graph connected; stepping')
             if self.mode == 'lockstep':
                 self.watchdog = self.create_timer(0.1, self.check_step_timeout)
                 self.publish_step()
             else:
+                self.stamp0 = self.get_clock().now().nanoseconds * 1e-9
+                self.publish_step(self.stamp0)
                 self.create_timer(self.tc, self.realtime_tick)
         elif time.monotonic() - self.t_wait > self.scenario.graph.startup_timeout_s:
             missing = [f'{s} controller' for s in self.sides if self.subs[s].get_publisher_count() < 1]
@@ -259,14 +272,27 @@ class PlantSim(Node):
         self.exit_code, self.done = 1, True
 
     def realtime_tick(self) -> None:
+        """Advance the plant to the wall clock, then publish its state.
+
+        Step k is due at t_start + k T_c on the steady clock. A late tick advances every period
+        that is due (the held torques act over each), at most ``MAX_CATCH_UP`` of them; time
+        further behind than that is dropped (the plant's clock is moved on, and the time lost
+        counted). The state is stamped with its due time on the ROS clock, so stamps keep to
+        the wall clock and a receiver's age check stays true.
+        """
         now = time.monotonic()
         self.tick_times.append(now)
-        k = self.plant.k
-        stamp = self.get_clock().now().nanoseconds * 1e-9
-        self.publish_step(stamp)
-        if k >= self.steps:
-            self.finish()
-            return
+        due = int((now - self.t_start_wall) / self.tc)
+        behind = due - self.plant.k
+        if behind <= 0:
+            return  # early: nothing is due yet
+        if behind > MAX_CATCH_UP:
+            dropped = behind - MAX_CATCH_UP
+            self.t_start_wall += dropped * self.tc
+            self.time_lost_s += dropped * self.tc
+            behind = MAX_CATCH_UP
+        self.late_ticks += behind > 1
+        self.periods_caught_up += behind - 1
         for side in self.simulated:
             stale = now - self.last_command_wall[side] > self.safety.command_timeout_s
             if stale and not self.stale[side]:
@@ -276,19 +302,41 @@ class PlantSim(Node):
             elif self.stale[side] and not stale:
                 self.get_logger().info(f'{side} commands are back')
             self.stale[side] = stale
-            if stale:
-                self.latest[side] = self._safe(side)
-        tau_m, tau_s = self.latest['master'], self.latest['slave']
-        self.plant.advance(tau_m, tau_s)
-        self.applied = {'master': tau_m, 'slave': tau_s}
+        for _ in range(behind):
+            if self.plant.k >= self.steps:
+                break
+            for side in self.simulated:
+                if self.stale[side]:
+                    self.latest[side] = self._safe(side)
+            tau_m, tau_s = self.latest['master'], self.latest['slave']
+            self.plant.advance(tau_m, tau_s)
+            self.applied = {'master': tau_m, 'slave': tau_s}
+        self.publish_step(self.stamp0 + self.time_lost_s + self.plant.k * self.tc)
+        if self.plant.k >= self.steps:
+            self.finish()
+
+    def clock_stats(self) -> dict[str, object]:
+        """How well the real-time plant kept to the wall clock (diagnostics and the log)."""
+        return {'ticks': len(self.tick_times), 'late_ticks': self.late_ticks,
+                'periods_caught_up': self.periods_caught_up,
+                'time_lost_s': round(self.time_lost_s, 6)}
 
     def finish(self) -> None:
+        self.t_end_wall = time.monotonic()
         # every subscriber must have the last steps before this process may go away
         from rclpy.duration import Duration
         for pub in (*self.pub_js.values(), *self.pub_w.values(), self.pub_clock):
             pub.wait_for_all_acked(Duration(seconds=5))
-        wall = time.monotonic() - self.t_start_wall
-        sim = self.steps * self.tc
+        self.report()
+        self.done = True
+
+    def report(self) -> None:
+        """The run's timing in the log: the real-time factor, and in real time the tick
+        periods and how the plant kept to the wall clock."""
+        if not self.started:
+            return
+        wall = (self.t_end_wall or time.monotonic()) - self.t_first_wall
+        sim = self.plant.k * self.tc
         self.get_logger().info(f'done: {sim:g} s simulated in {wall:.2f} s wall '
                                f'(real-time factor {sim / wall:.2f})')
         if len(self.tick_times) > 2:
@@ -301,7 +349,20 @@ class PlantSim(Node):
                 f'(a miss: a period over twice {self.tc * 1e3:g} ms); jitter |period - '
                 f'{self.tc * 1e3:g} ms| p50 {np.median(jitter):.3f} ms, p99 '
                 f'{np.percentile(jitter, 99):.3f} ms')
-        self.done = True
+            st = self.clock_stats()
+            self.get_logger().info(
+                f"wall clock kept: {st['late_ticks']} late ticks advanced "
+                f"{st['periods_caught_up']} extra periods; {st['time_lost_s']:g} s dropped "
+                f'(more than {MAX_CATCH_UP} periods behind)')
+
+    def destroy_node(self) -> None:
+        if not self.done:  # stopped by a signal (an endless run ends so)
+            self.report()
+        try:
+            self.guard.publish()
+        except Exception:  # noqa: BLE001  the context may already be gone
+            pass
+        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:

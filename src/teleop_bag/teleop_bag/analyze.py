@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -51,7 +52,11 @@ def analyze_bag(bag: str | Path, out: str | Path | None = None,
                 scenario: str | None = None) -> tuple[SimResult, dict[str, Any]]:
     reader = BagReader(bag)
     scn = bag_scenario(reader, scenario)
-    run = RunAssembler(scn)
+    rows = None
+    if not math.isfinite(scn.duration_s):  # an endless real-time run: as long as the bag
+        counts = reader.topic_counts()
+        rows = max(counts.get('/master/joint_states', 0), counts.get('/slave/joint_states', 0), 1)
+    run = RunAssembler(scn, rows)
     for raw, msg in reader.decoded():
         h = run.handler(raw.topic)
         if h is not None:

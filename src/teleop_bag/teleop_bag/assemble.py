@@ -10,6 +10,7 @@ reports at the next one.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -27,10 +28,18 @@ def stamp_s(stamp: Any) -> float:
 
 
 class RunAssembler:
-    def __init__(self, scenario: Scenario) -> None:
+    """``rows``: how many rows to hold (default: one per step of the scenario's duration; an
+    endless real-time run, ``duration_s: .inf``, must give it, e.g. from a bag's counts)."""
+
+    def __init__(self, scenario: Scenario, rows: int | None = None) -> None:
         self.scenario = scenario
         self.tc = scenario.control_period_s
-        self.steps = int(round(scenario.duration_s / self.tc))
+        if rows is None:
+            if not math.isfinite(scenario.duration_s):
+                raise ValueError('an endless run (duration_s: .inf) needs the number of rows')
+            self.steps = int(round(scenario.duration_s / self.tc))
+        else:
+            self.steps = int(rows) - 1
         self.lockstep = scenario.graph.mode == 'lockstep'
         rows = self.steps + 1
         n = len(scenario.master.masses_kg)

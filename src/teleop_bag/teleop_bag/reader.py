@@ -77,6 +77,14 @@ class BagReader:
             raise BagError(self.file, 'no summary (an unfinished recording?); run teleop-bag recover')
         return {c.topic: s.schemas[c.schema_id].name for c in s.channels.values()}
 
+    def topic_counts(self) -> dict[str, int]:
+        """Messages per topic, from the summary's statistics."""
+        s = self.summary()
+        if s is None or s.statistics is None:
+            raise BagError(self.file, 'no summary (an unfinished recording?); run teleop-bag recover')
+        counts = s.statistics.channel_message_counts
+        return {c.topic: counts.get(cid, 0) for cid, c in s.channels.items()}
+
     def raw(self, topics: Sequence[str] | None = None) -> Iterator[RawMessage]:
         with self.file.open('rb') as fh:
             reader = make_reader(fh)

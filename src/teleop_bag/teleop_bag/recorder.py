@@ -43,9 +43,12 @@ for _s in SIDES:
         f'/channel/delays/to_{_s}': 'geometry_msgs/msg/Vector3Stamped',
         f'/{_s}/controller/diagnostics': 'std_msgs/msg/Float64MultiArray',
         f'/{_s}/controller/mode': 'std_msgs/msg/String',
+        f'/{_s}/controller/mode_events': 'diagnostic_msgs/msg/DiagnosticArray',
     })
 IGNORED = {'/rosout', '/parameter_events'}
-PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t and not t.endswith('/mode')}
+PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t and '/controller/mode' not in t}
+#: every change must be in the bag: transient-local and reliable whatever the graph's QoS
+EVENT_TOPICS = {t for t in GRAPH_TOPICS if '/controller/mode' in t}
 PLANT_TOPICS = {'/clock', '/master/joint_states', '/slave/joint_states', '/master/wrench',
                 '/slave/wrench'}
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
@@ -174,9 +177,12 @@ class Recorder(Node):
 
     def _subscribe(self, topic: str, mtype: str) -> None:
         cls = get_message(mtype)
-        qos = RECORD_QOS_LATCHED if (self.lockstep and topic in PER_STEP) else RECORD_QOS
-        if self.best_effort and not self.lockstep:
-            qos = best_effort(qos)
+        if topic in EVENT_TOPICS:
+            qos = RECORD_QOS_LATCHED
+        else:
+            qos = RECORD_QOS_LATCHED if (self.lockstep and topic in PER_STEP) else RECORD_QOS
+            if self.best_effort and not self.lockstep:
+                qos = best_effort(qos)
         self.subscribed[topic] = self.create_subscription(
             cls, topic, lambda data, t=topic, m=mtype: self.on_message(t, m, data), qos, raw=True)
         self.stamped[topic] = _starts_with_stamp(cls)

@@ -156,6 +156,8 @@
     safety.torque_limit_nm: 100.0
     safety.watchdog_timeout_s: 0.2
     safety.safe_damping_nm_s_rad: 2.0
+    safety.safe_mode: hold
+    safety.hold_stiffness_nm_rad: 50.0
     safety.command_timeout_s: 0.1
     safety.max_position_rad: 100.0
     safety.max_velocity_rad_s: 100.0

@@ -1,18 +1,31 @@
 """Safe-mode torque and the channel watchdog (ROS-free; the nodes wrap them).
 
-Safe mode is local damping only, tau = -b qdot, clipped to the torque limits: no coupling to
-remote data that may be stale, no adaptation. The watchdog trips when the channel has been
-silent for longer than its timeout and clears by itself on the next message.
+Safe mode uses no remote data (it may be stale) and does not adapt. Two forms
+(``safety.safe_mode``):
+
+* ``hold`` (default): ``tau = G(q) - b qdot - k (q - q_hold)`` [N m], the arm held where safe
+  mode found it, its own gravity compensated from the local model. The two sides then stay
+  where they were while the channel is down, and when data returns the coupling starts from
+  the error they had, not from wherever gravity took each arm.
+* ``damp``: ``tau = -b qdot``. The arms fall under gravity while it lasts (the paper's arms
+  swing the forearm through 2.4 rad in a 1.5 s cut), and afterwards the heavily damped P+d
+  coupling brings two differently heavy arms back together only over many seconds.
+
+Both are clipped to the torque limits. The watchdog trips when the channel has been silent for
+longer than its timeout and clears by itself on the next message.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ['safe_torque', 'clip_torque', 'Watchdog']
+__all__ = ['safe_torque', 'clip_torque', 'Watchdog', 'SafeMode', 'SAFE_MODES']
+
+SAFE_MODES = ('hold', 'damp')
 
 
 def clip_torque(tau: npt.ArrayLike, limit: npt.ArrayLike) -> tuple[np.ndarray, int]:
@@ -32,6 +45,39 @@ def safe_torque(qd: npt.ArrayLike | None, damping: float, limit: npt.ArrayLike,
     if qd.shape != (n,) or not np.all(np.isfinite(qd)):
         return np.zeros(n)
     return clip_torque(-damping * qd, limit)[0]
+
+
+class SafeMode:
+    """The safe-mode torque of one controller (see the module docstring).
+
+    ``gravity``: q -> G(q) [N m] of the local arm (needed for ``hold``). :meth:`enter` with the
+    position where safe mode starts; :meth:`torque` while it lasts.
+    """
+
+    def __init__(self, kind: str, damping: float, stiffness: float, limit: npt.ArrayLike,
+                 n: int, gravity: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+        if kind not in SAFE_MODES:
+            raise ValueError(f'safe mode {kind!r} is not one of {SAFE_MODES}')
+        if kind == 'hold' and gravity is None:
+            raise ValueError('safe mode hold needs the arm\'s gravity torque G(q)')
+        self.kind, self.damping, self.stiffness = kind, float(damping), float(stiffness)
+        self.limit, self.n, self.gravity = limit, n, gravity
+        self.q_hold: np.ndarray | None = None
+
+    def enter(self, q: npt.ArrayLike | None) -> None:
+        q = None if q is None else np.asarray(q, dtype=np.float64)
+        ok = q is not None and q.shape == (self.n,) and bool(np.all(np.isfinite(q)))
+        self.q_hold = q.copy() if ok else None  # type: ignore[union-attr]
+
+    def torque(self, q: npt.ArrayLike | None, qd: npt.ArrayLike | None) -> np.ndarray:
+        tau = safe_torque(qd, self.damping, np.inf, self.n)
+        if self.kind == 'hold' and q is not None:
+            q = np.asarray(q, dtype=np.float64)
+            if q.shape == (self.n,) and np.all(np.isfinite(q)):
+                if self.q_hold is None:
+                    self.q_hold = q.copy()
+                tau = tau + self.gravity(q) - self.stiffness * (q - self.q_hold)  # type: ignore[misc]
+        return clip_torque(tau, self.limit)[0]
 
 
 class Watchdog:

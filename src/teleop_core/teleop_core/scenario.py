@@ -154,11 +154,16 @@ class SafetyConfig:
                                    'none (<side>.torque_limit_nm); always enforced, saturations '
                                    'counted', lo=0.0, lo_open=True)
     watchdog_timeout_s: float = param(0.2, 's', 'a controller that has had no message from the '
-                                      'channel for longer enters safe mode (local damping, no '
+                                      'channel for longer enters safe mode (safe_mode; no '
                                       'coupling) until data returns', lo=0.0, lo_open=True)
-    safe_damping_nm_s_rad: float = param(2.0, 'N m s/rad', 'safe mode torque -b qdot, per joint '
-                                         '(controllers in safe mode; plant_sim for an arm whose '
-                                         'command is stale or rejected)', lo=0.0)
+    safe_damping_nm_s_rad: float = param(2.0, 'N m s/rad', 'b of the safe torque -b qdot, per '
+                                         'joint (controllers in safe mode; plant_sim for an arm '
+                                         'whose command is stale or rejected)', lo=0.0)
+    safe_mode: str = param('hold', '', 'a controller\'s safe mode: hold (G(q) - b qdot - k '
+                           '(q - q at entry): the arm stays where it was) or damp (-b qdot: it '
+                           'falls under gravity)', choices=('hold', 'damp'))
+    hold_stiffness_nm_rad: float = param(50.0, 'N m/rad', 'k of the hold safe mode, per joint',
+                                         lo=0.0)
     command_timeout_s: float = param(0.1, 's', 'real time: plant_sim applies the safe torque to '
                                      'an arm whose newest command is older than this (wall time)',
                                      lo=0.0, lo_open=True)
@@ -209,7 +214,8 @@ class Scenario:
     name: str = param('paper', '', 'scenario name')
     description: str = param('Bao et al. 2022, section 4, with the defaults of REPRODUCTION.md',
                              '', 'free text')
-    duration_s: float = param(20.0, 's', 'simulated time', lo=0.0, lo_open=True)
+    duration_s: float = param(20.0, 's', 'simulated time; .inf: until stopped (a real-time '
+                              'graph only)', lo=0.0, lo_open=True, infinite_ok=True)
     plant_dt_s: float = param(1e-3, 's', 'RK4 step of the plant', lo=0.0, lo_open=True, hi=0.1)
     control_period_s: float = param(1e-3, 's', 'controller sample period (a multiple of '
                                     'plant_dt_s); torque held in between', lo=0.0, lo_open=True,
@@ -378,6 +384,9 @@ def validate(scn: Scenario) -> None:
                             f'a whole multiple of plant_dt_s = {scn.plant_dt_s:g} s')
     if scn.duration_s < scn.control_period_s:
         raise ScenarioError('duration_s', scn.duration_s, '>= control_period_s')
+    if math.isinf(scn.duration_s) and scn.graph.mode != 'realtime':
+        raise ScenarioError('duration_s', scn.duration_s, 'a finite number (.inf, until '
+                            'stopped, needs graph.mode: realtime)')
     for side in ('master', 'slave'):
         arm: ArmConfig = getattr(scn, side)
         n = len(arm.masses_kg)

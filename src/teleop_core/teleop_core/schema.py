@@ -27,13 +27,16 @@ class ParamInfo:
     choices: tuple[str, ...] | None = None
     length: int | None = None
     min_length: int = 0
+    infinite_ok: bool = False
 
 
 def param(default: Any, unit: str, description: str, *, lo: float | None = None,
           hi: float | None = None, lo_open: bool = False, choices: tuple[str, ...] | None = None,
-          length: int | None = None, min_length: int = 0) -> Any:
-    """A scalar, string or float-list parameter with its unit and limits."""
-    info = ParamInfo(unit, description, lo, hi, lo_open, choices, length, min_length)
+          length: int | None = None, min_length: int = 0, infinite_ok: bool = False) -> Any:
+    """A scalar, string or float-list parameter with its unit and limits (``infinite_ok``:
+    +inf is a valid value too)."""
+    info = ParamInfo(unit, description, lo, hi, lo_open, choices, length, min_length,
+                     infinite_ok)
     if isinstance(default, dict):
         return dataclasses.field(default_factory=lambda: dict(default), metadata={'info': info})
     return dataclasses.field(default=default, metadata={'info': info})
@@ -58,12 +61,15 @@ def _expected(info: ParamInfo, kind: str) -> str:
 
 
 def _check_number(key: str, value: Any, info: ParamInfo, integer: bool, shown: Any) -> float:
-    kind = 'an integer' if integer else 'a finite number'
+    kind = ('an integer' if integer else 'a number (or .inf)' if info.infinite_ok
+            else 'a finite number')
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ScenarioError(key, shown, _expected(info, kind))
-    if integer and not float(value).is_integer():
-        raise ScenarioError(key, shown, _expected(info, kind))
     v = float(value)
+    if info.infinite_ok and v == math.inf:
+        return v
+    if integer and not v.is_integer():
+        raise ScenarioError(key, shown, _expected(info, kind))
     if not math.isfinite(v):
         raise ScenarioError(key, shown, _expected(info, kind))
     if info.lo is not None and (v < info.lo or (info.lo_open and v == info.lo)):

@@ -30,7 +30,7 @@ from numba import njit
 from .arm import _k_accel, _k_fk, _k_jacobian
 from .controllers import _dispatch
 from .delay import DelayLine, visible_indices
-from .errors import SimulationDiverged
+from .errors import ScenarioError, SimulationDiverged
 from .scenario import Scenario, Setup, build
 
 __all__ = ['Plant', 'SimResult', 'simulate', 'simulate_stepwise']
@@ -235,6 +235,16 @@ class Plant:
                        s.environment.k, s.environment.x0, np.zeros(2))
         return f_h, f_e
 
+    def warm_up(self) -> None:
+        """Load the compiled integrator (see :meth:`Controller.warm_up`); the state stays."""
+        saved = (self.qm.copy(), self.qdm.copy(), self.qs.copy(), self.qds.copy(), self.k)
+        try:
+            self.forces()
+            self.advance(np.zeros_like(self.qm), np.zeros_like(self.qs))
+        finally:
+            self.qm[:], self.qdm[:], self.qs[:], self.qds[:] = saved[:4]
+            self.k = saved[4]
+
     def advance(self, tau_m: Arr, tau_s: Arr) -> None:
         """Hold the torques [N m] for one control period (``sub`` RK4 steps)."""
         s, m, sl = self.setup, self.setup.master_arm, self.setup.slave_arm
@@ -289,6 +299,14 @@ class SimResult:
         return self.t - self.t[np.maximum(self.idx_b, 0)]
 
 
+def control_steps(scn: Scenario) -> int:
+    """Control periods in the scenario's duration (a simulation needs a finite one)."""
+    if not math.isfinite(scn.duration_s):
+        raise ScenarioError('duration_s', scn.duration_s, 'a finite number for a simulation '
+                            '(.inf is for a real-time graph, run until stopped)')
+    return int(round(scn.duration_s / scn.control_period_s))
+
+
 def _delay_indices(scn: Scenario, setup: Setup, t: Arr) -> tuple[Any, Any]:
     d, pk = scn.delay, scn.delay.packet
     kw = dict(semantics=d.semantics, loss_probability=pk.loss_probability,
@@ -322,7 +340,7 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
     """
     setup = build(scn)
     tc, sub = scn.control_period_s, scn.substeps
-    K = int(round(scn.duration_s / tc))
+    K = control_steps(scn)
     t = np.arange(K + 1) * tc
     idx_f, idx_b = _delay_indices(scn, setup, t)
     rec = _alloc(scn, K)
@@ -377,7 +395,7 @@ def simulate_stepwise(scn: Scenario, steps: int | None = None) -> SimResult:
     """The same run, stepped through the objects the ROS nodes use (slow; the reference)."""
     setup = build(scn)
     tc = scn.control_period_s
-    K = int(round(scn.duration_s / tc)) if steps is None else steps
+    K = control_steps(scn) if steps is None else steps
     t = np.arange(K + 1) * tc
     rec = _alloc(scn, K)
     plant = Plant(setup)

@@ -15,8 +15,10 @@ Safety (see :mod:`teleop_ros.validation`): every input is validated; a rejected 
 wrench leaves the previous one in use, a rejected local state is answered with the safe torque
 (-b qdot of the last valid velocity). The watchdog: no valid message from the channel for
 ``safety.watchdog_timeout_s`` (wall time in real time, sim time in lock-step) switches to safe
-mode (local damping, no coupling, no adaptation) until data returns; ``<side>/controller/mode``
-says which. Torques are always within the limits and finite.
+mode (``safety.safe_mode``: hold the arm where it is with its own gravity compensated, or
+damp only; no coupling, no adaptation) until data returns; ``<side>/controller/mode``
+says which, and ``<side>/controller/mode_events`` stamps each change (both keep the last 100
+changes, so a change made while a link is cut still reaches a recorder behind it). Torques are always within the limits and finite.
 """
 
 from __future__ import annotations
@@ -25,12 +27,14 @@ import time
 from collections import deque
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from teleop_core.safety import Watchdog, clip_torque, safe_torque
+from teleop_core.outage import safe_mode_for
+from teleop_core.safety import Watchdog, clip_torque
 from teleop_core.scenario import build, torque_limits
 
 from . import qos, topics
@@ -48,6 +52,9 @@ class ControllerNode(Node):
         self.scenario = declare_scenario(self)
         setup = build(self.scenario)
         self.controller = setup.master_controller if side == 'master' else setup.slave_controller
+        # before any endpoint exists (the plant starts its clock only once every endpoint has
+        # matched): a first step that loads compiled code would answer a state long gone
+        self.controller.warm_up()
         self.n = self.controller.arm.n
         self.tc = self.scenario.control_period_s
         self.mode = self.scenario.graph.mode
@@ -66,6 +73,7 @@ class ControllerNode(Node):
         self.remote_monotonic = not (self.scenario.delay.semantics == 'packet'
                                      and self.scenario.delay.packet.ordering == 'reorder')
         self.watchdog = Watchdog(self.safety.watchdog_timeout_s)
+        self.safe = safe_mode_for(self.scenario, side, self.controller.arm)
         self.safe_mode: bool | None = None
         self.safe_outputs = 0
         self.topic_state = self.resolve_topic_name(topics.joint_states(side))
@@ -79,7 +87,9 @@ class ControllerNode(Node):
                           if self.scenario.graph.ros2_control_commands else None)
         self.pub_diag = self.create_publisher(Float64MultiArray,
                                               topics.controller_diagnostics(side), qos.OBSERVER)
-        self.pub_mode = self.create_publisher(String, topics.controller_mode(side), qos.LATCHED)
+        self.pub_mode = self.create_publisher(String, topics.controller_mode(side), qos.EVENTS)
+        self.pub_mode_event = self.create_publisher(DiagnosticArray,
+                                                    topics.controller_mode_events(side), qos.EVENTS)
         self.guard = InputGuard(self, self.scenario, self._status)
         self.states: dict[int, JointState] = {}
         self.wrenches: dict[int, WrenchStamped] = {}
@@ -185,11 +195,22 @@ class ControllerNode(Node):
             self.next_step = k + 1
 
     # ---- output
-    def _set_mode(self, safe: bool, now: float) -> None:
+    def _set_mode(self, safe: bool, now: float, q: np.ndarray) -> None:
         if safe == self.safe_mode:
             return
         self.safe_mode = safe
-        self.pub_mode.publish(String(data='safe' if safe else 'normal'))
+        if safe:
+            self.safe.enter(q)
+        word = 'safe' if safe else 'normal'
+        self.pub_mode.publish(String(data=word))
+        event = DiagnosticArray()
+        event.header.stamp = self.get_clock().now().to_msg()
+        event.status = [DiagnosticStatus(
+            level=DiagnosticStatus.WARN if safe else DiagnosticStatus.OK,
+            name=f'{self.get_name()} mode', message=word,
+            values=[KeyValue(key='silent_for_s', value=f'{max(self.watchdog.silent_for(now), 0.0):.6f}'),
+                    KeyValue(key='watchdog_trips', value=str(self.watchdog.trips))])]
+        self.pub_mode_event.publish(event)
         if safe:
             self.get_logger().warn(f'safe mode: no data from the channel for '
                                    f'{self.watchdog.silent_for(now):.3f} s (watchdog '
@@ -204,10 +225,11 @@ class ControllerNode(Node):
         if self.pub_ros2c is not None:
             self.pub_ros2c.publish(Float64MultiArray(data=[float(v) for v in tau]))
 
-    def _publish_safe(self, stamp: object) -> None:
+    def _publish_safe(self, stamp: object, q: np.ndarray | None = None) -> None:
+        """The safe torque (safety.safe_mode); without a valid local position, damping from
+        the last valid velocity."""
         self.safe_outputs += 1
-        self._publish(stamp, safe_torque(self.last_qd, self.safety.safe_damping_nm_s_rad,
-                                         self.limit, self.n))
+        self._publish(stamp, self.safe.torque(q, self.last_qd))
 
     def _answer(self, state: JointState, now: float) -> None:
         arr = self.guard.joint_values(self.topic_state, state, self.names)
@@ -218,9 +240,9 @@ class ControllerNode(Node):
         q, qd = arr
         self.last_qd = qd
         safe = self.watchdog.check(now)
-        self._set_mode(safe, now)
+        self._set_mode(safe, now, q)
         if safe:
-            self._publish_safe(state.header.stamp)
+            self._publish_safe(state.header.stamp, q)
             return
         norms = self.controller.estimate_norms()
         tau = self.controller.step(q, qd, self.remote_q, self.remote_qd, self.force)

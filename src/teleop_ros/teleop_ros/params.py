@@ -11,6 +11,7 @@ naming the parameter.
 
 from __future__ import annotations
 
+import math
 import re
 
 from typing import Any
@@ -96,7 +97,8 @@ def _add_range(desc: ParameterDescriptor, default: Any, info: ParamInfo) -> None
     elif isinstance(default, float):
         desc.floating_point_range = [FloatingPointRange(
             from_value=float(info.lo),
-            to_value=float(info.hi) if info.hi is not None else sys.float_info.max, step=0.0)]
+            to_value=float(info.hi) if info.hi is not None else (
+                math.inf if info.infinite_ok else sys.float_info.max), step=0.0)]
 
 
 def declare_scenario(node: Node) -> Scenario:

@@ -41,6 +41,12 @@ OBSERVER_LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                      reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: Events that must all reach the record (mode changes): a deep, reliable, transient-local
+#: history. Depth 1 would keep only the newest: a 'safe' sent while a link is cut is replaced
+#: by the 'normal' after it before the link returns, and no reader ever sees the safe period.
+EVENTS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def best_effort(profile: QoSProfile) -> QoSProfile:

@@ -27,8 +27,17 @@ def controller_diagnostics(side: str) -> str:
 
 
 def controller_mode(side: str) -> str:
-    """std_msgs/String, transient-local: 'normal' or 'safe' (watchdog), on every change."""
+    """std_msgs/String, transient-local, the last 100 changes: 'normal' or 'safe' (watchdog),
+    on every change."""
     return f'{side}/controller/mode'
+
+
+def controller_mode_events(side: str) -> str:
+    """diagnostic_msgs/DiagnosticArray, one per mode change, stamped with the switch time on
+    the controller's clock (so a record places the safe period exactly, even when the message
+    arrives late): status[0].message 'safe' or 'normal', level WARN or OK, values
+    ``silent_for_s`` (how long the channel had been silent [s]) and ``watchdog_trips``."""
+    return f'{side}/controller/mode_events'
 
 
 def to_side(side: str) -> str:

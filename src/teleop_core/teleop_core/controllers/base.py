@@ -98,6 +98,19 @@ class Controller:
                                           self.limit, tau)
         return tau
 
+    def warm_up(self) -> None:
+        """Run the compiled law once and put the state back: the first call loads (or
+        compiles) the kernels, 0.3 s or more, which a node must not spend on its first real
+        step."""
+        state, saturations = self.state.copy(), self.saturations
+        z = np.zeros(self.arm.n)
+        try:
+            self.step(z, z, z, z, np.zeros(2))
+            self.estimate_norms()
+        finally:
+            self.state[:] = state
+            self.saturations = saturations
+
     def estimate_norms(self) -> tuple[float, float]:
         """Norms of the adaptive estimates (e.g. |W_hat|_F, |w_hat|); zeros if none."""
         out = np.zeros(2)

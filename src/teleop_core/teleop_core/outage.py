@@ -1,0 +1,100 @@
+"""A channel outage on the sim clock: what the real-time nodes do when a link is cut.
+
+:func:`simulate_outage` steps the objects the nodes use (:class:`~teleop_core.simulation.Plant`,
+the controllers, :class:`~teleop_core.delay.DelayLine`, :class:`~teleop_core.safety.Watchdog`,
+:class:`~teleop_core.safety.SafeMode`) one control period at a time. Nothing enters either
+delay line while the link is cut (``cut_s = (from, to)``); each controller's watchdog trips once
+its channel has delivered nothing new for ``safety.watchdog_timeout_s``, and the controller
+applies the safe torque (``safety.safe_mode``) until a new sample arrives. It is the two-host
+test's link cut, deterministic and without ROS, so that the recovery after a cut can be
+measured and bounded.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from .delay import DelayLine
+from .safety import SafeMode, Watchdog
+from .scenario import Scenario, build, torque_limits
+from .simulation import Plant, control_steps
+
+__all__ = ['OutageResult', 'simulate_outage', 'safe_mode_for']
+
+Arr = npt.NDArray[np.float64]
+
+
+@dataclass
+class OutageResult:
+    t: Arr          # [s]
+    q_m: Arr        # [rad]
+    q_s: Arr        # [rad]
+    safe_m: npt.NDArray[np.bool_]
+    safe_s: npt.NDArray[np.bool_]
+    cut_s: tuple[float, float] | None
+
+    @property
+    def error(self) -> Arr:
+        """q_m - q_s [rad], per joint."""
+        return self.q_m - self.q_s
+
+    def rms_error(self, t0: float, t1: float) -> Arr:
+        """RMS of q_m - q_s over t0 <= t < t1 [rad], per joint."""
+        sel = (self.t >= t0) & (self.t < t1)
+        return np.sqrt(np.mean(self.error[sel] ** 2, axis=0))
+
+
+def safe_mode_for(scn: Scenario, side: str, arm: object) -> SafeMode:
+    """The safe mode a controller node of ``side`` uses (from ``scn.safety``)."""
+    s = scn.safety
+    return SafeMode(s.safe_mode, s.safe_damping_nm_s_rad, s.hold_stiffness_nm_rad,
+                    np.array(torque_limits(scn, side)), arm.n,  # type: ignore[attr-defined]
+                    gravity=arm.gravity_torque)  # type: ignore[attr-defined]
+
+
+def simulate_outage(scn: Scenario, cut_s: tuple[float, float] | None) -> OutageResult:
+    """Run ``scn`` with the channel cut over ``cut_s`` (None: never), on the sample grid."""
+    setup = build(scn)
+    tc = scn.control_period_s
+    K = control_steps(scn)
+    plant = Plant(setup)
+    fwd = DelayLine(setup.forward_delay, (plant.qm.copy(), plant.qdm.copy()), period_s=tc)
+    bwd = DelayLine(setup.backward_delay, (plant.qs.copy(), plant.qds.copy()), period_s=tc)
+    ctrl = {'master': setup.master_controller, 'slave': setup.slave_controller}
+    safe = {'master': safe_mode_for(scn, 'master', setup.master_arm),
+            'slave': safe_mode_for(scn, 'slave', setup.slave_arm)}
+    dog = {s: Watchdog(scn.safety.watchdog_timeout_s) for s in ctrl}
+    last = {s: -math.inf for s in ctrl}
+    q_m, q_s = np.empty((K + 1, plant.qm.size)), np.empty((K + 1, plant.qs.size))
+    flags = {s: np.zeros(K + 1, dtype=bool) for s in ctrl}
+    for k in range(K + 1):
+        t = k * tc
+        q_m[k], q_s[k] = plant.qm, plant.qs
+        if cut_s is None or not cut_s[0] <= t < cut_s[1]:
+            fwd.push(t, (plant.qm.copy(), plant.qdm.copy()))
+            bwd.push(t, (plant.qs.copy(), plant.qds.copy()))
+        f_h, f_e = plant.forces()
+        seen = {'slave': fwd.visible(t), 'master': bwd.visible(t)}
+        own = {'master': (plant.qm, plant.qdm, f_h), 'slave': (plant.qs, plant.qds, f_e)}
+        tau = {}
+        for side, c in ctrl.items():
+            stamp, (q_r, qd_r) = seen[side]
+            if stamp > last[side]:
+                last[side] = stamp
+                dog[side].feed(t)
+            q, qd, f = own[side]
+            was = dog[side].tripped
+            if dog[side].check(t):
+                if not was:
+                    safe[side].enter(q)
+                tau[side] = safe[side].torque(q, qd)
+                flags[side][k] = True
+            else:
+                tau[side] = c.step(q, qd, q_r, qd_r, f)
+        if k < K:
+            plant.advance(tau['master'], tau['slave'])
+    return OutageResult(np.arange(K + 1) * tc, q_m, q_s, flags['master'], flags['slave'], cut_s)
