@@ -1,0 +1,59 @@
+"""A channel cut on the sim clock (teleop_core.outage): the watchdog's safe mode and the return."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from teleop_core.outage import simulate_outage
+from teleop_core.safety import SafeMode
+from teleop_core.scenario import load_scenario
+
+CUT = (5.0, 6.5)  # 1.5 s, as in the two-host test of the issue
+
+
+def _run(mode: str, cut):
+    return simulate_outage(load_scenario('paper', [f'safety.safe_mode={mode}', 'duration_s=17']),
+                           cut)
+
+
+def test_no_cut_matches_the_monolithic_run():
+    """Without a cut the outage stepping is the ordinary run (after the start-up trip, which
+    lasts until the first delayed sample arrives)."""
+    from teleop_core.simulation import simulate
+    scn = load_scenario('paper', ['duration_s=3'])
+    r = simulate_outage(scn, None)
+    mono = simulate(scn)
+    assert not r.safe_m[-1000:].any() and not r.safe_s[-1000:].any()
+    np.testing.assert_allclose(r.q_m[-1], mono.q_m[-1], atol=0.05)
+
+
+def test_hold_brings_the_sides_back_together_after_a_cut():
+    """8-10 s after a 1.5 s cut, the tracking error with the hold safe mode is within 0.02 rad
+    of the run without a cut; with damping only (the arms fall) it is several times larger."""
+    base = _run('hold', None).rms_error(14.5, 16.5)
+    hold = _run('hold', CUT)
+    damp = _run('damp', CUT)
+    # safe from when the last pre-cut sample has been delivered (its delay, up to 0.4 s) plus
+    # the watchdog timeout, to the end of the cut
+    assert hold.safe_m[(hold.t > CUT[0] + 0.8) & (hold.t < CUT[1])].all()
+    assert hold.safe_s[(hold.t > CUT[0] + 0.8) & (hold.t < CUT[1])].all()
+    after_hold, after_damp = hold.rms_error(14.5, 16.5), damp.rms_error(14.5, 16.5)
+    assert np.all(after_hold <= base + 0.02), (after_hold, base)
+    assert after_damp.max() > 3 * after_hold.max(), (after_damp, after_hold)
+
+
+def test_safe_mode_hold_holds_against_gravity():
+    """hold: G(q) - b qdot - k (q - q_hold); at the held position at rest it is exactly G."""
+    g = lambda q: np.array([10.0 * np.cos(q[0]), 2.0])  # noqa: E731
+    sm = SafeMode('hold', 2.0, 50.0, 100.0, 2, gravity=g)
+    sm.enter(np.array([0.3, 0.1]))
+    np.testing.assert_allclose(sm.torque([0.3, 0.1], [0.0, 0.0]), g(np.array([0.3, 0.1])))
+    # displaced by 0.01 rad and moving: the spring and the damper act
+    tau = sm.torque([0.31, 0.1], [1.0, 0.0])
+    np.testing.assert_allclose(tau, g(np.array([0.31, 0.1])) + [-2.0 - 0.5, 0.0])
+    # no valid position: damping only; limits always hold
+    np.testing.assert_allclose(SafeMode('hold', 2.0, 50.0, 1.0, 2, gravity=g).torque(
+        [0.3, 0.1], [0.0, 0.0]), [1.0, 1.0])
+    with pytest.raises(ValueError, match='gravity'):
+        SafeMode('hold', 2.0, 50.0, 100.0, 2)
