@@ -117,29 +117,35 @@ def main(argv: Sequence[str] | None = None) -> int:
                                  'recover rosbag2 MCAP bags of teleoperation runs.')
     sub = ap.add_subparsers(dest='cmd', required=True)
     p = sub.add_parser('info', help='duration, start and end, topics with types, counts, rates')
-    p.add_argument('bag')
-    p.add_argument('--json', action='store_true')
+    p.add_argument('bag', help='bag directory (or its .mcap file)')
+    p.add_argument('--json', action='store_true', help='print the summary as JSON')
     p.set_defaults(fn=_info)
     p = sub.add_parser('analyze', help='metrics, time series and figures from the bag alone')
-    p.add_argument('bag')
-    p.add_argument('--out', type=Path, help='default: BAG/analysis')
-    p.add_argument('--scenario', help='scenario if the bag has none recorded')
+    p.add_argument('bag', help='bag directory (or its .mcap file)')
+    p.add_argument('--out', type=Path, help='output folder (default: BAG/analysis)')
+    p.add_argument('--scenario', help='scenario name, scenario YAML or the graph\'s params '
+                   'file, for a bag that has no scenario recorded')
     p.set_defaults(fn=_analyze)
     p = sub.add_parser('recover', help='turn a cut-off recording into a valid bag')
-    p.add_argument('bag')
+    p.add_argument('bag', help='bag directory (or its .mcap file)')
     p.add_argument('--out', type=Path, help='write a new bag here (default: repair in place)')
     p.set_defaults(fn=_recover)
     p = sub.add_parser('play', help='republish the recorded bytes with the recorded timing')
-    p.add_argument('bag')
-    p.add_argument('--rate', type=float, default=1.0)
+    p.add_argument('bag', help='bag directory (or its .mcap file)')
+    p.add_argument('--rate', type=float, default=1.0,
+                   help='playback speed: bag seconds per wall second (default 1; > 0)')
     p.add_argument('--clock', nargs='?', const='', default=None, metavar='HZ',
                    help='publish /clock at HZ (default 100) in bag time')
-    p.add_argument('--loop', action='store_true')
-    p.add_argument('--topics', nargs='+')
-    p.add_argument('--exclude', nargs='+')
-    p.add_argument('--start-offset', type=float, default=0.0, metavar='S')
-    p.add_argument('--remap', nargs='+', metavar='FROM:=TO')
-    p.add_argument('--start-paused', action='store_true')
+    p.add_argument('--loop', action='store_true', help='play again from the start at the end, '
+                   'until stopped')
+    p.add_argument('--topics', nargs='+', help='play only these topics (default: all)')
+    p.add_argument('--exclude', nargs='+', help='do not play these topics')
+    p.add_argument('--start-offset', type=float, default=0.0, metavar='S',
+                   help='start S seconds into the bag (default 0)')
+    p.add_argument('--remap', nargs='+', metavar='FROM:=TO',
+                   help='publish topic FROM under the name TO')
+    p.add_argument('--start-paused', action='store_true', help='wait for Enter, or for the '
+                   'service teleop_player/resume (std_srvs/Trigger), before playing')
     p.add_argument('--step', action='store_true', help='release each message only when every '
                    'subscriber has acknowledged the previous one (deterministic)')
     p.add_argument('--min-subscribers', type=int, default=1, metavar='N',

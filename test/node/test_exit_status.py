@@ -1,0 +1,89 @@
+"""Every command and node ends a normal run with status 0 and nothing on stderr of an abort
+("terminate called", "Fatal Python error"), and answers --help with what it takes."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+from pathlib import Path
+
+import pytest
+from ament_index_python.packages import get_package_prefix
+
+ABORT = ('terminate called', 'Fatal Python error', 'Traceback')
+NODES = [('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
+         ('teleop_master', 'master_controller'), ('teleop_slave', 'slave_controller'),
+         ('teleop_bag', 'recorder')]
+COMMANDS = [('teleop_core', 'teleop-sim'), ('teleop_core', 'teleop-compare'),
+            ('teleop_core', 'teleop-check-gains'), ('teleop_core', 'teleop-sweep'),
+            ('teleop_bringup', 'teleop-launch'), ('teleop_bringup', 'teleop-params'),
+            ('teleop_bag', 'teleop-bag')]
+
+
+def exe(pkg: str, name: str) -> str:
+    prefix = Path(get_package_prefix(pkg))
+    path = prefix / 'lib' / pkg / name
+    return str(path if path.exists() else prefix / 'bin' / name)
+
+
+def _ok(cmd: list[str], timeout: float = 300, **kw) -> subprocess.CompletedProcess:
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, **kw)
+    assert p.returncode == 0, f'{cmd}: status {p.returncode}\n{p.stderr[-3000:]}'
+    for word in ABORT:
+        assert word not in p.stderr, f'{cmd}: {word!r} on stderr\n{p.stderr[-3000:]}'
+    return p
+
+
+@pytest.mark.parametrize('pkg, name', NODES)
+def test_node_help_lists_its_parameters(pkg, name):
+    """``<node> --help``: usage and every parameter with its default and description."""
+    out = _ok([exe(pkg, name), '--help']).stdout
+    assert out.startswith(f'usage: {name}') and 'parameters (name, default' in out
+    assert ('  bag  ' in out) if name == 'recorder' else ('control_period_s' in out and '[s]' in out)
+
+
+@pytest.mark.parametrize('pkg, name', COMMANDS)
+def test_command_help(pkg, name):
+    assert 'usage:' in _ok([exe(pkg, name), '--help']).stdout
+
+
+def _described(out: str, opt: str) -> bool:
+    """argparse puts an option's description after it on its line, or on the next, deeper."""
+    lines = out.splitlines()
+    i = next(i for i, ln in enumerate(lines) if ln.strip().startswith(opt))
+    if re.search(r'\S\s{2,}\S', lines[i].strip()):
+        return True
+    nxt = lines[i + 1] if i + 1 < len(lines) else ''
+    return len(nxt) - len(nxt.lstrip()) > len(lines[i]) - len(lines[i].lstrip()) and \
+        not nxt.strip().startswith('-')
+
+
+@pytest.mark.parametrize('sub, options', [
+    ('play', ('--rate', '--clock', '--loop', '--topics', '--exclude', '--start-offset',
+              '--remap', '--start-paused', '--step', '--min-subscribers', '--wait')),
+    ('info', ('--json',)), ('analyze', ('--out', '--scenario')), ('recover', ('--out',))])
+def test_bag_subcommand_help_describes_every_option(sub, options):
+    """``teleop-bag SUB --help`` says what each option does, as ``ros2 bag SUB --help``."""
+    out = _ok([exe('teleop_bag', 'teleop-bag'), sub, '--help']).stdout
+    for opt in options:
+        assert _described(out, opt), f'{sub} {opt} has no description:\n{out}'
+
+
+def test_every_command_ends_a_normal_run_with_status_0(tmp_path, domain_id):
+    """The graph launched and recorded, then each bag command on the bag (play to its end,
+    the case that once aborted with status 134), and the core commands."""
+    bag = tmp_path / 'bag'
+    _ok([exe('teleop_bringup', 'teleop-launch'), '--duration', '0.5', '--record', str(bag),
+         '--out', str(tmp_path / 'launch'), '--domain-id', str(domain_id), '--quiet',
+         '--no-figures'])
+    cli = exe('teleop_bag', 'teleop-bag')
+    _ok([cli, 'info', str(bag)])
+    _ok([cli, 'analyze', str(bag), '--out', str(tmp_path / 'an')])
+    _ok([cli, 'play', str(bag), '--topics', '/master/joint_states', '--start-offset', '0.2',
+         '--min-subscribers', '0', '--wait', '0'])
+    _ok([cli, 'play', str(bag), '--rate', '4', '--clock', '--min-subscribers', '0', '--wait', '0'])
+    _ok([cli, 'recover', str(bag), '--out', str(tmp_path / 'recovered')])
+    _ok([exe('teleop_bringup', 'teleop-launch'), '--duration', '0.3', '--out',
+         str(tmp_path / 'collected'), '--domain-id', str(domain_id), '--quiet', '--no-figures'])
+    _ok([exe('teleop_core', 'teleop-sim'), '--set', 'duration_s=0.5', '--out', str(tmp_path / 'sim')])
+    _ok([exe('teleop_bringup', 'teleop-params'), '-o', str(tmp_path / 'p.yaml')])

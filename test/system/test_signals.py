@@ -1,0 +1,121 @@
+"""Ctrl-C and SIGTERM while every node is busy: each executable exits 0, without a traceback,
+in lock-step and in real time, run after run; the bag it leaves agrees with itself.
+
+The graph runs as separate processes started from the installed executables (as ``ros2 run``
+does): plant_sim, the relay, both controllers and the recorder, the recorder given the graph's
+params file as docs/deployment.md says. Real-time runs use ``duration_s: .inf`` (until stopped).
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import re
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from ament_index_python.packages import get_package_prefix
+from mcap.reader import make_reader
+
+from teleop_core.scenario import load_scenario
+from teleop_ros.params import write_params_file
+
+NODES = [('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
+         ('teleop_master', 'master_controller'), ('teleop_slave', 'slave_controller')]
+#: what must never appear in the output of a node that was stopped
+BAD = re.compile(r'Traceback|\[FATAL\]|terminate called|Fatal Python error|Exception in ')
+REPEATS = 2
+BAGCLI = str(Path(get_package_prefix('teleop_bag')) / 'lib' / 'teleop_bag' / 'teleop-bag')
+
+
+def exe(pkg: str, name: str) -> str:
+    return str(Path(get_package_prefix(pkg)) / 'lib' / pkg / name)
+
+
+def _wait_for(path: Path, text: str, timeout: float = 90.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists() and text in path.read_text():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f'{text!r} never appeared in {path}')
+
+
+def _independent_count(bag: Path) -> int:
+    with (bag / f'{bag.name}_0.mcap').open('rb') as fh:
+        return sum(1 for _ in make_reader(fh).iter_messages())
+
+
+def _run_and_stop(tmp: Path, mode: str, sig: int) -> dict[str, int]:
+    duration = '60' if mode == 'lockstep' else '.inf'
+    scn = load_scenario('paper', [f'graph.mode={mode}', f'duration_s={duration}',
+                                  'graph.expected_observers=1'])
+    params = tmp / 'params.yaml'
+    write_params_file(scn, str(params))
+    procs: dict[str, subprocess.Popen] = {}
+    logs = {}
+    cmds = {name: [exe(pkg, name), '--ros-args', '--params-file', str(params)]
+            for pkg, name in NODES}
+    cmds['recorder'] = [exe('teleop_bag', 'recorder'), '--ros-args', '--params-file',
+                        str(params), '-p', f'bag:={tmp / "bag"}']
+    try:
+        for label, cmd in cmds.items():
+            logs[label] = tmp / f'{label}.log'
+            with logs[label].open('w') as fh:
+                procs[label] = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT,
+                                                start_new_session=True)
+        _wait_for(logs['plant_sim'], 'stepping')
+        time.sleep(random.uniform(0.3, 1.5))  # busy: every node is handling messages
+        for p in procs.values():
+            os.killpg(p.pid, sig)
+        codes = {label: p.wait(timeout=30) for label, p in procs.items()}
+    finally:
+        for p in procs.values():
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+    for label, code in codes.items():
+        text = logs[label].read_text()
+        assert code == 0, f'{label} exited {code}:\n{text[-3000:]}'
+        assert not BAD.search(text), f'{label}:\n{text[-3000:]}'
+    return codes
+
+
+@pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_busy_graph_stops_cleanly(mode, sig, tmp_path, domain_id):
+    """Every node and the recorder, stopped by the signal mid-run at a random moment: status
+    0 and no traceback, each of several runs; the bag's summary, metadata.yaml and an
+    independent reader count the same messages; in real time no command was rejected for its
+    clock at start-up (compiled code is warmed before a node appears on the graph)."""
+    for rep in range(REPEATS):
+        tmp = tmp_path / f'run{rep}'
+        tmp.mkdir()
+        _run_and_stop(tmp, mode, sig)
+        bag = tmp / 'bag'
+        info = subprocess.run([BAGCLI, 'info', str(bag), '--json'], capture_output=True,
+                              text=True, timeout=60)
+        assert info.returncode == 0, info.stderr
+        counted = yaml.safe_load(info.stdout)['messages']
+        meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+        assert counted == meta['message_count'] == _independent_count(bag) > 100
+        assert sum(t['message_count'] for t in meta['topics_with_message_count']) == counted
+        if mode == 'realtime':
+            for label in ('plant_sim', 'master_controller', 'slave_controller'):
+                text = (tmp / f'{label}.log').read_text()
+                assert 'wrong_clock' not in text, text[-3000:]
+    # the bag recorded as the docs say holds its scenario: analysis needs nothing else
+    out = tmp_path / 'analysis'
+    p = subprocess.run([BAGCLI, 'analyze', str(tmp_path / 'run0' / 'bag'), '--out', str(out)],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert f', {mode}' in p.stdout and (out / 'metrics.json').exists()
+    # ... and a params file stands for a scenario too
+    p = subprocess.run([BAGCLI, 'analyze', str(tmp_path / 'run1' / 'bag'), '--out',
+                        str(out / 'again'), '--scenario', str(tmp_path / 'run1' / 'params.yaml')],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
