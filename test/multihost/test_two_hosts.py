@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -32,17 +33,22 @@ from ament_index_python.packages import get_package_prefix
 from node_logs import mode_log
 from reliability_report import record
 from teleop_bag.reader import BagReader
-from teleop_bringup.launch import recorder_params
 from teleop_core.scenario import load_scenario
 from teleop_ros.params import write_params_file
 
-DURATION = 9.0
 IMPAIRED = {'delay_ms': 20.0, 'jitter_ms': 5.0, 'loss': 0.02, 'cut': False}
 PHASES = [  # (from t [s], link settings, both directions)
     (0.0, IMPAIRED),
     (3.5, dict(IMPAIRED, cut=True)),
-    (4.5, IMPAIRED),
+    (5.0, IMPAIRED),
 ]
+#: the run goes on this long after the link is restored, then every process gets SIGINT
+AFTER_S = 10.5
+#: RMS of q_m - q_s [rad] from 8 to 10 s after the restore, per joint, best-effort QoS: the
+#: sides are back together (the safe mode holds each arm; with damping only it was 0.14-0.29)
+RECOVERED_RAD = 0.1
+REPEATS = 2
+BAD = ('Traceback', '[FATAL]', 'terminate called', 'Fatal Python error', 'Exception in ')
 WATCHDOG = 0.3
 #: 200 Hz: seven processes and the user-space link share this machine's two cores
 CONTROL_PERIOD = 0.005
@@ -179,10 +185,15 @@ def _wait_for(path: Path, text: str, timeout: float) -> None:
                          (path.read_text()[-2000:] if path.exists() else '(no log)'))
 
 
+@pytest.mark.parametrize('rep', range(REPEATS))
 @pytest.mark.parametrize('reliability', ['reliable', 'best_effort'])
-def test_two_hosts_over_an_impaired_link(reliability, link, tmp_path, domain_id):
+def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domain_id):
+    """The layout of docs/deployment.md, started as it says, run until stopped, the link cut
+    for 1.5 s, then SIGINT to every process: each exits 0 without a traceback; the bag agrees
+    with itself; both controllers' safe periods are in the robot-side bag; no command was
+    rejected for its clock at start-up; 10 s after the cut the sides track again."""
     ns = link.ns
-    scn = load_scenario('paper', [f'duration_s={DURATION}', 'graph.mode=realtime',
+    scn = load_scenario('paper', ['duration_s=.inf', 'graph.mode=realtime',
                                   f'graph.realtime_reliability={reliability}',
                                   f'control_period_s={CONTROL_PERIOD}',
                                   'graph.expected_observers=1', 'graph.startup_timeout_s=90',
@@ -190,7 +201,6 @@ def test_two_hosts_over_an_impaired_link(reliability, link, tmp_path, domain_id)
     params = tmp_path / 'params.yaml'
     write_params_file(scn, str(params))
     bag = tmp_path / 'bag'
-    rparams = recorder_params(scn, bag, tmp_path / 'recorder.yaml')
     logs = tmp_path / 'logs'
     logs.mkdir()
     # UDP only: the namespaces share /dev/shm, and shared-memory transport would bypass the link
@@ -209,7 +219,7 @@ def test_two_hosts_over_an_impaired_link(reliability, link, tmp_path, domain_id)
     node_args = ['--ros-args', '--params-file', str(params)]
     try:
         start('s', 'recorder', [_exe('teleop_bag', 'recorder'), '--ros-args', '--params-file',
-                                str(rparams)])
+                                str(params), '-p', f'bag:={bag}'])
         start('m', 'plant_master', [_exe('plant_sim', 'plant_sim'), *node_args, '-p',
                                     'graph.plant_sides:=master', '-r', '__node:=plant_master'])
         start('s', 'plant_slave', [_exe('plant_sim', 'plant_sim'), *node_args, '-p',
@@ -225,31 +235,30 @@ def test_two_hosts_over_an_impaired_link(reliability, link, tmp_path, domain_id)
             time.sleep(max(0.0, t0 + at - time.time()))
             link.set(**setting)
             applied.append((time.time(), setting))
-        for plant in ('plant_master', 'plant_slave'):
-            procs[plant].wait(timeout=DURATION + 60)
-        time.sleep(1.0)  # the last messages reach the recorder
+        time.sleep(max(0.0, applied[-1][0] + AFTER_S - time.time()))
+        for label, p in procs.items():  # Ctrl-C, as a user ends an endless run
+            os.killpg(p.pid, signal.SIGINT)
+        codes = {label: p.wait(timeout=30) for label, p in procs.items()}
     finally:
         for label, p in procs.items():
             if p.poll() is None:
-                try:
-                    os.killpg(p.pid, signal.SIGINT)
-                except ProcessLookupError:
-                    pass
-        for label, p in procs.items():
-            try:
-                p.wait(timeout=15)
-            except subprocess.TimeoutExpired:
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
     frames = link.close()
-    for plant in ('plant_master', 'plant_slave'):
-        assert procs[plant].returncode == 0, (logs / f'{plant}.log').read_text()[-3000:]
+    for label, code in codes.items():
+        text = (logs / f'{label}.log').read_text()
+        assert code == 0, f'{label} exited {code}:\n{text[-3000:]}'
+        assert not any(b in text for b in BAD), f'{label}:\n{text[-3000:]}'
+        if label.startswith('plant'):  # warm start: the first command is on time
+            assert not re.search(r'effort_command: wrong_clock', text), text[-3000:]
     cut_wall, restore_wall = applied[1][0], applied[2][0]
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
 
     reader = BagReader(bag)
     counts: dict[str, int] = {}
     for raw in reader.raw():
         counts[raw.topic] = counts.get(raw.topic, 0) + 1
+    assert sum(counts.values()) == meta['message_count'] == reader.summary().statistics.message_count
 
     def series(topic):
         return [(r.log_time_ns * 1e-9, m) for r, m in reader.decoded(topics=[topic])]
@@ -281,6 +290,30 @@ def test_two_hosts_over_an_impaired_link(reliability, link, tmp_path, domain_id)
     assert mode_at(cut_wall + WATCHDOG + 0.4) == 'safe', (cut_wall, modes)
     normal = [t for t, m in modes if m == 'normal' and t > cut_wall + WATCHDOG]
     assert normal, modes
+    # the master side's safe period too, though the master controller is across the link:
+    # every change is kept and sent once the link returns, stamped with its switch time
+    assert {m.data for t, m in series('/master/controller/mode')} >= {'safe', 'normal'}
+    events = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.status[0].message)
+              for t, m in series('/master/controller/mode_events')]
+    assert any(word == 'safe' and cut_wall - 0.5 < ts < restore_wall + 0.5
+               for ts, word in events), (cut_wall, restore_wall, events)
+    # recovery: the sides track again (master states interpolated to the slave's stamps)
+    def by_stamp(topic):
+        rows = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, *m.position)
+                for _, m in series(topic)]
+        return np.array(sorted(rows))
+    qm, qs = by_stamp('/master/joint_states'), by_stamp('/slave/joint_states')
+    sel = (qs[:, 0] > restore_wall + 8.0) & (qs[:, 0] < restore_wall + 10.0)
+    err = np.column_stack([np.interp(qs[sel, 0], qm[:, 0], qm[:, j]) - qs[sel, j]
+                           for j in (1, 2)])
+    rms = np.sqrt(np.mean(err ** 2, axis=0))
+    assert sel.sum() > 100
+    flaps = sum(1 for _, m in modes if m == 'safe')
+    if reliability == 'best_effort':
+        assert np.all(rms < RECOVERED_RAD), (rms, flaps)
+    # reliable QoS over a lossy link: a lost sample holds back the ones behind it (head-of-line
+    # blocking), the channel stalls past the watchdog again and again, and each stall holds
+    # both arms apart; recorded, not bounded (docs/deployment.md)
     entered = [t for t, m in modes if m == 'safe' and t > cut_wall]
     detect = ('already in safe mode at the cut (a stalled stream)' if mode_at(cut_wall) == 'safe'
               else f'safe mode after {entered[0] - cut_wall:.3f} s')
@@ -311,11 +344,18 @@ def test_two_hosts_over_an_impaired_link(reliability, link, tmp_path, domain_id)
                      'beyond the writers\' history while the link was cut, and what the '
                      'real-time readers skipped'},
         {'phase': 'stability', 'observed': 'both arms finite and within 2 pi rad throughout'},
+        {'phase': 'recovery, 8-10 s after the restore',
+         'observed': f'RMS q_m - q_s {rms[0]:.3f}, {rms[1]:.3f} rad (safe mode '
+                     f'{scn.safety.safe_mode}); slave controller entered safe mode {flaps} '
+                     'times in the run; master safe period in the robot-side bag'},
+        {'phase': 'SIGINT to all six processes at the end',
+         'observed': 'every one exited 0, no traceback; bag summary, metadata.yaml and '
+                     f'the messages read agree ({meta["message_count"]})'},
     ]
     if frames:
         rows.append({'phase': 'link frames (linkem counts)', 'observed': '; '.join(
             f'{d}: forwarded {c["forwarded"]}, lost {c["dropped_loss"]}, cut {c["dropped_cut"]}'
             for d, c in frames.items())})
     for r in rows:
-        record('network', f'test_two_hosts_over_an_impaired_link[{reliability}]', r)
+        record('network', f'test_two_hosts_over_an_impaired_link[{reliability}-{rep}]', r)
     (tmp_path / 'summary.yaml').write_text(yaml.safe_dump({'counts': counts, 'ticks': ticks}))
