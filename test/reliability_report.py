@@ -69,8 +69,8 @@ def render(modules_run: set[str] | frozenset[str] = frozenset()) -> None:
            'Every node validates what it receives (joint count and names, NaN or Inf, '
            'magnitudes over the `safety.*` limits, stamps going backwards, stamps on the wrong '
            'clock), rejects and counts bad messages by topic and reason on `/diagnostics`, and '
-           'keeps running; the controllers fall back to local damping when the channel is '
-           'quiet for `safety.watchdog_timeout_s`. Design and parameters: '
+           'keeps running; the controllers go to their safe mode (hold, by default) when the '
+           'channel is quiet for `safety.watchdog_timeout_s`. Design and parameters: '
            '[deployment.md](deployment.md#safety).', '']
     for section, (title, intro) in SECTIONS.items():
         keys = sorted(k for k in store if k.startswith(section + '|'))

@@ -214,7 +214,8 @@ class ControllerNode(Node):
         if safe:
             self.get_logger().warn(f'safe mode: no data from the channel for '
                                    f'{self.watchdog.silent_for(now):.3f} s (watchdog '
-                                   f'{self.safety.watchdog_timeout_s:g} s); local damping only')
+                                   f'{self.safety.watchdog_timeout_s:g} s); safe mode '
+                                   f'{self.safety.safe_mode}, no coupling')
         else:
             self.get_logger().info('channel data is back: normal mode')
 
