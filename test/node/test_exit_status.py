@@ -87,3 +87,15 @@ def test_every_command_ends_a_normal_run_with_status_0(tmp_path, domain_id):
          str(tmp_path / 'collected'), '--domain-id', str(domain_id), '--quiet', '--no-figures'])
     _ok([exe('teleop_core', 'teleop-sim'), '--set', 'duration_s=0.5', '--out', str(tmp_path / 'sim')])
     _ok([exe('teleop_bringup', 'teleop-params'), '-o', str(tmp_path / 'p.yaml')])
+
+
+def test_endless_run_without_a_bag_is_refused():
+    """``duration_s: .inf`` (until stopped) is for real time, and teleop-launch keeps such a
+    run in a bag only: each misuse is status 2 with the key named."""
+    launch = exe('teleop_bringup', 'teleop-launch')
+    p = subprocess.run([launch, '--real-time', '--set', 'duration_s=.inf'], capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 2 and 'needs --record' in p.stderr, p.stderr
+    p = subprocess.run([launch, '--set', 'duration_s=.inf'], capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 2 and 'needs graph.mode: realtime' in p.stderr, p.stderr

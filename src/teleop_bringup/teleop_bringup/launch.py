@@ -389,6 +389,10 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
     except ScenarioError as exc:
         print(f'teleop-launch: error: {exc}', file=sys.stderr)
         return 2
+    if scn.duration_s == float('inf') and args.record is None:
+        print('teleop-launch: error: duration_s: .inf (until stopped) needs --record BAG (the '
+              'run is kept in the bag, not in memory)', file=sys.stderr)
+        return 2
     if args.respawn and scn.graph.mode != 'realtime':
         print('teleop-launch: error: --respawn: needs --real-time (a lock-step run cannot resume '
               'a node\'s state deterministically)', file=sys.stderr)

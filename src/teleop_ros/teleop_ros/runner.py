@@ -113,13 +113,13 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
         exe = os.path.basename(sys.argv[0]) if args is None else name
         print(help_text() if help_text is not None else node_help(exe))
         return 0
-    try:
-        init_quietly(args=args)
-    except _rclpy.RCLError as exc:  # a bad --ros-args (an unreadable or malformed params file, ...)
-        reason = str(exc).split(', at ')[0].replace('failed to initialize rcl: ', '')
-        print(f'[{name}] cannot start: {reason}', file=sys.stderr)
-        return 2
     with StopFlag() as stop:
+        try:
+            init_quietly(args=args)
+        except _rclpy.RCLError as exc:  # a bad --ros-args (an unreadable or malformed params file)
+            reason = str(exc).split(', at ')[0].replace('failed to initialize rcl: ', '')
+            print(f'[{name}] cannot start: {reason}', file=sys.stderr)
+            return 2
         try:
             node = factory()
         except ParameterError as exc:
