@@ -71,17 +71,20 @@ class BagReader:
             except McapError as exc:
                 raise BagError(self.file, f'not a readable MCAP file ({exc}); try teleop-bag recover') from None
 
-    def topics(self) -> dict[str, str]:
+    def _complete_summary(self) -> Any:
         s = self.summary()
-        if s is None:
-            raise BagError(self.file, 'no summary (an unfinished recording?); run teleop-bag recover')
+        if s is None or s.statistics is None:
+            raise BagError(self.file, 'no summary (an unfinished recording?); '
+                           'run teleop-bag recover')
+        return s
+
+    def topics(self) -> dict[str, str]:
+        s = self._complete_summary()
         return {c.topic: s.schemas[c.schema_id].name for c in s.channels.values()}
 
     def topic_counts(self) -> dict[str, int]:
         """Messages per topic, from the summary's statistics."""
-        s = self.summary()
-        if s is None or s.statistics is None:
-            raise BagError(self.file, 'no summary (an unfinished recording?); run teleop-bag recover')
+        s = self._complete_summary()
         counts = s.statistics.channel_message_counts
         return {c.topic: counts.get(cid, 0) for cid, c in s.channels.items()}
 

@@ -118,7 +118,8 @@ class Recorder(Node):
             description=text)).value for name, default, text in PARAMETERS}
         bag, chosen, compression = p['bag'], p['topics'], p['compression']
         scenario_yaml = p['scenario_yaml']
-        self.lockstep, self.stop_at, self.best_effort = p['lockstep'], p['stop_at_s'], p['best_effort']
+        self.lockstep, self.best_effort = p['lockstep'], p['best_effort']
+        self.stop_at = p['stop_at_s']
         sides = p['command_sides']
         if not bag:
             from teleop_ros.params import ParameterError

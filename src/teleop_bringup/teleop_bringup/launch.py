@@ -228,7 +228,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
                   recorder_params=recorder_params(scn, bag, out / 'recorder_params.yaml'),
                   skip=_skipped(scn), respawn=respawn)
     from teleop_ros.runner import StopFlag
-    flag = StopFlag().__enter__() if stop is None else None
+    flag = StopFlag().install() if stop is None else None
     stop = flag if stop is None else stop
     start = time.monotonic()
     limit = timeout_s if timeout_s is not None else scn.graph.startup_timeout_s + 50 * scn.duration_s + 60
@@ -268,7 +268,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     finally:
         graph.stop()  # SIGINT first: a recorder still running finalises its bag
         if flag is not None:
-            flag.__exit__()
+            flag.restore()
     return status
 
 
@@ -298,7 +298,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     graph = Graph(params, env, out / 'logs', skip=_skipped(scn), respawn=respawn)
     status, result = 1, None
     from teleop_ros.runner import StopFlag
-    flag = StopFlag().__enter__() if stop is None else None
+    flag = StopFlag().install() if stop is None else None
     stop = flag if stop is None else stop
     total = scn.duration_s
     start = time.monotonic()
@@ -348,7 +348,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     finally:
         graph.stop()
         if flag is not None:
-            flag.__exit__()
+            flag.restore()
         collector.destroy_node()
         rclpy.try_shutdown(context=ctx)
     if result is not None:

@@ -76,7 +76,8 @@ class SafeMode:
             if q.shape == (self.n,) and np.all(np.isfinite(q)):
                 if self.q_hold is None:
                     self.q_hold = q.copy()
-                tau = tau + self.gravity(q) - self.stiffness * (q - self.q_hold)  # type: ignore[misc]
+                g = self.gravity(q)  # type: ignore[misc]
+                tau = tau + g - self.stiffness * (q - self.q_hold)
         return clip_torque(tau, self.limit)[0]
 
 

@@ -18,7 +18,8 @@ wrench leaves the previous one in use, a rejected local state is answered with t
 mode (``safety.safe_mode``: hold the arm where it is with its own gravity compensated, or
 damp only; no coupling, no adaptation) until data returns; ``<side>/controller/mode``
 says which, and ``<side>/controller/mode_events`` stamps each change (both keep the last 100
-changes, so a change made while a link is cut still reaches a recorder behind it). Torques are always within the limits and finite.
+changes, so a change made while a link is cut still reaches a recorder behind it). Torques
+are always within the limits and finite.
 """
 
 from __future__ import annotations
@@ -88,8 +89,8 @@ class ControllerNode(Node):
         self.pub_diag = self.create_publisher(Float64MultiArray,
                                               topics.controller_diagnostics(side), qos.OBSERVER)
         self.pub_mode = self.create_publisher(String, topics.controller_mode(side), qos.EVENTS)
-        self.pub_mode_event = self.create_publisher(DiagnosticArray,
-                                                    topics.controller_mode_events(side), qos.EVENTS)
+        self.pub_mode_event = self.create_publisher(
+            DiagnosticArray, topics.controller_mode_events(side), qos.EVENTS)
         self.guard = InputGuard(self, self.scenario, self._status)
         self.states: dict[int, JointState] = {}
         self.wrenches: dict[int, WrenchStamped] = {}
@@ -208,7 +209,8 @@ class ControllerNode(Node):
         event.status = [DiagnosticStatus(
             level=DiagnosticStatus.WARN if safe else DiagnosticStatus.OK,
             name=f'{self.get_name()} mode', message=word,
-            values=[KeyValue(key='silent_for_s', value=f'{max(self.watchdog.silent_for(now), 0.0):.6f}'),
+            values=[KeyValue(key='silent_for_s',
+                             value=f'{max(self.watchdog.silent_for(now), 0.0):.6f}'),
                     KeyValue(key='watchdog_trips', value=str(self.watchdog.trips))])]
         self.pub_mode_event.publish(event)
         if safe:

@@ -182,7 +182,8 @@ def format_parameter_help(executable: str, rows: list[tuple[str, Any, str]],
     lines.append('parameters (name, default, description [unit], constraints):')
     width = max((len(r[0]) for r in rows), default=4)
     for key, default, text in rows:
-        shown = yaml.safe_dump(default, default_flow_style=True).strip().removesuffix('...').strip()
+        shown = yaml.safe_dump(default, default_flow_style=True).strip()
+        shown = shown.removesuffix('...').strip()
         lines.append(f'  {key:<{width}}  {shown}  {text}')
     return '\n'.join(lines)
 

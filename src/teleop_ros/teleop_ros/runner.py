@@ -51,14 +51,22 @@ class StopFlag:
         self.signum: int | None = None
         self._old: dict[int, object] = {}
 
-    def __enter__(self) -> 'StopFlag':
+    def install(self) -> 'StopFlag':
         for sig in (signal.SIGINT, signal.SIGTERM):
             self._old[sig] = signal.signal(sig, self._on_signal)
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def restore(self) -> None:
+        """The handlers there were before :meth:`install`."""
         for sig, old in self._old.items():
             signal.signal(sig, old)  # type: ignore[arg-type]
+        self._old.clear()
+
+    def __enter__(self) -> 'StopFlag':
+        return self.install()
+
+    def __exit__(self, *exc: object) -> None:
+        self.restore()
 
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         self.signum = signum
