@@ -2,6 +2,10 @@
 
 Lock-step: reliable, transient-local, deep history. Every step's message must arrive, and a
 subscriber that matches a moment late still gets what was sent (discovery takes up to seconds).
+The writers keep 1000 samples, as deep as the observers read: the plant does not wait for an
+observer (collector, recorder), and a reliable KEEP_LAST writer drops its oldest sample when its
+history is full, acknowledged or not. With 100, an observer that paused for a tenth of a second
+on a loaded machine lost a stretch of steps on every topic.
 Lock-step readers keep all samples: a reliable KEEP_LAST reader acknowledges a sample even when
 it later drops it from a full history, so only KEEP_ALL makes "acknowledged" mean "will be
 taken" (the stepped bag player relies on that).
@@ -14,7 +18,7 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: What lock-step nodes subscribe with (writers use LOCKSTEP; history is not part of matching).
