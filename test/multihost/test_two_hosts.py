@@ -44,8 +44,9 @@ PHASES = [  # (from t [s], link settings, both directions)
 ]
 #: the run goes on this long after the link is restored, then every process gets SIGINT
 AFTER_S = 10.5
-#: RMS of q_m - q_s [rad] from 8 to 10 s after the restore, per joint, best-effort QoS: the
-#: sides are back together (the safe mode holds each arm; with damping only it was 0.14-0.29)
+#: RMS of q_m - q_s [rad] from 8 to 10 s after the restore, per joint: the sides are back
+#: together (the safe mode holds each arm; with damping only it was 0.14-0.29 rad, and with
+#: reliable control-path readers over the lossy link, which stalled again and again, 0.2 rad)
 RECOVERED_RAD = 0.1
 REPEATS = 2
 BAD = ('Traceback', '[FATAL]', 'terminate called', 'Fatal Python error', 'Exception in ')
@@ -309,11 +310,7 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
     rms = np.sqrt(np.mean(err ** 2, axis=0))
     assert sel.sum() > 100
     flaps = sum(1 for _, m in modes if m == 'safe')
-    if reliability == 'best_effort':
-        assert np.all(rms < RECOVERED_RAD), (rms, flaps)
-    # reliable QoS over a lossy link: a lost sample holds back the ones behind it (head-of-line
-    # blocking), the channel stalls past the watchdog again and again, and each stall holds
-    # both arms apart; recorded, not bounded (docs/deployment.md)
+    assert np.all(rms < RECOVERED_RAD), (rms, flaps)
     entered = [t for t, m in modes if m == 'safe' and t > cut_wall]
     detect = ('already in safe mode at the cut (a stalled stream)' if mode_at(cut_wall) == 'safe'
               else f'safe mode after {entered[0] - cut_wall:.3f} s')

@@ -73,7 +73,8 @@ class Relay(Node):
             self.last_sent[direction] = -math.inf
             self.create_subscription(JointState, topics.joint_states(src),
                                      lambda m, d=direction: self.on_state(d, m),
-                                     qos.reader_for_mode(self.mode, reliability=rel))
+                                     qos.reader_for_mode(self.mode, reliability=rel,
+                                                         fresh=True))
         if self.scenario.graph.mode == 'realtime':
             realtime_priority(self, self.scenario.graph.realtime_priority)
         if self.mode == 'realtime':

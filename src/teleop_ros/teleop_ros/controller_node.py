@@ -96,7 +96,7 @@ class ControllerNode(Node):
         self.wrenches: dict[int, WrenchStamped] = {}
         self.remotes: deque[JointState] = deque()
         self.next_step = 0
-        qn = qos.reader_for_mode(self.mode, newest=True, reliability=rel)
+        qn = qos.reader_for_mode(self.mode, newest=True, reliability=rel, fresh=True)
         self.create_subscription(JointState, topics.joint_states(side), self.on_state, qn)
         self.create_subscription(WrenchStamped, topics.wrench(side), self.on_wrench, qn)
         self.create_subscription(JointState, topics.to_side(side), self.on_remote, qn)

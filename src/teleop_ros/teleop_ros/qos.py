@@ -74,10 +74,17 @@ def for_mode(mode: str, reliability: str = 'reliable') -> QoSProfile:
     return best_effort(REALTIME) if reliability == 'best_effort' else REALTIME
 
 
-def reader_for_mode(mode: str, newest: bool = False, reliability: str = 'reliable') -> QoSProfile:
+def reader_for_mode(mode: str, newest: bool = False, reliability: str = 'reliable',
+                    fresh: bool = False) -> QoSProfile:
     """For a node's inputs: every sample in lock-step; in real time the newest only
-    (``newest``, the controllers) or a deep queue (the plant's commands, the relay)."""
+    (``newest``, the controllers) or a deep queue (the plant's commands, the relay).
+
+    ``fresh`` (the control path: the controllers' inputs, the relay's): best-effort in real
+    time whatever ``reliability``. A reliable reader holds back every sample behind a lost one
+    until it is repaired; over a lossy link that stalled the channel past the watchdog again
+    and again. A best-effort reader of a reliable writer takes what arrives, at once; the
+    writers stay reliable, so a reliable observer (the recorder) still gets everything."""
     if mode == 'lockstep':
         return LOCKSTEP_READER
     q = REALTIME_NEWEST if newest else REALTIME
-    return best_effort(q) if reliability == 'best_effort' else q
+    return best_effort(q) if (fresh or reliability == 'best_effort') else q
