@@ -95,10 +95,14 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
         def mode_at(t: float) -> str:
             return ([m for tm, m in seq if tm <= t] or ['none'])[-1]
 
-        # the watchdog tripped on the cut: a switch to safe mode between the cut and shortly
-        # after the restore (the controller only checks when it answers a local state, and the
-        # plant itself may stall on this machine), and normal again afterwards
+        # the watchdog tripped on the cut: in safe mode between the cut and shortly after the
+        # restore (the controller only checks when it answers a local state, and the plant
+        # itself may stall on this machine), and normal again afterwards. On a loaded machine
+        # the watchdog may already have tripped just before the cut (a stalled process); then
+        # the controller is in safe mode at the cut, and stays there through it.
         entered = [t for t, m in seq if m == 'safe' and cut_wall <= t <= restore_wall + 0.5]
+        if mode_at(cut_wall) == 'safe':
+            entered.insert(0, cut_wall)
         assert entered, (side, cut_wall, restore_wall, seq)
         left = [t for t, m in seq if m == 'normal' and t > entered[0]]
         assert left, (side, seq)

@@ -181,7 +181,8 @@ class Recorder(Node):
         if topic in EVENT_TOPICS:
             qos = RECORD_QOS_LATCHED
         else:
-            qos = RECORD_QOS_LATCHED if (self.lockstep and topic in PER_STEP) else RECORD_QOS
+            latched = topic in PER_STEP or topic.endswith('/controller/diagnostics')
+            qos = RECORD_QOS_LATCHED if (self.lockstep and latched) else RECORD_QOS
             if self.best_effort and not self.lockstep:
                 qos = best_effort(qos)
         self.subscribed[topic] = self.create_subscription(

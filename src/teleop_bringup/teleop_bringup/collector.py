@@ -53,7 +53,7 @@ class Collector(Node):
         handler = self.run.handler(topic)
         return self.create_subscription(
             mtype, topic, lambda b, h=handler, t=mtype: self._keep(h, t, b),
-            qos.observer_for(self.mode, 'diagnostics' not in topic, self.reliability), raw=True)
+            qos.observer_for(self.mode, self.reliability), raw=True)
 
     def _open_phase2(self) -> None:
         if self.phase2_done or not all(s.get_publisher_count() >= 1 for s in self.phase1):
@@ -63,7 +63,7 @@ class Collector(Node):
             self._subscribe(WrenchStamped, topics.wrench(s))
         # plant_sim counts its observers on /clock too (a recorder records it); nothing to keep
         self.create_subscription(Clock, topics.CLOCK, lambda b: None,
-                                 qos.observer_for(self.mode, True, self.reliability), raw=True)
+                                 qos.observer_for(self.mode, self.reliability), raw=True)
         self.phase2_done = True
         self.destroy_timer(self.gate)
 

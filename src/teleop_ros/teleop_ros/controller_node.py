@@ -86,8 +86,11 @@ class ControllerNode(Node):
         self.pub_ros2c = (self.create_publisher(Float64MultiArray,
                                                 topics.ros2_control_commands(side), q)
                           if self.scenario.graph.ros2_control_commands else None)
+        # lock-step: transient-local like every per-step topic, so an observer that matches a
+        # moment late still gets the first ones (a lost one left 10 steps of norms unfilled)
+        diag_qos = qos.LOCKSTEP if self.mode == 'lockstep' else qos.OBSERVER
         self.pub_diag = self.create_publisher(Float64MultiArray,
-                                              topics.controller_diagnostics(side), qos.OBSERVER)
+                                              topics.controller_diagnostics(side), diag_qos)
         self.pub_mode = self.create_publisher(String, topics.controller_mode(side), qos.EVENTS)
         self.pub_mode_event = self.create_publisher(
             DiagnosticArray, topics.controller_mode_events(side), qos.EVENTS)

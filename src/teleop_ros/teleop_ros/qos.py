@@ -35,7 +35,7 @@ REALTIME_NEWEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 OBSERVER = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE)
-#: Observers of lock-step per-step topics: transient-local, so a reader that matches a moment
+#: Observers of lock-step topics (per-step, diagnostics): transient-local, so a reader that matches a moment
 #: after a writer's first message still gets it from the writer's history.
 OBSERVER_LOCKSTEP = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                                reliability=ReliabilityPolicy.RELIABLE,
@@ -59,11 +59,12 @@ def best_effort(profile: QoSProfile) -> QoSProfile:
                       reliability=ReliabilityPolicy.BEST_EFFORT, durability=profile.durability)
 
 
-def observer_for(mode: str, per_step: bool, reliability: str = 'reliable') -> QoSProfile:
-    """Observer QoS for a topic: transient-local only where the writers are (lock-step);
-    best-effort when the real-time graph is (a reliable reader would not match)."""
+def observer_for(mode: str, reliability: str = 'reliable') -> QoSProfile:
+    """Observer QoS for the graph's topics: transient-local in lock-step, where the writers are
+    (per-step topics and the controllers' diagnostics); best-effort when the real-time graph
+    is (a reliable reader would not match)."""
     if mode == 'lockstep':
-        return OBSERVER_LOCKSTEP if per_step else OBSERVER
+        return OBSERVER_LOCKSTEP
     return best_effort(OBSERVER) if reliability == 'best_effort' else OBSERVER
 
 
