@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from teleop_core.arm import paper_master, paper_slave
+from teleop_core.models.planar import paper_master, paper_slave
 from teleop_core.scenario import load_scenario
 
 

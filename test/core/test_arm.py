@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from teleop_core.arm import ArmParams, PlanarArm
+from teleop_core.models.planar import ArmParams, PlanarArm
 from teleop_core.simulation import _k_rk4_arm
 
 RNG = np.random.default_rng(20221209)

@@ -5,10 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from teleop_core.arm import ArmParams, PlanarArm
+from teleop_core.models.planar import ArmParams, PlanarArm
 from teleop_core.controllers import (Case1Controller, Case1Gains, Case2Controller, Case2Gains,
                                      Case3Controller, Case3Gains, NunoController)
-from teleop_core.controllers.case2 import gravity_parameters, gravity_regressor
 from teleop_core.controllers.case3 import fuzzy_basis, rule_centers
 from teleop_core.scenario import load_scenario
 from teleop_core.simulation import simulate, simulate_stepwise
@@ -20,9 +19,9 @@ RNG = np.random.default_rng(34)
 def test_case2_regressor_reproduces_gravity(n):
     """Y(q) theta equals G(q) exactly for the true parameters."""
     arm = PlanarArm(ArmParams(tuple(RNG.uniform(0.2, 3, n)), tuple(RNG.uniform(0.3, 1.5, n))))
-    theta = gravity_parameters(arm.masses, arm.lengths, arm.gravity)
+    theta = arm.gravity_parameters()
     for q in RNG.uniform(-np.pi, np.pi, (50, n)):
-        np.testing.assert_allclose(gravity_regressor(q) @ theta, arm.gravity_torque(q),
+        np.testing.assert_allclose(arm.gravity_regressor(q) @ theta, arm.gravity_torque(q),
                                    rtol=1e-12, atol=1e-12)
 
 
@@ -35,7 +34,7 @@ def test_case2_law_and_adaptation_by_hand(master_arm):
     tau = c.step(q, qd, qr, np.zeros(2), np.zeros(2))
     np.testing.assert_allclose(tau, -10 * qd - 5 * (q - qr) + master_arm.gravity_torque(q),
                                rtol=1e-12)
-    np.testing.assert_allclose(c.state, theta0 - 1e-3 * gravity_regressor(q).T @ qd, rtol=1e-14)
+    np.testing.assert_allclose(c.state, theta0 - 1e-3 * c.arm.gravity_regressor(q).T @ qd, rtol=1e-14)
     c.reset()
     np.testing.assert_allclose(c.state, theta0)
 

@@ -43,7 +43,7 @@ def _k_trapezoid(tp, t):
 
 
 @njit(parallel=True, cache=True)
-def _k_batch(kind, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim_m, p_s, st_s, lim_s,
+def _k_batch(kind, needs, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim_m, p_s, st_s, lim_s,
              init, idx_f, idx_b, dt, sub, tc, K, window_rows, band, status, summ):
     """summ[b] rows: final |e|, RMS over the window, max |e|, IAE, settling time (per joint),
     then peak |tau| master, slave."""
@@ -71,8 +71,8 @@ def _k_batch(kind, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim_m, p_s, st_
         bad = _k_run((arm_m[b, 0], arm_m[b, 1], arm_m[b, 2], arm_m[b, 3]),
                      (arm_s[b, 0], arm_s[b, 1], arm_s[b, 2], arm_s[b, 3]), grav[b],
                      (op[b, 0], op[b, 1], op[b, 2:4]), (env[b, 0], env[b, 1], env[b, 2:4]), fh,
-                     (kind, p_m[b], st_m[b].copy(), lim_m[b]),
-                     (kind, p_s[b], st_s[b].copy(), lim_s[b]), dt, sub, tc, idx_f[b], idx_b[b],
+                     (kind, p_m[b], st_m[b].copy(), lim_m[b], needs),
+                     (kind, p_s[b], st_s[b].copy(), lim_s[b], needs), dt, sub, tc, idx_f[b], idx_b[b],
                      state, (r_qm, r_qdm, r_taum, r_qs, r_qds, r_taus, r_fh, r_fe, r_norm, sat),
                      0, K + 1, K)
         status[b] = bad
@@ -182,7 +182,7 @@ def simulate_batch(scenarios: Sequence[Scenario], chunk: int = 32,
         idx_b = np.array([b for _, b in idx])
         st = status[c0:c0 + chunk].copy()
         sm = summ[c0:c0 + chunk].copy()
-        _k_batch(cm[0].kind, arm_m, arm_s, grav, op, env, trap,
+        _k_batch(cm[0].kind, cm[0].needs, arm_m, arm_s, grav, op, env, trap,
                  _pad([c.params for c in cm], pw), _pad([c.state for c in cm], sw),
                  np.array([c.limit for c in cm]), _pad([c.params for c in cs], pw),
                  _pad([c.state for c in cs], sw), np.array([c.limit for c in cs]), init,

@@ -17,7 +17,7 @@ from typing import Any
 
 import yaml
 
-from .arm import ArmParams, PlanarArm
+from .models.planar import ArmParams, PlanarArm
 from .controllers import (CONTROLLERS, Case1Gains, Case2Gains, Case3Gains, Controller, NunoGains,
                           ProposedGains)
 from .delay import (ConstantDelay, DelayProfile, JitterDelay, ScaledDelay, SinusoidDelay,

@@ -27,8 +27,9 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from .arm import _k_accel, _k_fk, _k_jacobian
 from .controllers import _dispatch
+from .controllers.base import NEEDS_GRAVITY, NEEDS_REGRESSOR
+from .models.planar import _k_accel, _k_fk, _k_gravity, _k_gravity_regressor, _k_jacobian, _k_jtf
 from .delay import DelayLine, visible_indices
 from .errors import ScenarioError, SimulationDiverged
 from .scenario import Scenario, Setup, build
@@ -150,6 +151,15 @@ def _k_finite(*arrays):
 
 
 @njit(cache=True)
+def _k_law_inputs(needs, masses, lengths, g, q, force, no_grav, no_reg):
+    """What the planar model gives a law: J^T F, and G(q), Y(q) where the law needs them."""
+    jtf = _k_jtf(lengths, q, force)
+    grav = _k_gravity(masses, lengths, g, q) if needs & NEEDS_GRAVITY else no_grav
+    reg = _k_gravity_regressor(q) if needs & NEEDS_REGRESSOR else no_reg
+    return jtf, grav, reg
+
+
+@njit(cache=True)
 def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx_b,
            state, rec, k0, k1, k_last):
     """Control steps k0 .. k1-1 (and the final record at k_last). Returns -1, or the control
@@ -158,13 +168,15 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
     s_mass, s_len, s_visc, s_coul = arm_s
     bh, kh, x0h = op
     be, ke, x0e = env
-    kind_m, p_m, st_m, lim_m = ctrl_m
-    kind_s, p_s, st_s, lim_s = ctrl_s
+    kind_m, p_m, st_m, lim_m, needs_m = ctrl_m
+    kind_s, p_s, st_s, lim_s, needs_s = ctrl_s
     qm, qdm, qs, qds = state
     r_qm, r_qdm, r_taum, r_qs, r_qds, r_taus, r_fh, r_fe, r_norm, r_sat = rec
     n = qm.shape[0]
     zero2 = np.zeros(2)
     norms = np.zeros(2)
+    no_grav = np.zeros(n)
+    no_reg = np.zeros((n, 0))
     tau_m = np.empty(n)
     tau_s = np.empty(n)
     for k in range(k0, k1):
@@ -185,10 +197,12 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
         _dispatch._k_estimate_norms(kind_s, p_s, st_s, n, norms)
         r_norm[k, 2] = norms[0]
         r_norm[k, 3] = norms[1]
-        r_sat[0] += _dispatch._k_control(kind_m, p_m, st_m, m_mass, m_len, g, qm, qdm,
-                                         r_qs[jb], r_qds[jb], f_h, tc, lim_m, tau_m)
-        r_sat[1] += _dispatch._k_control(kind_s, p_s, st_s, s_mass, s_len, g, qs, qds,
-                                         r_qm[jf], r_qdm[jf], f_e, tc, lim_s, tau_s)
+        jtf, grav, reg = _k_law_inputs(needs_m, m_mass, m_len, g, qm, f_h, no_grav, no_reg)
+        r_sat[0] += _dispatch._k_control(kind_m, p_m, st_m, qm, qdm, r_qs[jb], r_qds[jb], jtf,
+                                         grav, reg, tc, lim_m, tau_m)
+        jtf, grav, reg = _k_law_inputs(needs_s, s_mass, s_len, g, qs, f_e, no_grav, no_reg)
+        r_sat[1] += _dispatch._k_control(kind_s, p_s, st_s, qs, qds, r_qm[jf], r_qdm[jf], jtf,
+                                         grav, reg, tc, lim_s, tau_s)
         r_taum[k] = tau_m
         r_taus[k] = tau_s
         if not _k_finite(tau_m, tau_s):
@@ -363,8 +377,9 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
         return int(_k_run((ma.masses, ma.lengths, ma.viscous, ma.coulomb),
                           (sa.masses, sa.lengths, sa.viscous, sa.coulomb), ma.gravity,
                           (op.b, op.k, op.x0), (env.b, env.k, env.x0), fh,
-                          (cm.kind, cm.params, ctrl_states[0], cm.limit),
-                          (cs.kind, cs.params, ctrl_states[1], cs.limit), scn.plant_dt_s, sub,
+                          (cm.kind, cm.params, ctrl_states[0], cm.limit, cm.needs),
+                          (cs.kind, cs.params, ctrl_states[1], cs.limit, cs.needs),
+                          scn.plant_dt_s, sub,
                           tc, idx_f, idx_b, st, rc, k0, k1, k_last))
 
     # compile (or load from cache) on scratch copies, so the timing below is the run alone

@@ -1,63 +1,52 @@
-"""One compiled entry point for every control law, selected by the law's ``kind`` number.
+"""The laws' kernels behind one compiled entry point, selected by the law's ``kind`` number.
 
-The monolithic simulation, the batch sweeps and the controller nodes all call
-:func:`_k_control`, so they run the same arithmetic.
+The fused simulation and the batch sweeps (planar arms) call :func:`_k_control`; a
+:class:`~teleop_core.controllers.base.Controller` calls its own law's kernel and the same
+:func:`~teleop_core.controllers.base._k_clip`, so both run the same arithmetic. The arrows point
+one way: this module imports the laws, the laws import ``base``, ``base`` imports neither.
 """
 
 from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
-from ..arm import _k_jacobian
+from .base import _k_clip, _k_frobenius_norms, _k_no_norms
 from .case2 import _k_case2_step
-from .case3 import _k_case3_step, _k_frobenius
+from .case3 import _k_case3_step
 from .nuno import _k_nuno_step
 from .proposed import _k_proposed_norms, _k_proposed_step
 
 
 @njit(cache=True)
-def _k_control(kind, p, s, masses, lengths, gravity, q, qd, qr, qdr, force, dt, limit, tau):
+def _k_control(kind, p, s, q, qd, qr, qdr, jtf, grav, reg, dt, limit, tau):
     """Fill ``tau`` [N m] and advance the law's state ``s`` by one control period ``dt`` [s].
 
-    ``force`` is the measured end-point force F (2,) [N]; ``limit`` the per-joint torque limit
-    [N m] (inf for none). Returns the number of joints that saturated.
+    ``jtf`` = J(q)^T F [N m], ``grav`` = G(q) [N m], ``reg`` = Y(q) (see ``base``); ``limit``
+    the per-joint torque limit [N m] (inf for none). Returns the number of joints that
+    saturated.
     """
-    n = q.shape[0]
-    jac = _k_jacobian(lengths, q)
-    jtf = np.zeros(n)
-    for i in range(n):
-        jtf[i] = jac[0, i] * force[0] + jac[1, i] * force[1]
     if kind == 0:
-        _k_proposed_step(p, s, q, qd, qr, jtf, dt, tau)
+        _k_proposed_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau)
     elif kind == 1 or kind == 2:  # Nuno's P+d and Case 1 share the P+d + G kernel
-        _k_nuno_step(p, masses, lengths, gravity, q, qd, qr, tau)
+        _k_nuno_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau)
     elif kind == 3:
-        _k_case2_step(p, s, q, qd, qr, jtf, dt, tau)
+        _k_case2_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau)
     elif kind == 4:
-        _k_case3_step(p, s, q, qd, qr, qdr, dt, tau)
+        _k_case3_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau)
     else:
-        for i in range(n):
+        for i in range(q.shape[0]):
             tau[i] = math.nan
-    saturated = 0
-    for i in range(n):
-        if tau[i] > limit[i]:
-            tau[i] = limit[i]
-            saturated += 1
-        elif tau[i] < -limit[i]:
-            tau[i] = -limit[i]
-            saturated += 1
-    return saturated
+    return _k_clip(tau, limit)
 
 
 @njit(cache=True)
 def _k_estimate_norms(kind, p, s, n, out):
     """The two adaptive-estimate norms of a law (0 for laws without estimates)."""
-    out[0] = 0.0
-    out[1] = 0.0
     if kind == 0:
         _k_proposed_norms(p, s, n, out)
     elif kind == 3 or kind == 4:
-        out[0] = _k_frobenius(s)
+        _k_frobenius_norms(p, s, n, out)
+    else:
+        _k_no_norms(p, s, n, out)

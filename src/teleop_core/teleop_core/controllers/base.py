@@ -1,25 +1,77 @@
 """The interface every control law shares.
 
 A controller runs on one side (master or slave). At each control instant it gets its own arm's
-state, the remote side's state as delivered by the channel, and the measured end-point force,
-and returns the joint torque; its adaptive state advances by one control period.
+state, the remote side's state as delivered by the channel, and the measured tip force, and
+returns the joint torque; its adaptive state advances by one control period.
+
+A law sees joint-space quantities only. Its compiled kernel (``kernel``) takes, for every law
+alike::
+
+    kernel(p, s, q, qd, q_remote, qd_remote, jtf, grav, reg, dt, tau)
+
+with the law's packed gains ``p``, its state ``s`` (advanced in place), ``jtf = J(q)^T F``
+[N m], ``grav = G(q)`` [N m] and ``reg = Y(q)`` (G = Y theta), which the arm's model
+(:mod:`teleop_core.models`) computes: ``grav`` and ``reg`` only for a law whose ``needs`` asks
+for them (zeros and an (n, 0) array otherwise). No law imports a model, and no model a law.
+The fused simulation calls the same kernels through :mod:`._dispatch`.
 """
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, ClassVar
+import math
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 
-from ..arm import PlanarArm
 from ..errors import ScenarioError
+from ..models.base import ArmModel
 
-__all__ = ['Controller', 'register', 'CONTROLLERS', 'make_controller']
+__all__ = ['Controller', 'register', 'CONTROLLERS', 'make_controller', 'NEEDS_GRAVITY',
+           'NEEDS_REGRESSOR']
 
 Vec = npt.NDArray[np.float64]
 CONTROLLERS: dict[str, type['Controller']] = {}
+#: bits of ``Controller.needs``: the law uses G(q); the law uses the gravity regressor Y(q)
+NEEDS_GRAVITY = 1
+NEEDS_REGRESSOR = 2
+
+
+@njit(cache=True)
+def _k_clip(tau, limit):
+    """Clip ``tau`` to +-``limit`` in place; returns how many joints saturated."""
+    saturated = 0
+    for i in range(tau.shape[0]):
+        if tau[i] > limit[i]:
+            tau[i] = limit[i]
+            saturated += 1
+        elif tau[i] < -limit[i]:
+            tau[i] = -limit[i]
+            saturated += 1
+    return saturated
+
+
+@njit(cache=True)
+def _k_no_norms(p, s, n, out):
+    out[0] = 0.0
+    out[1] = 0.0
+
+
+@njit(cache=True)
+def _k_frobenius(s):
+    a = 0.0
+    for v in s:
+        a += v * v
+    return math.sqrt(a)
+
+
+@njit(cache=True)
+def _k_frobenius_norms(p, s, n, out):
+    """One estimate (the whole state): its Frobenius norm."""
+    out[0] = _k_frobenius(s)
+    out[1] = 0.0
 
 
 def register(cls: type['Controller']) -> type['Controller']:
@@ -28,19 +80,23 @@ def register(cls: type['Controller']) -> type['Controller']:
 
 
 class Controller:
-    """Base class: subclasses give ``name``, ``kind``, ``gains_type``, ``_pack``, ``_state_size``."""
+    """Base class: subclasses give ``name``, ``kind`` (the fused dispatch's number),
+    ``gains_type``, ``kernel``, ``_pack``, ``_state_size``; ``needs`` and ``norms_kernel`` where
+    they differ from the defaults."""
 
     name: ClassVar[str]
     kind: ClassVar[int]
     gains_type: ClassVar[type]
+    kernel: ClassVar[Callable[..., None]]
+    norms_kernel: ClassVar[Callable[..., None]] = _k_no_norms
+    needs: ClassVar[int] = 0
     estimate_labels: ClassVar[tuple[str, ...]] = ()
 
-    def __init__(self, arm: PlanarArm, gains: Any = None, control_period_s: float = 1e-3,
+    def __init__(self, arm: ArmModel, gains: Any = None, control_period_s: float = 1e-3,
                  torque_limit_nm: npt.ArrayLike | None = None) -> None:
-        from . import _dispatch  # the dispatch imports every law, so it cannot load earlier
-        self._control = _dispatch._k_control
-        self._norms = _dispatch._k_estimate_norms
         self.arm = arm
+        self._no_grav = np.zeros(arm.n)
+        self._no_reg = np.zeros((arm.n, 0))
         self.gains = gains if gains is not None else self.gains_type()
         if not isinstance(self.gains, self.gains_type):
             raise TypeError(f'{self.name} needs {self.gains_type.__name__}, got {type(gains)}')
@@ -83,19 +139,19 @@ class Controller:
     def step(self, q: npt.ArrayLike, qd: npt.ArrayLike, q_remote: npt.ArrayLike,
              qd_remote: npt.ArrayLike, force: npt.ArrayLike) -> Vec:
         """Torque [N m] for own state (q [rad], qd [rad/s]), the delivered remote state and the
-        measured end-point force (2,) [N]; advances the adaptive state by one control period."""
+        measured tip force (task_dim,) [N]; advances the adaptive state by one control period."""
         n = self.arm.n
         args = [np.asarray(v, dtype=np.float64) for v in (q, qd, q_remote, qd_remote)]
         for label, v in zip(('q', 'qd', 'q_remote', 'qd_remote'), args):
             if v.shape != (n,):
                 raise ValueError(f'{label} must have shape ({n},), got {v.shape}')
-        f = np.asarray(force, dtype=np.float64)
-        if f.shape != (2,):
-            raise ValueError(f'force must have shape (2,), got {f.shape}')
+        model = self.arm
+        jtf = model.jtf(args[0], force)
+        grav = model.gravity_torque(args[0]) if self.needs & NEEDS_GRAVITY else self._no_grav
+        reg = model.gravity_regressor(args[0]) if self.needs & NEEDS_REGRESSOR else self._no_reg
         tau = np.empty(n)
-        self.saturations += self._control(self.kind, self.params, self.state, self.arm.masses,
-                                          self.arm.lengths, self.arm.gravity, *args, f, self.dt,
-                                          self.limit, tau)
+        type(self).kernel(self.params, self.state, *args, jtf, grav, reg, self.dt, tau)
+        self.saturations += _k_clip(tau, self.limit)
         return tau
 
     def warm_up(self) -> None:
@@ -105,7 +161,7 @@ class Controller:
         state, saturations = self.state.copy(), self.saturations
         z = np.zeros(self.arm.n)
         try:
-            self.step(z, z, z, z, np.zeros(2))
+            self.step(z, z, z, z, np.zeros(self.arm.task_dim))
             self.estimate_norms()
         finally:
             self.state[:] = state
@@ -114,7 +170,7 @@ class Controller:
     def estimate_norms(self) -> tuple[float, float]:
         """Norms of the adaptive estimates (e.g. |W_hat|_F, |w_hat|); zeros if none."""
         out = np.zeros(2)
-        self._norms(self.kind, self.params, self.state, self.arm.n, out)
+        type(self).norms_kernel(self.params, self.state, self.arm.n, out)
         return float(out[0]), float(out[1])
 
     def estimates(self) -> dict[str, Vec]:
@@ -124,7 +180,7 @@ class Controller:
         return {'name': self.name, 'gains': dataclasses.asdict(self.gains)}
 
 
-def make_controller(name: str, arm: PlanarArm, gains: Any = None, **kw: Any) -> Controller:
+def make_controller(name: str, arm: ArmModel, gains: Any = None, **kw: Any) -> Controller:
     """Controller by registered name (``proposed``, ``nuno``, ...)."""
     if name not in CONTROLLERS:
         raise ScenarioError('controller', name, 'one of ' + ', '.join(sorted(CONTROLLERS)))

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..schema import param
-from .base import Controller, register
+from .base import NEEDS_GRAVITY, Controller, register
+from .nuno import _k_nuno_step
 
 __all__ = ['Case1Gains', 'Case1Controller']
 
@@ -42,6 +43,8 @@ class Case1Controller(Controller):
     name = 'case1'
     kind = 2
     gains_type = Case1Gains
+    kernel = _k_nuno_step  # Nuno's P+d + G kernel
+    needs = NEEDS_GRAVITY
 
     def _pack(self, g: Case1Gains) -> np.ndarray:
         # same layout as Nuno's kernel: [g_c, K (n), P (n)]

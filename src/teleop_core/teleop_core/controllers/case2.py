@@ -8,28 +8,27 @@ paper was not available to us; we implement that description::
     tau       = -K qdot - P (q - q_remote) + Y(q) theta_hat + s_F J^T F        [N m]
     theta_dot = -Gamma Y(q)^T qdot - sigma theta_hat
 
-with the gravity regressor of a planar point-mass chain, ``G(q) = Y(q) theta``:
-``Y_ja = cos(theta_a)`` for ``a >= j`` (else 0) and ``theta_a = g l_a sum_{k>=a} m_k`` [N m].
-For two links: ``Y = [[cos q1, cos(q1+q2)], [0, cos(q1+q2)]]``,
-``theta = [g l1 (m1+m2), g l2 m2]``. The adaptation sign follows the same Lyapunov argument as
+with the arm model's gravity regressor, ``G(q) = Y(q) theta`` (``ArmModel.gravity_regressor``,
+``gravity_parameters``). For the planar point-mass chain ``Y_ja = cos(theta_a)`` for ``a >= j``
+(else 0) and ``theta_a = g l_a sum_{k>=a} m_k`` [N m]; for two links
+``Y = [[cos q1, cos(q1+q2)], [0, cos(q1+q2)]]``, ``theta = [g l1 (m1+m2), g l2 m2]``. The
+adaptation sign follows the same Lyapunov argument as
 (10): with V = KE + theta_tilde^T theta_tilde / (2 Gamma), the cross term cancels.
 ``theta_hat`` starts at ``initial_fraction`` times the true parameters (0 by default).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-from ..arm import _k_thetas
 from ..schema import param
-from .base import Controller, register
+from .base import NEEDS_REGRESSOR, Controller, _k_frobenius_norms, register
 from .proposed import FORCE_MODES
 
-__all__ = ['Case2Gains', 'Case2Controller', 'gravity_regressor', 'gravity_parameters']
+__all__ = ['Case2Gains', 'Case2Controller']
 
 
 @dataclass(frozen=True)
@@ -45,40 +44,19 @@ class Case2Gains:
                                     choices=tuple(FORCE_MODES))
 
 
+# p layout: [Gamma, sigma, s_F, K (n), P (n)]; s: theta_hat (p, the model's parameters)
 @njit(cache=True)
-def _k_regressor(q):
-    n = q.shape[0]
-    th = _k_thetas(q)
-    y = np.zeros((n, n))
-    for j in range(n):
-        for a in range(j, n):
-            y[j, a] = math.cos(th[a])
-    return y
-
-
-def gravity_regressor(q: np.ndarray) -> np.ndarray:
-    """Y(q), (n, n), with G(q) = Y(q) theta."""
-    return _k_regressor(np.asarray(q, dtype=np.float64))
-
-
-def gravity_parameters(masses: np.ndarray, lengths: np.ndarray, g: float) -> np.ndarray:
-    """theta_a = g l_a sum_{k >= a} m_k [N m]."""
-    mu = np.cumsum(np.asarray(masses)[::-1])[::-1]
-    return g * np.asarray(lengths) * mu
-
-
-# p layout: [Gamma, sigma, s_F, K (n), P (n)]; s: theta_hat (n)
-@njit(cache=True)
-def _k_case2_step(p, s, q, qd, qr, jtf, dt, tau):
+def _k_case2_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
     n = q.shape[0]
     gam, sig, sf = p[0], p[1], p[2]
-    y = _k_regressor(q)
+    y = reg
+    npar = y.shape[1]
     for i in range(n):
         comp = 0.0
-        for a in range(n):
+        for a in range(npar):
             comp += y[i, a] * s[a]
         tau[i] = -p[3 + i] * qd[i] - p[3 + n + i] * (q[i] - qr[i]) + comp + sf * jtf[i]
-    for a in range(n):
+    for a in range(npar):
         ytq = 0.0
         for i in range(n):
             ytq += y[i, a] * qd[i]
@@ -92,6 +70,9 @@ class Case2Controller(Controller):
     name = 'case2'
     kind = 3
     gains_type = Case2Gains
+    kernel = _k_case2_step
+    norms_kernel = _k_frobenius_norms
+    needs = NEEDS_REGRESSOR
     estimate_labels = ('|theta_hat|',)
 
     def _pack(self, g: Case2Gains) -> np.ndarray:
@@ -100,11 +81,10 @@ class Case2Controller(Controller):
                                self._joint_vec('stiffness', g.stiffness)])
 
     def _state_size(self, g: Case2Gains) -> int:
-        return self.arm.n
+        return self.arm.gravity_parameters().shape[0]
 
     def _initial_state(self) -> np.ndarray:
-        theta = gravity_parameters(self.arm.masses, self.arm.lengths, self.arm.gravity)
-        return self.gains.initial_fraction * theta
+        return self.gains.initial_fraction * self.arm.gravity_parameters()
 
     def estimates(self) -> dict[str, np.ndarray]:
         return {'theta_hat': self.state.copy()}

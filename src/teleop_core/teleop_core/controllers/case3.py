@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from ..schema import param
-from .base import Controller, register
+from .base import Controller, _k_frobenius_norms, register
 
 __all__ = ['Case3Gains', 'Case3Controller', 'fuzzy_basis', 'rule_centers']
 
@@ -85,7 +85,7 @@ def fuzzy_basis(centers: np.ndarray, width: float, x: np.ndarray) -> np.ndarray:
 # p layout: [rules, width, 1/Lambda, 1/K_leak, K (n), P (n), D (n), centers (rules * 2n)]
 # s layout: Theta_hat (rules * n, row-major rules x n)
 @njit(cache=True)
-def _k_case3_step(p, s, q, qd, qr, qdr, dt, tau):
+def _k_case3_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
     n = q.shape[0]
     rules = int(p[0])
     width, ilam, ileak = p[1], p[2], p[3]
@@ -107,14 +107,6 @@ def _k_case3_step(p, s, q, qd, qr, qdr, dt, tau):
             theta[r, i] += dt * (-ilam * xi[r] * qd[i] - ileak * theta[r, i])
 
 
-@njit(cache=True)
-def _k_frobenius(s):
-    a = 0.0
-    for v in s:
-        a += v * v
-    return math.sqrt(a)
-
-
 @register
 class Case3Controller(Controller):
     """Case 3 [39], reconstructed: PD+d with an adaptive normalised fuzzy compensator."""
@@ -122,6 +114,8 @@ class Case3Controller(Controller):
     name = 'case3'
     kind = 4
     gains_type = Case3Gains
+    kernel = _k_case3_step
+    norms_kernel = _k_frobenius_norms
     estimate_labels = ('|Theta_hat|_F',)
 
     def _centers(self, g: Case3Gains) -> np.ndarray:

@@ -12,9 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..arm import _k_gravity
 from ..schema import param
-from .base import Controller, register
+from .base import NEEDS_GRAVITY, Controller, register
 
 __all__ = ['NunoGains', 'NunoController']
 
@@ -32,12 +31,11 @@ class NunoGains:
 
 # p layout: [g_c, K (n), P (n)]; no state
 @njit(cache=True)
-def _k_nuno_step(p, masses, lengths, gravity, q, qd, qr, tau):
+def _k_nuno_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
     n = q.shape[0]
     gc = p[0]
-    gq = _k_gravity(masses, lengths, gravity, q)
     for i in range(n):
-        tau[i] = -p[1 + i] * qd[i] - p[1 + n + i] * (q[i] - qr[i]) + gc * gq[i]
+        tau[i] = -p[1 + i] * qd[i] - p[1 + n + i] * (q[i] - qr[i]) + gc * grav[i]
 
 
 @register
@@ -47,6 +45,8 @@ class NunoController(Controller):
     name = 'nuno'
     kind = 1
     gains_type = NunoGains
+    kernel = _k_nuno_step
+    needs = NEEDS_GRAVITY
     estimate_labels = ()
 
     def _pack(self, g: NunoGains) -> np.ndarray:

@@ -69,7 +69,7 @@ _HEAD = 10
 
 
 @njit(cache=True)
-def _k_proposed_step(p, s, q, qd, qr, jtf, dt, tau):
+def _k_proposed_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
     n = q.shape[0]
     nodes = int(p[0])
     k1, mode, eps, width = p[1], int(p[2]), p[3], p[4]
@@ -129,6 +129,8 @@ class ProposedController(Controller):
     name = 'proposed'
     kind = 0
     gains_type = ProposedGains
+    kernel = _k_proposed_step
+    norms_kernel = _k_proposed_norms
     estimate_labels = ('|W_hat|_F', '|w_hat|')
 
     def _pack(self, g: ProposedGains) -> np.ndarray:

@@ -16,7 +16,11 @@ one that satisfies Property 2).
 
 The numerics are compiled kernels (``_k_*``) taking plain arrays, so the monolithic simulation,
 the batch sweeps and the ROS plant node all run the same code. :class:`PlanarArm` is the
-checked, documented front end.
+checked, documented front end, and the planar implementation of
+:class:`~teleop_core.models.base.ArmModel`.
+
+Gravity regressor (adaptive gravity compensation): ``G(q) = Y(q) theta`` with
+``Y_ja = cos(theta_a)`` for ``a >= j`` (else 0) and ``theta_a = g l_a sum_{k>=a} m_k`` [N m].
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 from numba import njit
+
+from .base import ArmModel, JointLimits
 
 __all__ = ['PlanarArm', 'ArmParams']
 
@@ -74,6 +80,29 @@ def _k_jacobian(lengths, q):
             jac[0, j] -= lengths[a] * math.sin(th[a])
             jac[1, j] += lengths[a] * math.cos(th[a])
     return jac
+
+
+@njit(cache=True)
+def _k_jtf(lengths, q, force):
+    """J(q)^T F for a force F (2,) [N] at the end point."""
+    n = q.shape[0]
+    jac = _k_jacobian(lengths, q)
+    jtf = np.zeros(n)
+    for i in range(n):
+        jtf[i] = jac[0, i] * force[0] + jac[1, i] * force[1]
+    return jtf
+
+
+@njit(cache=True)
+def _k_gravity_regressor(q):
+    """Y(q), (n, n), with G(q) = Y(q) theta."""
+    n = q.shape[0]
+    th = _k_thetas(q)
+    y = np.zeros((n, n))
+    for j in range(n):
+        for a in range(j, n):
+            y[j, a] = math.cos(th[a])
+    return y
 
 
 @njit(cache=True)
@@ -215,11 +244,13 @@ class ArmParams:
     gravity: float = 9.81
 
 
-class PlanarArm:
+class PlanarArm(ArmModel):
     """An n-link planar arm in a vertical plane (eq. 1): dynamics, FK and Jacobian (eq. 2).
 
     All angles in rad, velocities in rad/s, torques in N m, positions in m.
     """
+
+    task_dim = 2
 
     def __init__(self, params: ArmParams) -> None:
         self.masses = _as_vec('masses_kg', params.masses_kg)
@@ -238,12 +269,8 @@ class PlanarArm:
                 raise ValueError(f'{name} must be >= 0, got {arr.tolist()}')
         self.gravity = float(params.gravity)
         self.params = params
-
-    def _q(self, q: object, name: str = 'q') -> Vec:
-        arr = np.asarray(q, dtype=np.float64)
-        if arr.shape != (self.n,):
-            raise ValueError(f'{name} must have shape ({self.n},), got {arr.shape}')
-        return arr
+        self.joint_names = tuple(f'joint{i + 1}' for i in range(self.n))
+        self.limits = JointLimits.unlimited(self.n)
 
     def inertia(self, q: object) -> Vec:
         """M(q) [kg m^2], symmetric positive definite (Property 1)."""
@@ -278,6 +305,18 @@ class PlanarArm:
     def jacobian(self, q: object) -> Vec:
         """J(q) = dX/dq, shape (2, n) [m/rad]."""
         return _k_jacobian(self.lengths, self._q(q))
+
+    def jtf(self, q: object, force: object) -> Vec:
+        """J(q)^T F [N m] for an end-point force F (2,) [N]."""
+        return _k_jtf(self.lengths, self._q(q), self._f(force))
+
+    def gravity_regressor(self, q: object) -> Vec:
+        """Y(q), (n, n), with G(q) = Y(q) theta."""
+        return _k_gravity_regressor(self._q(q))
+
+    def gravity_parameters(self) -> Vec:
+        """theta_a = g l_a sum_{k >= a} m_k [N m]."""
+        return self.gravity * self.lengths * _k_mu(self.masses)
 
     def acceleration(self, q: object, qd: object, tau_net: object) -> Vec:
         """qddot [rad/s^2] for net joint torque tau_net = tau - J^T F [N m]."""
