@@ -59,4 +59,4 @@ def test_teleop_sim_bad_input_is_one_clear_line(tmp_path):
 def test_teleop_sim_lists_parameters():
     p = subprocess.run([_exe(), '--list-parameters'], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0
-    assert 'controller.proposed.damping = [10.0, 10.0] [N m s/rad]' in p.stdout
+    assert 'controller.proposed.damping = [10.0] [N m s/rad]' in p.stdout

@@ -21,8 +21,8 @@ def test_paper_values(paper):
     """Section 4 and REPRODUCTION.md values."""
     assert paper.master.masses_kg == (4.0, 0.5) and paper.slave.masses_kg == (3.4, 0.25)
     assert paper.slave.q0_rad == pytest.approx((math.pi / 3, math.pi / 4))
-    assert paper.controller.proposed.damping == (10.0, 10.0)
-    assert paper.controller.proposed.stiffness == (5.0, 5.0)
+    assert paper.controller.proposed.damping == (10.0,)  # 10 I
+    assert paper.controller.proposed.stiffness == (5.0,)
     assert paper.controller.proposed.error_damping == 0.1
     s = build(paper)
     assert s.forward_delay.bound == pytest.approx(0.4)

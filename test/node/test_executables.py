@@ -52,7 +52,7 @@ def test_params_file_configures_the_graph(tmp_path):
     doc = yaml.safe_load(path.read_text())
     params = doc['/**']['ros__parameters']
     assert params['controller.name'] == 'case2' and params['delay.scale'] == 1.5
-    assert params['controller.proposed.damping'] == [10.0, 10.0]
+    assert params['controller.proposed.damping'] == [10.0]
     assert len(params) == len([k for k in _flat(scenario_dict(scn))])
 
 

@@ -33,10 +33,13 @@ __all__ = ['Case2Gains', 'Case2Controller']
 
 @dataclass(frozen=True)
 class Case2Gains:
-    damping: tuple[float, ...] = param((10.0, 10.0), 'N m s/rad', 'K: joint damping (diagonal)',
+    damping: tuple[float, ...] = param((10.0,), 'N m s/rad', 'K: joint damping '
+                                                '(diagonal; one value: every joint)',
                                        lo=0.0, min_length=1)
-    stiffness: tuple[float, ...] = param((5.0, 5.0), 'N m/rad', 'P: proportional gain on '
-                                         'q - q_remote (diagonal)', lo=0.0, min_length=1)
+    stiffness: tuple[float, ...] = param((5.0,), 'N m/rad', 'P: proportional gain on '
+                                         'q - q_remote '
+                                         '(diagonal; one value: every joint)',
+                                       lo=0.0, min_length=1)
     adaptation_rate: float = param(1.0, '1', 'Gamma: rate of theta_hat', lo=0.0)
     leakage: float = param(0.0, '1/s', 'sigma: leakage of theta_hat', lo=0.0)
     initial_fraction: float = param(0.0, '1', 'theta_hat(0) = fraction * true theta')

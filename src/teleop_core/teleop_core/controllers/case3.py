@@ -32,12 +32,16 @@ __all__ = ['Case3Gains', 'Case3Controller', 'fuzzy_basis', 'rule_centers']
 
 @dataclass(frozen=True)
 class Case3Gains:
-    damping: tuple[float, ...] = param((10.0, 10.0), 'N m s/rad', 'K: joint damping (diagonal)',
+    damping: tuple[float, ...] = param((10.0,), 'N m s/rad', 'K: joint damping '
+                                                '(diagonal; one value: every joint)',
                                        lo=0.0, min_length=1)
-    stiffness: tuple[float, ...] = param((5.0, 5.0), 'N m/rad', 'P: proportional gain on '
-                                         'q - q_remote (diagonal)', lo=0.0, min_length=1)
-    derivative: tuple[float, ...] = param((2.0, 2.0), 'N m s/rad', 'D: gain on qdot - qdot_remote '
-                                          '(diagonal)', lo=0.0, min_length=1)
+    stiffness: tuple[float, ...] = param((5.0,), 'N m/rad', 'P: proportional gain on '
+                                         'q - q_remote '
+                                         '(diagonal; one value: every joint)',
+                                       lo=0.0, min_length=1)
+    derivative: tuple[float, ...] = param((2.0,), 'N m s/rad', 'D: gain on qdot - qdot_remote '
+                                          '(diagonal; one value: every joint)',
+                                        lo=0.0, min_length=1)
     lambda_theta: float = param(1.0, '1', 'Lambda: inverse adaptation rate', lo=0.0,
                                 lo_open=True)
     leak: float = param(1.0, 's', 'K_leak: leakage time constant', lo=0.0, lo_open=True)

@@ -22,10 +22,13 @@ __all__ = ['NunoGains', 'NunoController']
 class NunoGains:
     """Gains of the P+d law; the proposed law's K and P as defaults, for a fair comparison."""
 
-    damping: tuple[float, ...] = param((10.0, 10.0), 'N m s/rad', 'K: joint damping (diagonal)',
+    damping: tuple[float, ...] = param((10.0,), 'N m s/rad', 'K: joint damping '
+                                                '(diagonal; one value: every joint)',
                                        lo=0.0, min_length=1)
-    stiffness: tuple[float, ...] = param((5.0, 5.0), 'N m/rad', 'P: proportional gain on '
-                                         'q - q_remote (diagonal)', lo=0.0, min_length=1)
+    stiffness: tuple[float, ...] = param((5.0,), 'N m/rad', 'P: proportional gain on '
+                                         'q - q_remote '
+                                         '(diagonal; one value: every joint)',
+                                       lo=0.0, min_length=1)
     gravity_compensation: bool = param(True, '', 'add the exact model gravity G(q)')
 
 

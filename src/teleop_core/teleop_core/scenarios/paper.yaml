@@ -71,8 +71,8 @@ controller:
   name: proposed
   proposed:                 # law (7), adaptive laws (10)
     error_damping: 0.1      # K_m1 = K_s1
-    damping: [10.0, 10.0]   # K_m = K_s = 10 I
-    stiffness: [5.0, 5.0]   # P = 5 I
+    damping: [10.0]         # K_m = K_s = 10 I (one value: every joint)
+    stiffness: [5.0]        # P = 5 I
     lambda_w: 1.0           # Lambda_j1
     lambda_b: 1.0           # Lambda_j2
     leak_w: 1.0             # K_j2
@@ -84,24 +84,24 @@ controller:
     rbf_width: 1.0
     force_compensation: as_printed   # + J^T F in (7)
   nuno:                     # Nuno's P+d [24]
-    damping: [10.0, 10.0]
-    stiffness: [5.0, 5.0]
+    damping: [10.0]
+    stiffness: [5.0]
     gravity_compensation: true
   case1:                    # [34], reconstructed: P+d + model gravity
-    damping: [10.0, 10.0]
-    stiffness: [5.0, 5.0]
+    damping: [10.0]
+    stiffness: [5.0]
     gravity_model_scale: 1.0
   case2:                    # [38], reconstructed: P+d + adaptive gravity Y(q) theta + J^T F
-    damping: [10.0, 10.0]
-    stiffness: [5.0, 5.0]
+    damping: [10.0]
+    stiffness: [5.0]
     adaptation_rate: 1.0
     leakage: 0.0
     initial_fraction: 0.0
     force_compensation: as_printed
   case3:                    # [39], reconstructed: PD+d + adaptive normalised fuzzy system
-    damping: [10.0, 10.0]
-    stiffness: [5.0, 5.0]
-    derivative: [2.0, 2.0]
+    damping: [10.0]
+    stiffness: [5.0]
+    derivative: [2.0]
     lambda_theta: 1.0
     leak: 1.0
     membership_count: 3
