@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from teleop_core.models.planar import ArmParams, PlanarArm
-from teleop_core.simulation import _k_rk4_arm
+from teleop_core.engines.builtin import _k_rk4_arm
 
 RNG = np.random.default_rng(20221209)
 
@@ -128,7 +128,7 @@ def test_bad_shapes_and_parameters_are_named(master_arm):
 
 def test_two_link_closed_form_equals_general_model():
     """The allocation-free two-link derivative equals the general n-link one."""
-    from teleop_core.simulation import _k_deriv, _k_deriv2
+    from teleop_core.engines.builtin import _k_deriv, _k_deriv2
     arm = PlanarArm(ArmParams((4.0, 0.5), (1.0, 0.8), (0.5, 0.3), (0.2, 0.1), 9.81))
     x0 = np.array([0.3, 1.1])
     for q, qd in zip(*_random_states(200)):

@@ -44,7 +44,11 @@ def test_paper_values(paper):
     ('controller.master={dampin: 1}', r"controller\.master\.dampin: got 1, expected a known key"),
     ('noequals', r"--set: got 'noequals', expected key=value"),
     ('delay.forward.kind=trace', r'delay\.forward\.trace_file'),
-    ('operator.force.amplitude_n=[1]', r'operator\.force\.amplitude_n: got \[1\], expected a list of 2'),
+    ('operator.force.amplitude_n=[1]', r'operator\.force\.amplitude_n: got \[1\], expected a list of at least 2'),
+    ('operator.force.amplitude_n=[1,1,1]', r'operator\.force\.amplitude_n: got \[1.0, 1.0, 1.0\], expected 2 numbers \(one per task axis of a planar arm\)'),
+    ('environment.rest_point_m=[0,0,1]', r'environment\.rest_point_m: got \[0.0, 0.0, 1.0\], expected 2 numbers'),
+    ('plant.engine=pinocchio', r'plant\.engine: got .pinocchio., expected builtin for planar arms'),
+    ('master.model=urdf', r'master\.urdf: got .., expected a URDF path or a robot name'),
     ('master.masses_kg=true', r'master\.masses_kg: got True'),
 ])
 def test_invalid_overrides_named(override, match):
@@ -67,7 +71,7 @@ def test_malformed_yaml_and_missing_file(tmp_path):
         load_scenario(p)
     with pytest.raises(ScenarioError, match='an existing YAML file'):
         load_scenario(tmp_path / 'nope.yaml')
-    with pytest.raises(ScenarioError, match='one of: paper'):
+    with pytest.raises(ScenarioError, match='one of: panda, paper, ur5'):
         load_scenario('nope')
 
 

@@ -39,6 +39,24 @@ FILES = {
     'params_type.yaml': '/**:\n  ros__parameters:\n    safety.torque_limit_nm: high\n',
     'params_unknown_choice.yaml': "/**:\n  ros__parameters:\n    graph.mode: 'fast'\n",
     'params_lockstep_split.yaml': "/**:\n  ros__parameters:\n    graph.plant_sides: master\n",
+    'urdf_missing.yaml': 'master:\n  model: urdf\n  urdf: nowhere/arm.urdf\n',
+    'urdf_not_urdf.yaml': 'master:\n  model: urdf\n  urdf: not_urdf.urdf\n',
+    'not_urdf.urdf': '<robot name="x"><link name="a"/><joint name="j" type="revolute">\n',
+    'urdf_bad_joint.yaml': 'master:\n  model: urdf\n  urdf: panda\n  joints: [panda_joint1, elbow]\n',
+    'urdf_bad_frame.yaml': 'master:\n  model: urdf\n  urdf: panda\n  tip_frame: nose\n',
+    'urdf_bad_robot.yaml': 'master:\n  model: urdf\n  urdf: pandaa\n',
+    'urdf_joint_counts.yaml': ('plant:\n  engine: pinocchio\n'
+                               'master:\n  model: urdf\n  urdf: panda\n  q0_rad: [0, 0, 0, -1, 0, 1, 0]\n'
+                               '  qd0_rad_s: [0, 0, 0, 0, 0, 0, 0]\n'
+                               'slave:\n  model: urdf\n  urdf: ur5\n  q0_rad: [0, 0, 0, 0, 0, 0]\n'
+                               '  qd0_rad_s: [0, 0, 0, 0, 0, 0]\n'
+                               'operator:\n  rest_point_m: [0, 0, 0]\n  force:\n    amplitude_n: [0, 0, 0]\n'
+                               'environment:\n  rest_point_m: [0, 0, 0]\n'),
+    'urdf_builtin_engine.yaml': ('plant:\n  engine: builtin\n'
+                                 'master:\n  model: urdf\n  urdf: two_dof\n'
+                                 'slave:\n  model: urdf\n  urdf: two_dof\n'
+                                 'operator:\n  rest_point_m: [0, 0, 0]\n  force:\n    amplitude_n: [0, 0, 0]\n'
+                                 'environment:\n  rest_point_m: [0, 0, 0]\n'),
     'notabag/metadata.yaml': 'not: a bag\n',
     'corrupt/metadata.yaml': None,  # copied below: a real metadata.yaml over a garbage .mcap
 }
@@ -69,6 +87,13 @@ CASES = [
     ('trace CSV malformed', SIM, ['--scenario', 'trace.yaml'], 'bad_trace.csv line 3'),
     ('trace CSV negative delay', SIM, ['--scenario', 'neg_trace.yaml'], 'negative_trace.csv'),
     ('trace CSV missing', SIM, ['--scenario', 'missing_trace.yaml'], 'nowhere.csv'),
+    ('URDF missing', SIM, ['--scenario', 'urdf_missing.yaml'], "nowhere/arm.urdf', expected an existing URDF file"),
+    ('URDF not a URDF', SIM, ['--scenario', 'urdf_not_urdf.yaml'], 'expected a URDF Pinocchio can load'),
+    ('URDF joint not in it', SIM, ['--scenario', 'urdf_bad_joint.yaml'], "master.joints: got 'elbow', expected a joint of panda.urdf"),
+    ('URDF frame not in it', SIM, ['--scenario', 'urdf_bad_frame.yaml'], "master.tip_frame: got 'nose', expected a frame of panda.urdf"),
+    ('robot the wheel does not ship', SIM, ['--scenario', 'urdf_bad_robot.yaml'], "master.urdf: got 'pandaa', expected a URDF path or one of"),
+    ('URDF arms of different joint counts', SIM, ['--scenario', 'urdf_joint_counts.yaml'], 'slave.joints: got'),
+    ('engine that cannot load the model', SIM, ['--scenario', 'urdf_builtin_engine.yaml'], "plant.engine: got 'builtin', expected pinocchio or mujoco for urdf arms"),
     ('launch bad scenario', LAUNCH, ['--scenario', 'out_of_range.yaml', '--duration', '1'], 'duration_s: got -1'),
     ('launch bad override', LAUNCH, ['--set', 'graph.mode=fast', '--duration', '1'], "graph.mode: got 'fast'"),
     ('sweep bad axis', SWEEP, ['--vary', 'kp=1:x:3'], 'kp'),

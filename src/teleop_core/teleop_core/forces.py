@@ -6,6 +6,8 @@ Environment on the slave end point: ``F_e = b_e Xdot_s + k_e (X_s - x_s0)``     
 The paper prints ``b_h X_m``; damping acts on velocity, so ``Xdot_m`` is used. Both forces enter
 the dynamics (1) as ``tau - J^T F``. ``f_h`` is the paper's trapezoid (Figure 4 is missing):
 0 before 2 s, a linear ramp to the amplitude at 3 s, held to 7 s, back to 0 at 8 s, on x and y.
+Forces have one component per task axis: 2 for a planar arm (its plane), 3 for a URDF arm (its
+base frame).
 """
 
 from __future__ import annotations
@@ -21,14 +23,14 @@ Arr = npt.NDArray[np.float64]
 
 
 class Trapezoid:
-    """Trapezoidal force profile f(t) (2,) [N] with corners t0 < t1 <= t2 < t3 [s]."""
+    """Trapezoidal force profile f(t) (d,) [N] with corners t0 < t1 <= t2 < t3 [s]."""
 
     def __init__(self, amplitude_n: npt.ArrayLike, t0: float, t1: float, t2: float,
                  t3: float) -> None:
         if not (t0 <= t1 <= t2 <= t3):
             raise ScenarioError('operator.force', [t0, t1, t2, t3],
                                 'corner times t_rise_start <= t_rise_end <= t_fall_start <= t_fall_end')
-        self.amp = np.asarray(amplitude_n, dtype=np.float64).reshape(2)
+        self.amp = np.asarray(amplitude_n, dtype=np.float64).reshape(-1)
         self.t0, self.t1, self.t2, self.t3 = float(t0), float(t1), float(t2), float(t3)
 
     def shape(self, t: npt.ArrayLike) -> Arr:
@@ -41,7 +43,7 @@ class Trapezoid:
         return np.minimum(up, down)
 
     def __call__(self, t: npt.ArrayLike) -> Arr:
-        """f(t): shape (2,) for scalar t, (len(t), 2) for an array [N]."""
+        """f(t): shape (d,) for scalar t, (len(t), d) for an array [N]."""
         env = self.shape(t)
         return env[..., None] * self.amp
 
@@ -52,13 +54,16 @@ class SpringDamper:
     def __init__(self, damping: float, stiffness: float, rest_point: npt.ArrayLike,
                  external: Trapezoid | None = None) -> None:
         self.b, self.k = float(damping), float(stiffness)
-        self.x0 = np.asarray(rest_point, dtype=np.float64).reshape(2)
+        self.x0 = np.asarray(rest_point, dtype=np.float64).reshape(-1)
         self.external = external
+        if external is not None and external.amp.shape != self.x0.shape:
+            raise ScenarioError('operator.force.amplitude_n', external.amp.tolist(),
+                                f'{self.x0.size} numbers, as many as rest_point_m')
 
     def external_force(self, t: npt.ArrayLike) -> Arr:
         t = np.asarray(t, dtype=np.float64)
         if self.external is None:
-            return np.zeros(t.shape + (2,))
+            return np.zeros(t.shape + self.x0.shape)
         return self.external(t)
 
     def force(self, t: float, x: Arr, xd: Arr) -> Arr:

@@ -65,19 +65,22 @@ def plot_run(out: Path, title: str, t: Arr, q_m: Arr, q_s: Arr, x_m: Arr, x_s: A
     written.append(out / 'tracking_errors.png')
     _save(fig, written[-1])
 
+    # planar arms: their plane; URDF arms (3-D): the side view, x-z of the base frame
+    dim = x_m.shape[1]
+    h, v = (0, 1) if dim == 2 else (0, 2)
     fig, axes = plt.subplots(1, 2, figsize=(9, 4.2), sharex=True, sharey=True)
     for ax, (start, end), path, name in ((axes[0], links_m, x_m, 'master'),
                                          (axes[1], links_s, x_s, 'slave')):
-        ax.plot(start[:, 0], start[:, 1], 'o-', color='tab:red', lw=2, label='start')
-        ax.plot(end[:, 0], end[:, 1], 'o-', color='tab:blue', lw=2, label='end')
-        ax.plot(path[:, 0], path[:, 1], color='tab:orange', lw=1, label='end-point path')
+        ax.plot(start[:, h], start[:, v], 'o-', color='tab:red', lw=2, label='start')
+        ax.plot(end[:, h], end[:, v], 'o-', color='tab:blue', lw=2, label='end')
+        ax.plot(path[:, h], path[:, v], color='tab:orange', lw=1, label='tip path')
         ax.set_title(name)
         ax.set_xlabel('x [m]')
         ax.set_aspect('equal')
         ax.grid(alpha=0.3)
         ax.legend(loc='best', fontsize=8)
-    axes[0].set_ylabel('y [m]')
-    fig.suptitle(f'{title}: task space')
+    axes[0].set_ylabel('y [m]' if dim == 2 else 'z [m]')
+    fig.suptitle(f'{title}: task space' + ('' if dim == 2 else ' (side view, x-z)'))
     written.append(out / 'task_space.png')
     _save(fig, written[-1])
 
@@ -117,8 +120,8 @@ def plot_run(out: Path, title: str, t: Arr, q_m: Arr, q_s: Arr, x_m: Arr, x_s: A
     written.append(out / 'delays.png')
     _save(fig, written[-1])
 
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharex=True)
-    for i, axis in enumerate('xy'):
+    fig, axes = plt.subplots(1, dim, figsize=(4.5 * dim, 3.2), sharex=True)
+    for i, axis in enumerate('xyz'[:dim]):
         axes[i].plot(t, f_ext[:, i], label=f'f_h,{axis} (trapezoid)')
         axes[i].plot(t, f_h[:, i], '--', label=f'F_h,{axis} total')
         axes[i].set_xlabel('t [s]')

@@ -10,6 +10,7 @@ checks.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,6 +18,7 @@ from typing import Any
 
 import yaml
 
+from .models.base import ArmModel
 from .models.planar import ArmParams, PlanarArm
 from .controllers import (CONTROLLERS, Case1Gains, Case2Gains, Case3Gains, Controller, NunoGains,
                           ProposedGains)
@@ -33,23 +35,53 @@ SCENARIO_DIR = Path(__file__).resolve().parent / 'scenarios'
 PI = math.pi
 
 
+MODELS = ('planar', 'urdf')
+ENGINES = ('auto', 'builtin', 'pinocchio', 'mujoco')
+
+
 @dataclass(frozen=True)
 class ArmConfig:
-    masses_kg: tuple[float, ...] = param((4.0, 0.5), 'kg', 'point mass at the end of each link',
-                                         lo=0.0, lo_open=True, min_length=1)
-    lengths_m: tuple[float, ...] = param((1.0, 1.0), 'm', 'link lengths', lo=0.0, lo_open=True,
-                                         min_length=1)
-    viscous_friction: tuple[float, ...] = param((0.5, 0.5), 'N m s/rad', 'viscous friction per '
-                                                'joint', lo=0.0, min_length=1)
-    coulomb_friction: tuple[float, ...] = param((0.2, 0.2), 'N m', 'Coulomb friction per joint',
-                                                lo=0.0, min_length=1)
+    model: str = param('planar', '', 'planar: the point-mass chain of masses_kg and lengths_m '
+                       '(the task space is its plane, 2-D); urdf: the serial arm of `urdf` '
+                       '(task space 3-D, in its base frame)', choices=MODELS)
+    masses_kg: tuple[float, ...] = param((4.0, 0.5), 'kg', 'model planar: point mass at the end '
+                                         'of each link', lo=0.0, lo_open=True, min_length=1)
+    lengths_m: tuple[float, ...] = param((1.0, 1.0), 'm', 'model planar: link lengths', lo=0.0,
+                                         lo_open=True, min_length=1)
+    urdf: str = param('', '', 'model urdf: a URDF file (relative to the scenario file) or a '
+                      'robot of example-robot-data: panda, ur3, ur5, ur10, kinova, z1, xarm7, '
+                      'two_dof, double_pendulum')
+    joints: tuple[str, ...] = param((), '', "model urdf: the controlled joints, in the chain's "
+                                    "order (empty: the robot's own list, else every 1-DOF "
+                                    'joint); the others are locked', strings=True)
+    locked_joints: tuple[str, ...] = param((), '', 'model urdf: joints locked at '
+                                           'locked_positions (other uncontrolled joints: at 0)',
+                                           strings=True)
+    locked_positions: tuple[float, ...] = param((), 'rad or m', 'positions of locked_joints')
+    tip_frame: str = param('', '', "model urdf: the frame whose origin is the tip, where the "
+                           "forces act (empty: the robot's own, else the last frame)")
+    viscous_friction: tuple[float, ...] = param((0.5,), 'N m s/rad', 'viscous friction per '
+                                                'joint (one value: every joint)', lo=0.0,
+                                                min_length=1)
+    coulomb_friction: tuple[float, ...] = param((0.2,), 'N m', 'Coulomb friction per joint '
+                                                '(one value: every joint)', lo=0.0,
+                                                min_length=1)
     q0_rad: tuple[float, ...] = param((PI / 4, PI / 4), 'rad', 'initial joint positions',
                                       min_length=1)
     qd0_rad_s: tuple[float, ...] = param((0.0, 0.0), 'rad/s', 'initial joint velocities',
                                          min_length=1)
-    torque_limit_nm: tuple[float, ...] = param((), 'N m', 'per-joint torque limit; empty: '
+    torque_limit_nm: tuple[float, ...] = param((), 'N m', 'per-joint torque limit; empty: the '
+                                               "URDF's effort limits, else "
                                                'safety.torque_limit_nm on every joint',
                                                lo=0.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    engine: str = param('auto', '', 'what integrates the arms: builtin (compiled RK4, planar '
+                        'arms), pinocchio (ABA, the same RK4 and zero-order hold; urdf arms), '
+                        'mujoco (MuJoCo\'s integrator at plant_dt_s; urdf arms, contact); auto: '
+                        'builtin for two planar arms, else pinocchio', choices=ENGINES)
 
 
 def _slave_arm() -> ArmConfig:
@@ -58,8 +90,8 @@ def _slave_arm() -> ArmConfig:
 
 @dataclass(frozen=True)
 class TrapezoidConfig:
-    amplitude_n: tuple[float, ...] = param((1.0, 1.0), 'N', 'plateau of f_h on x and y',
-                                           length=2)
+    amplitude_n: tuple[float, ...] = param((1.0, 1.0), 'N', 'plateau of f_h per task axis '
+                                           '(x, y; x, y, z for a URDF arm)', min_length=2)
     t_rise_start_s: float = param(2.0, 's', 'f_h starts rising', lo=0.0)
     t_rise_end_s: float = param(3.0, 's', 'f_h reaches the plateau', lo=0.0)
     t_fall_start_s: float = param(7.0, 's', 'f_h starts falling', lo=0.0)
@@ -70,7 +102,9 @@ class TrapezoidConfig:
 class OperatorConfig:
     stiffness_n_per_m: float = param(10.0, 'N/m', 'k_h', lo=0.0)
     damping_n_s_per_m: float = param(2.0, 'N s/m', 'b_h (acts on Xdot_m)', lo=0.0)
-    rest_point_m: tuple[float, ...] = param((0.707, 1.707), 'm', 'x_m0', length=2)
+    rest_point_m: tuple[float, ...] = param((0.707, 1.707), 'm', "x_m0 (one value per task "
+                                            "axis: 2 for a planar arm, 3 for a URDF arm)",
+                                            min_length=2)
     force: TrapezoidConfig = section(TrapezoidConfig, 'external operator force f_h(t)')
 
 
@@ -79,8 +113,8 @@ class EnvironmentConfig:
     stiffness_n_per_m: float = param(10.0, 'N/m', 'k_e', lo=0.0)
     damping_n_s_per_m: float = param(2.5, 'N s/m', 'b_e', lo=0.0)
     rest_point_m: tuple[float, ...] = param((0.5, 0.866), 'm', 'x_s0 (as printed; the end of '
-                                            "the slave's link 1, not its initial end point)",
-                                            length=2)
+                                            "the slave's link 1, not its initial end point; one "
+                                            'value per task axis)', min_length=2)
 
 
 DELAY_KINDS = ('constant', 'sinusoid', 'trace', 'jitter')
@@ -220,7 +254,9 @@ class Scenario:
     control_period_s: float = param(1e-3, 's', 'controller sample period (a multiple of '
                                     'plant_dt_s); torque held in between', lo=0.0, lo_open=True,
                                     hi=1.0)
-    gravity_m_s2: float = param(9.81, 'm/s^2', 'gravitational acceleration', lo=0.0)
+    gravity_m_s2: float = param(9.81, 'm/s^2', 'gravitational acceleration (planar: along -y '
+                                'of the plane; urdf: along -z of the base frame)', lo=0.0)
+    plant: PlantConfig = section(PlantConfig, 'the plant engine')
     master: ArmConfig = section(ArmConfig, 'master arm (Table 1)')
     slave: ArmConfig = section(_slave_arm, 'slave arm (Table 1)')
     operator: OperatorConfig = section(OperatorConfig, 'operator force on the master')
@@ -387,17 +423,37 @@ def validate(scn: Scenario) -> None:
     if math.isinf(scn.duration_s) and scn.graph.mode != 'realtime':
         raise ScenarioError('duration_s', scn.duration_s, 'a finite number (.inf, until '
                             'stopped, needs graph.mode: realtime)')
+    counts = {}
     for side in ('master', 'slave'):
         arm: ArmConfig = getattr(scn, side)
-        n = len(arm.masses_kg)
-        for fname in ('lengths_m', 'viscous_friction', 'coulomb_friction', 'q0_rad',
-                      'qd0_rad_s'):
+        if arm.model == 'planar':
+            n = len(arm.masses_kg)
+            _check_len(f'{side}.lengths_m', arm.lengths_m, n)
+        else:
+            n = make_arm(scn, side).n
+        counts[side] = n
+        for fname in ('viscous_friction', 'coulomb_friction'):
+            _check_len(f'{side}.{fname}', getattr(arm, fname), n, allow_one=True)
+        for fname in ('q0_rad', 'qd0_rad_s'):
             _check_len(f'{side}.{fname}', getattr(arm, fname), n)
         _check_len(f'{side}.torque_limit_nm', arm.torque_limit_nm, n, allow_empty=True)
-    if len(scn.master.masses_kg) != len(scn.slave.masses_kg):
-        raise ScenarioError('slave.masses_kg', list(scn.slave.masses_kg),
-                            f'as many joints as the master ({len(scn.master.masses_kg)})')
-    n = len(scn.master.masses_kg)
+    if counts['master'] != counts['slave']:
+        key = 'slave.masses_kg' if scn.slave.model == 'planar' else 'slave.joints'
+        shown = list(scn.slave.masses_kg) if scn.slave.model == 'planar' else list(
+            make_arm(scn, 'slave').joint_names)
+        raise ScenarioError(key, shown, f'as many joints as the master ({counts["master"]})')
+    if scn.master.model != scn.slave.model:
+        raise ScenarioError('slave.model', scn.slave.model, f"the master's kind of model "
+                            f"({scn.master.model!r}): the two task spaces must match")
+    dim = 2 if scn.master.model == 'planar' else 3
+    for key, value in (('operator.rest_point_m', scn.operator.rest_point_m),
+                       ('operator.force.amplitude_n', scn.operator.force.amplitude_n),
+                       ('environment.rest_point_m', scn.environment.rest_point_m)):
+        if len(value) != dim:
+            raise ScenarioError(key, list(value), f'{dim} numbers (one per task axis of a '
+                                f'{scn.master.model} arm)')
+    plant_engine(scn)
+    n = counts['master']
     for side in ('master', 'slave'):
         gains = controller_gains(scn, side)
         for f in dataclasses.fields(gains):
@@ -466,8 +522,8 @@ class Setup:
     """The core objects a scenario describes: what the simulation and the nodes are made of."""
 
     scenario: Scenario
-    master_arm: PlanarArm
-    slave_arm: PlanarArm
+    master_arm: ArmModel
+    slave_arm: ArmModel
     master_controller: Controller
     slave_controller: Controller
     forward_delay: DelayProfile
@@ -476,13 +532,76 @@ class Setup:
     environment: SpringDamper
 
 
-def make_arm(scn: Scenario, side: str) -> PlanarArm:
+def plant_engine(scn: Scenario) -> str:
+    """The engine that integrates the arms (``plant.engine``, with ``auto`` resolved)."""
+    engine, model = scn.plant.engine, scn.master.model
+    if engine == 'auto':
+        return 'builtin' if model == 'planar' else 'pinocchio'
+    if engine == 'builtin' and model != 'planar':
+        raise ScenarioError('plant.engine', engine, 'pinocchio or mujoco for urdf arms (builtin '
+                            'integrates planar arms only)')
+    if engine in ('pinocchio', 'mujoco') and model != 'urdf':
+        raise ScenarioError('plant.engine', engine, f'builtin for planar arms ({engine} '
+                            'integrates urdf arms)')
+    return engine
+
+
+def engine_options(scn: Scenario, side: str) -> dict[str, Any]:
+    """Options of the engine of one side (the environment MuJoCo models for the slave)."""
+    return {}
+
+
+def _per_joint(value: tuple[float, ...], n: int) -> tuple[float, ...]:
+    return tuple(value) * n if len(value) == 1 and n != 1 else tuple(value)
+
+
+_URDF_KEYS = {'urdf': 'urdf', 'robot': 'urdf', 'joint': 'joints', 'joints': 'joints',
+              'tip frame': 'tip_frame', 'locked joint': 'locked_joints',
+              'viscous': 'viscous_friction', 'coulomb': 'coulomb_friction'}
+
+
+@functools.lru_cache(maxsize=32)
+def _load_urdf(path: str, joints: tuple[str, ...], tip: str, locked: tuple[tuple[str, float], ...],
+               viscous: tuple[float, ...], coulomb: tuple[float, ...], gravity: float) -> ArmModel:
+    from .models.urdf import UrdfArm
+    return UrdfArm(path, joints, tip, dict(locked), viscous, coulomb, gravity=gravity)
+
+
+def make_arm(scn: Scenario, side: str) -> ArmModel:
+    """The arm model of one side (URDF models are loaded once per process and shared)."""
     a: ArmConfig = getattr(scn, side)
-    return PlanarArm(ArmParams(a.masses_kg, a.lengths_m, a.viscous_friction, a.coulomb_friction,
-                               scn.gravity_m_s2))
+    if a.model == 'planar':
+        n = len(a.masses_kg)
+        return PlanarArm(ArmParams(a.masses_kg, a.lengths_m, _per_joint(a.viscous_friction, n),
+                                   _per_joint(a.coulomb_friction, n), scn.gravity_m_s2))
+    if not a.urdf:
+        raise ScenarioError(f'{side}.urdf', a.urdf, 'a URDF path or a robot name (model urdf)')
+    from .models.urdf import ROBOTS, UrdfError
+    path = a.urdf
+    looks_like_path = Path(path).suffix.lower() in ('.urdf', '.xml') or '/' in path
+    if (path not in ROBOTS and looks_like_path and not Path(path).expanduser().is_absolute()
+            and scn.base_dir):
+        path = str(Path(scn.base_dir) / path)
+    if len(a.locked_joints) != len(a.locked_positions):
+        raise ScenarioError(f'{side}.locked_positions', list(a.locked_positions),
+                            f'one position per locked joint ({len(a.locked_joints)})')
+    friction = (a.viscous_friction, a.coulomb_friction)
+    try:
+        arm = _load_urdf(path, tuple(a.joints), a.tip_frame,
+                         tuple(zip(a.locked_joints, a.locked_positions)), (), (),
+                         scn.gravity_m_s2)
+        if any(len(f) not in (1, arm.n) for f in friction):
+            return arm  # validate names the bad friction list
+        return _load_urdf(path, tuple(a.joints), a.tip_frame,
+                          tuple(zip(a.locked_joints, a.locked_positions)),
+                          _per_joint(friction[0], arm.n), _per_joint(friction[1], arm.n),
+                          scn.gravity_m_s2)
+    except UrdfError as exc:
+        key = _URDF_KEYS.get(exc.what, 'urdf')
+        raise ScenarioError(f'{side}.{key}', exc.value, exc.expected) from None
 
 
-def make_side_controller(scn: Scenario, side: str, arm: PlanarArm) -> Controller:
+def make_side_controller(scn: Scenario, side: str, arm: ArmModel) -> Controller:
     a: ArmConfig = getattr(scn, side)
     cls = CONTROLLERS[scn.controller.name]
     return cls(arm, controller_gains(scn, side), control_period_s=scn.control_period_s,
@@ -490,9 +609,15 @@ def make_side_controller(scn: Scenario, side: str, arm: PlanarArm) -> Controller
 
 
 def torque_limits(scn: Scenario, side: str) -> tuple[float, ...]:
-    """Per-joint torque limits of one side [N m]: the arm's own, else the safety default."""
+    """Per-joint torque limits of one side [N m]: the scenario's, else the model's (a URDF's
+    effort limits), else the safety default (also for joints the URDF leaves unlimited)."""
     a: ArmConfig = getattr(scn, side)
-    return a.torque_limit_nm or (scn.safety.torque_limit_nm,) * len(a.masses_kg)
+    if a.torque_limit_nm:
+        return tuple(a.torque_limit_nm)
+    if a.model == 'planar':
+        return (scn.safety.torque_limit_nm,) * len(a.masses_kg)
+    effort = make_arm(scn, side).limits.effort
+    return tuple(float(e) if math.isfinite(e) else scn.safety.torque_limit_nm for e in effort)
 
 
 def build(scn: Scenario) -> Setup:

@@ -28,15 +28,17 @@ class ParamInfo:
     length: int | None = None
     min_length: int = 0
     infinite_ok: bool = False
+    strings: bool = False
 
 
 def param(default: Any, unit: str, description: str, *, lo: float | None = None,
           hi: float | None = None, lo_open: bool = False, choices: tuple[str, ...] | None = None,
-          length: int | None = None, min_length: int = 0, infinite_ok: bool = False) -> Any:
-    """A scalar, string or float-list parameter with its unit and limits (``infinite_ok``:
-    +inf is a valid value too)."""
+          length: int | None = None, min_length: int = 0, infinite_ok: bool = False,
+          strings: bool = False) -> Any:
+    """A scalar, string, float-list or (``strings``) string-list parameter with its unit and
+    limits (``infinite_ok``: +inf is a valid value too)."""
     info = ParamInfo(unit, description, lo, hi, lo_open, choices, length, min_length,
-                     infinite_ok)
+                     infinite_ok, strings)
     if isinstance(default, dict):
         return dataclasses.field(default_factory=lambda: dict(default), metadata={'info': info})
     return dataclasses.field(default=default, metadata={'info': info})
@@ -97,6 +99,10 @@ def _convert(key: str, value: Any, ftype: Any, info: ParamInfo) -> Any:
         return int(_check_number(key, value, info, True, value))
     if ftype is float:
         return _check_number(key, value, info, False, value)
+    if origin is tuple and info.strings:
+        if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+            raise ScenarioError(key, value, 'a list of strings')
+        return tuple(value)
     if origin is tuple:
         if isinstance(value, (int, float)) and not isinstance(value, bool) and (
                 info.length or info.min_length):

@@ -29,116 +29,17 @@ from numba import njit
 
 from .controllers import _dispatch
 from .controllers.base import NEEDS_GRAVITY, NEEDS_REGRESSOR
-from .models.planar import _k_accel, _k_fk, _k_gravity, _k_gravity_regressor, _k_jacobian, _k_jtf
+from .engines import make_engine
+from .engines.builtin import _k_force, _k_rk4_arm
+from .models.planar import _k_gravity, _k_gravity_regressor, _k_jtf
 from .delay import DelayLine, visible_indices
 from .errors import ScenarioError, SimulationDiverged
-from .scenario import Scenario, Setup, build
+from .scenario import Scenario, Setup, build, engine_options, plant_engine
 
 __all__ = ['Plant', 'SimResult', 'simulate', 'simulate_stepwise']
 
 Arr = npt.NDArray[np.float64]
 Progress = Callable[[float, float], None]
-
-
-@njit(cache=True)
-def _k_force(lengths, q, qd, b, k, x0, fext):
-    """F = f_ext + b Xdot + k (X - x0) at the end point [N]."""
-    x = _k_fk(lengths, q)
-    jac = _k_jacobian(lengths, q)
-    xd = jac @ qd
-    f = np.empty(2)
-    for a in range(2):
-        f[a] = fext[a] + b * xd[a] + k * (x[a] - x0[a])
-    return f
-
-
-@njit(cache=True)
-def _k_deriv(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, fext):
-    f = _k_force(lengths, q, qd, b, k, x0, fext)
-    jac = _k_jacobian(lengths, q)
-    return _k_accel(masses, lengths, g, visc, coul, q, qd, tau - jac.T @ f)
-
-
-@njit(cache=True)
-def _sgn(v):
-    return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
-
-
-@njit(cache=True)
-def _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, q1, q2, v1, v2, t1, t2, b, k, x0, x1, fx, fy):
-    """Two-link closed form of :func:`_k_deriv` (same model, no array allocation)."""
-    s1, co1 = math.sin(q1), math.cos(q1)
-    s12, co12 = math.sin(q1 + q2), math.cos(q1 + q2)
-    sq2, cq2 = math.sin(q2), math.cos(q2)
-    # kinematics: X, J, Xdot
-    j11, j12 = -l1 * s1 - l2 * s12, -l2 * s12
-    j21, j22 = l1 * co1 + l2 * co12, l2 * co12
-    xx, xy = l1 * co1 + l2 * co12, l1 * s1 + l2 * s12
-    xdx, xdy = j11 * v1 + j12 * v2, j21 * v1 + j22 * v2
-    f_x = fx + b * xdx + k * (xx - x0)
-    f_y = fy + b * xdy + k * (xy - x1)
-    # M, C qdot, G, friction (Table 1 form)
-    h = l1 * l2 * m2 * sq2
-    m11 = l1 * l1 * (m1 + m2) + l2 * m2 * (2.0 * l1 * cq2 + l2)
-    m12 = l2 * l2 * m2 + l1 * l2 * m2 * cq2
-    m22 = l2 * l2 * m2
-    cq1 = -h * v2 * v1 - h * (v1 + v2) * v2
-    cq2v = h * v1 * v1
-    g1 = (m1 + m2) * l1 * g * co1 + m2 * l2 * g * co12
-    g2 = m2 * l2 * g * co12
-    r1 = t1 - (j11 * f_x + j21 * f_y) - cq1 - g1 - (b1 * v1 + c1 * _sgn(v1))
-    r2 = t2 - (j12 * f_x + j22 * f_y) - cq2v - g2 - (b2 * v2 + c2 * _sgn(v2))
-    det = m11 * m22 - m12 * m12
-    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
-
-
-@njit(cache=True)
-def _k_rk4_arm2(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0, fh, f1, dt):
-    m1, m2, l1, l2 = masses[0], masses[1], lengths[0], lengths[1]
-    b1, b2, c1, c2 = visc[0], visc[1], coul[0], coul[1]
-    t1, t2, xa, xb = tau[0], tau[1], x0[0], x0[1]
-    p1, p2, v1, v2 = q[0], q[1], qd[0], qd[1]
-    a1, a2 = _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, p1, p2, v1, v2, t1, t2, b, k, xa, xb,
-                       f0[0], f0[1])
-    pb1, pb2 = p1 + 0.5 * dt * v1, p2 + 0.5 * dt * v2
-    vb1, vb2 = v1 + 0.5 * dt * a1, v2 + 0.5 * dt * a2
-    ab1, ab2 = _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, pb1, pb2, vb1, vb2, t1, t2, b, k,
-                         xa, xb, fh[0], fh[1])
-    pc1, pc2 = p1 + 0.5 * dt * vb1, p2 + 0.5 * dt * vb2
-    vc1, vc2 = v1 + 0.5 * dt * ab1, v2 + 0.5 * dt * ab2
-    ac1, ac2 = _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, pc1, pc2, vc1, vc2, t1, t2, b, k,
-                         xa, xb, fh[0], fh[1])
-    pd1, pd2 = p1 + dt * vc1, p2 + dt * vc2
-    vd1, vd2 = v1 + dt * ac1, v2 + dt * ac2
-    ad1, ad2 = _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, pd1, pd2, vd1, vd2, t1, t2, b, k,
-                         xa, xb, f1[0], f1[1])
-    q[0] = p1 + dt / 6.0 * (v1 + 2.0 * vb1 + 2.0 * vc1 + vd1)
-    q[1] = p2 + dt / 6.0 * (v2 + 2.0 * vb2 + 2.0 * vc2 + vd2)
-    qd[0] = v1 + dt / 6.0 * (a1 + 2.0 * ab1 + 2.0 * ac1 + ad1)
-    qd[1] = v2 + dt / 6.0 * (a2 + 2.0 * ab2 + 2.0 * ac2 + ad2)
-
-
-@njit(cache=True)
-def _k_rk4_arm(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0, fh, f1, dt):
-    """One RK4 step of one arm under held torque; f0, fh, f1: external force at t, t + dt/2,
-    t + dt. Updates q, qd in place. Two-link arms take the closed form."""
-    if q.shape[0] == 2:
-        _k_rk4_arm2(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0, fh, f1, dt)
-        return
-    a1 = _k_deriv(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0)
-    v1 = qd
-    q2 = q + 0.5 * dt * v1
-    v2 = qd + 0.5 * dt * a1
-    a2 = _k_deriv(masses, lengths, g, visc, coul, q2, v2, tau, b, k, x0, fh)
-    q3 = q + 0.5 * dt * v2
-    v3 = qd + 0.5 * dt * a2
-    a3 = _k_deriv(masses, lengths, g, visc, coul, q3, v3, tau, b, k, x0, fh)
-    q4 = q + dt * v3
-    v4 = qd + dt * a3
-    a4 = _k_deriv(masses, lengths, g, visc, coul, q4, v4, tau, b, k, x0, f1)
-    for i in range(q.shape[0]):
-        q[i] += dt / 6.0 * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
-        qd[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
 
 
 @njit(cache=True)
@@ -221,7 +122,8 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
 
 
 class Plant:
-    """Both arms with their force models, stepped one control period at a time (plant_sim)."""
+    """Both arms with their force models, stepped one control period at a time (plant_sim and
+    the stepped simulation), each by the scenario's engine (``plant.engine``)."""
 
     def __init__(self, setup: Setup) -> None:
         scn = setup.scenario
@@ -233,20 +135,28 @@ class Plant:
         self.qs = np.array(scn.slave.q0_rad, dtype=np.float64)
         self.qds = np.array(scn.slave.qd0_rad_s, dtype=np.float64)
         self.k = 0
+        name = plant_engine(scn)
+        self.engine_name = name
+        self.master = make_engine(name, setup.master_arm, setup.operator, self.dt,
+                                  **engine_options(scn, 'master'))
+        self.slave = make_engine(name, setup.slave_arm, setup.environment, self.dt,
+                                 **engine_options(scn, 'slave'))
+        self.master.reset(self.qm, self.qdm)
+        self.slave.reset(self.qs, self.qds)
+        self._zero = np.zeros(setup.environment.x0.shape)
 
     @property
     def t(self) -> float:
         return self.k * self.tc
 
     def forces(self) -> tuple[Arr, Arr]:
-        """Operator force on the master and environment force on the slave now, (2,) each [N]."""
+        """Operator force on the master and environment force on the slave now, one component
+        per task axis each [N]."""
         s = self.setup
         # the same time expression as the fused kernel's force grid, to the bit
         t_grid = (self.k * self.sub + np.zeros(1)) * self.dt
-        f_h = _k_force(s.master_arm.lengths, self.qm, self.qdm, s.operator.b, s.operator.k,
-                       s.operator.x0, s.operator.external_force(t_grid)[0])
-        f_e = _k_force(s.slave_arm.lengths, self.qs, self.qds, s.environment.b,
-                       s.environment.k, s.environment.x0, np.zeros(2))
+        f_h = self.master.tip_force(self.qm, self.qdm, s.operator.external_force(t_grid)[0])
+        f_e = self.slave.tip_force(self.qs, self.qds, self._zero)
         return f_h, f_e
 
     def warm_up(self) -> None:
@@ -258,23 +168,21 @@ class Plant:
         finally:
             self.qm[:], self.qdm[:], self.qs[:], self.qds[:] = saved[:4]
             self.k = saved[4]
+            self.master.reset(self.qm, self.qdm)
+            self.slave.reset(self.qs, self.qds)
 
     def advance(self, tau_m: Arr, tau_s: Arr) -> None:
-        """Hold the torques [N m] for one control period (``sub`` RK4 steps)."""
-        s, m, sl = self.setup, self.setup.master_arm, self.setup.slave_arm
-        zero = np.zeros(2)
+        """Hold the torques [N m] for one control period (``sub`` plant steps)."""
+        s = self.setup
+        zero = self._zero
         i0 = self.k * self.sub
         times = (i0 + np.arange(2 * self.sub + 1) * 0.5) * self.dt
         fh = s.operator.external_force(times)
         tm = np.asarray(tau_m, dtype=np.float64)
         ts = np.asarray(tau_s, dtype=np.float64)
         for j in range(self.sub):
-            _k_rk4_arm(m.masses, m.lengths, m.gravity, m.viscous, m.coulomb, self.qm, self.qdm,
-                       tm, s.operator.b, s.operator.k, s.operator.x0, fh[2 * j], fh[2 * j + 1],
-                       fh[2 * j + 2], self.dt)
-            _k_rk4_arm(sl.masses, sl.lengths, sl.gravity, sl.viscous, sl.coulomb, self.qs,
-                       self.qds, ts, s.environment.b, s.environment.k, s.environment.x0, zero,
-                       zero, zero, self.dt)
+            self.master.step(self.qm, self.qdm, tm, fh[2 * j], fh[2 * j + 1], fh[2 * j + 2])
+            self.slave.step(self.qs, self.qds, ts, zero, zero, zero)
         self.k += 1
 
 
@@ -330,13 +238,13 @@ def _delay_indices(scn: Scenario, setup: Setup, t: Arr) -> tuple[Any, Any]:
     return idx_f, idx_b
 
 
-def _alloc(scn: Scenario, K: int) -> dict[str, Arr]:
-    n = len(scn.master.masses_kg)
+def _alloc(setup: Setup, K: int) -> dict[str, Arr]:
+    n, dim = setup.master_arm.n, setup.master_arm.task_dim
     rows = K + 1
     names = ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s')
     rec = {k: np.full((rows, n), np.nan) for k in names}
-    rec['f_h'] = np.full((rows, 2), np.nan)
-    rec['f_e'] = np.full((rows, 2), np.nan)
+    rec['f_h'] = np.full((rows, dim), np.nan)
+    rec['f_e'] = np.full((rows, dim), np.nan)
     rec['norms'] = np.full((rows, 4), np.nan)
     return rec
 
@@ -348,16 +256,19 @@ def _diverged(res_rec: dict[str, Arr], k: int, tc: float) -> SimulationDiverged:
 
 
 def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1.0) -> SimResult:
-    """Run a scenario with the fused kernel. ``progress(t_done, t_total)`` is called per chunk.
+    """Run a scenario: planar arms on the builtin engine with the fused kernel, other engines
+    through :func:`simulate_stepwise`. ``progress(t_done, t_total)`` is called per chunk.
 
     Raises :class:`SimulationDiverged` at the first non-finite state or torque.
     """
+    if plant_engine(scn) != 'builtin':
+        return simulate_stepwise(scn, progress=progress, chunk_s=chunk_s)
     setup = build(scn)
     tc, sub = scn.control_period_s, scn.substeps
     K = control_steps(scn)
     t = np.arange(K + 1) * tc
     idx_f, idx_b = _delay_indices(scn, setup, t)
-    rec = _alloc(scn, K)
+    rec = _alloc(setup, K)
     sat = np.zeros(2, dtype=np.int64)
     cm, cs = setup.master_controller, setup.slave_controller
     ma, sa = setup.master_arm, setup.slave_arm
@@ -406,13 +317,16 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
                      {'compile_s': compile_s})
 
 
-def simulate_stepwise(scn: Scenario, steps: int | None = None) -> SimResult:
-    """The same run, stepped through the objects the ROS nodes use (slow; the reference)."""
+def simulate_stepwise(scn: Scenario, steps: int | None = None,
+                      progress: Progress | None = None, chunk_s: float = 1.0) -> SimResult:
+    """The same run, stepped through the objects the ROS nodes use: the reference for the
+    builtin engine (slower than the fused kernel), the simulation for the others."""
     setup = build(scn)
     tc = scn.control_period_s
     K = control_steps(scn) if steps is None else steps
     t = np.arange(K + 1) * tc
-    rec = _alloc(scn, K)
+    rec = _alloc(setup, K)
+    per_chunk = max(1, int(round(chunk_s / tc)))
     plant = Plant(setup)
     d, pk = scn.delay, scn.delay.packet
     kw = dict(semantics=d.semantics, period_s=tc, loss_probability=pk.loss_probability,
@@ -443,6 +357,8 @@ def simulate_stepwise(scn: Scenario, steps: int | None = None) -> SimResult:
         rec['tau_m'][k], rec['tau_s'][k] = tau_m, tau_s
         if not (np.all(np.isfinite(tau_m)) and np.all(np.isfinite(tau_s))):
             raise _diverged(rec, k, tc)
+        if progress is not None and k > 0 and (k % per_chunk == 0 or k == K):
+            progress(k * tc, K * tc)
         if k == K:
             break
         plant.advance(tau_m, tau_s)
@@ -453,4 +369,5 @@ def simulate_stepwise(scn: Scenario, steps: int | None = None) -> SimResult:
     return SimResult(scn, scn.controller.name, t, rec['q_m'], rec['qd_m'], rec['tau_m'],
                      rec['q_s'], rec['qd_s'], rec['tau_s'], rec['f_h'], rec['f_e'],
                      setup.forward_delay(t), setup.backward_delay(t), idx_f, idx_b,
-                     rec['norms'], (cm.saturations, cs.saturations), wall, cm.estimate_labels)
+                     rec['norms'], (cm.saturations, cs.saturations), wall, cm.estimate_labels,
+                     {'engine': plant.engine_name})

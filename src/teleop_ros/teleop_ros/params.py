@@ -68,7 +68,8 @@ def _ptype(value: Any, info: ParamInfo) -> int:
     if isinstance(value, float):
         return ParameterType.PARAMETER_DOUBLE
     if isinstance(value, (list, tuple)):
-        return ParameterType.PARAMETER_DOUBLE_ARRAY
+        return (ParameterType.PARAMETER_STRING_ARRAY if info.strings
+                else ParameterType.PARAMETER_DOUBLE_ARRAY)
     return ParameterType.PARAMETER_STRING
 
 
@@ -122,7 +123,9 @@ def declare_scenario(node: Node) -> Scenario:
             if isinstance(default, (list, tuple)) and not default:
                 # an empty list has no type of its own: declare it typed, without a value
                 desc.dynamic_typing = False
-                value = node.declare_parameter(key, Parameter.Type.DOUBLE_ARRAY, desc).value
+                ptype = (Parameter.Type.STRING_ARRAY if info.strings
+                         else Parameter.Type.DOUBLE_ARRAY)
+                value = node.declare_parameter(key, ptype, desc).value
                 value = [] if value is None else value
             else:
                 value = node.declare_parameter(key, default, desc).value

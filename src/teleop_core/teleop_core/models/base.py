@@ -72,6 +72,10 @@ class ArmModel:
         """Tip Jacobian d fk / d q, (task_dim, n) [m/rad]."""
         raise NotImplementedError
 
+    def link_points(self, q: npt.ArrayLike) -> Vec:
+        """Points along the arm from the base to the tip, (k, task_dim) [m] (for drawing)."""
+        raise NotImplementedError
+
     def jtf(self, q: npt.ArrayLike, force: npt.ArrayLike) -> Vec:
         """J(q)^T F, (n,) [N m], for a tip force F (task_dim,) [N]."""
         raise NotImplementedError

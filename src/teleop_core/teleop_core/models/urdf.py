@@ -115,13 +115,14 @@ class UrdfArm(ArmModel):
     in order (default: the robot's entry, else every 1-DOF joint); ``locked``: positions of the
     other joints [rad or m] (default 0); ``tip``: the frame whose origin is the tip (default: the
     robot's entry, else the last frame); ``viscous`` [N m s/rad], ``coulomb`` [N m]: friction
-    per controlled joint (default 0)."""
+    per controlled joint (default 0); ``gravity`` [m/s^2] along the base frame's -z (default:
+    Pinocchio's, 9.81)."""
 
     task_dim = 3
 
     def __init__(self, urdf: str, joints: Sequence[str] = (), tip: str = '',
                  locked: dict[str, float] | None = None, viscous: Sequence[float] = (),
-                 coulomb: Sequence[float] = ()) -> None:
+                 coulomb: Sequence[float] = (), gravity: float | None = None) -> None:
         pin = _pin()
         self.pin = pin
         path, entry = robot_path(urdf)
@@ -165,6 +166,10 @@ class UrdfArm(ArmModel):
         if order != sorted(order):
             raise UrdfError('joints', list(joints), 'the order of the URDF\'s chain ('
                             + ', '.join(nm for nm in names if nm in joints) + ')')
+        if gravity is not None:
+            g = model.gravity
+            g.linear = np.array([0.0, 0.0, -float(gravity)])
+            model.gravity = g
         self.model, self.data = model, model.createData()
         self.n = model.nv
         self.joint_names = joints
@@ -246,6 +251,14 @@ class UrdfArm(ArmModel):
         self.pin.framesForwardKinematics(self.model, self.data, self.config(q))
         pose = self.data.oMf[self.fid]
         return np.array(pose.translation), np.array(pose.rotation)
+
+    def link_points(self, q: npt.ArrayLike) -> Vec:
+        """The base, each controlled joint's origin and the tip, (n + 2, 3) [m] (for
+        drawing)."""
+        self.pin.framesForwardKinematics(self.model, self.data, self.config(q))
+        pts = [np.zeros(3)] + [np.array(self.data.oMi[j].translation)
+                               for j in range(1, self.model.njoints)]
+        return np.vstack(pts + [np.array(self.data.oMf[self.fid].translation)])
 
     def jacobian(self, q: npt.ArrayLike) -> Vec:
         jac = self.pin.computeFrameJacobian(self.model, self.data, self.config(q), self.fid,

@@ -6,20 +6,24 @@ duration_s: 20.0            # [s]
 plant_dt_s: 0.001           # [s] RK4 step
 control_period_s: 0.001     # [s] controller sampling, zero-order hold on torque
 gravity_m_s2: 9.81          # [m/s^2]
+plant:
+  engine: auto              # builtin: the compiled RK4 of planar arms
 
 master:                     # Table 1
+  model: planar
   masses_kg: [4.0, 0.5]
   lengths_m: [1.0, 1.0]
-  viscous_friction: [0.5, 0.5]      # [N m s/rad]  f = 0.5 qdot + 0.2 sign(qdot)
-  coulomb_friction: [0.2, 0.2]      # [N m]
+  viscous_friction: [0.5]           # [N m s/rad]  f = 0.5 qdot + 0.2 sign(qdot), every joint
+  coulomb_friction: [0.2]           # [N m]
   q0_rad: [0.7853981633974483, 0.7853981633974483]   # [pi/4, pi/4]
   qd0_rad_s: [0.0, 0.0]
   torque_limit_nm: []               # none
 slave:
+  model: planar
   masses_kg: [3.4, 0.25]
   lengths_m: [1.0, 1.0]
-  viscous_friction: [0.5, 0.5]
-  coulomb_friction: [0.2, 0.2]
+  viscous_friction: [0.5]
+  coulomb_friction: [0.2]
   q0_rad: [1.0471975511965976, 0.7853981633974483]   # [pi/3, pi/4]
   qd0_rad_s: [0.0, 0.0]
   torque_limit_nm: []
