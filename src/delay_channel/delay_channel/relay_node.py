@@ -29,7 +29,7 @@ from sensor_msgs.msg import JointState
 from teleop_core.delay import DelayLine
 from teleop_core.scenario import build
 from teleop_ros import qos, topics
-from teleop_ros.conversions import joint_names, make_joint_state, to_stamp
+from teleop_ros.conversions import make_joint_state, side_joint_names, to_stamp
 from teleop_ros.params import declare_scenario
 from teleop_ros.runner import realtime_priority, run_node
 from teleop_ros.validation import InputGuard
@@ -46,7 +46,7 @@ class Relay(Node):
         self.tc = scn.control_period_s
         self.mode = scn.graph.mode
         n = setup.master_arm.n
-        self.names = {side: joint_names(side, n) for side in ('master', 'slave')}
+        self.names = {side: side_joint_names(setup.scenario, side) for side in ('master', 'slave')}
         self.guard = InputGuard(self, scn)
         self.topic_in = {d: self.resolve_topic_name(topics.joint_states(src))
                          for d, (src, _) in DIRECTIONS.items()}
@@ -62,7 +62,7 @@ class Relay(Node):
         for i, (direction, (src, dst)) in enumerate(DIRECTIONS.items()):
             profile = setup.forward_delay if direction == 'forward' else setup.backward_delay
             arm = getattr(scn, src)
-            initial = make_joint_state(joint_names(src, n), 0.0, arm.q0_rad, arm.qd0_rad_s,
+            initial = make_joint_state(self.names[src], 0.0, arm.q0_rad, arm.qd0_rad_s,
                                        [0.0] * n)
             self.lines[direction] = DelayLine(
                 profile, initial, semantics=scn.delay.semantics, period_s=self.tc,

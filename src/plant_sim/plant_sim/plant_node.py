@@ -32,13 +32,14 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 
 from teleop_core.safety import clip_torque, safe_torque
 from teleop_core.scenario import build, torque_limits
 from teleop_core.simulation import Plant
 from teleop_ros import qos, topics
-from teleop_ros.conversions import (joint_names, make_joint_state, make_wrench, stamp_ns,
-                                    step_of, to_stamp)
+from teleop_ros.conversions import (make_joint_state, make_wrench, side_joint_names, stamp_ns,
+                                    step_of, tip_frame_id, to_stamp)
 from teleop_ros.params import ParameterError, declare_scenario
 from teleop_ros.runner import realtime_priority, run_node
 from teleop_ros.validation import InputGuard
@@ -69,7 +70,8 @@ class PlantSim(Node):
         self.command_timeouts = {s: 0 for s in SIDES}
         self.last_command_wall = {s: 0.0 for s in SIDES}
         self.stale = {s: False for s in SIDES}
-        self.names = {s: joint_names(s, n) for s in SIDES}
+        self.names = {s: side_joint_names(self.scenario, s) for s in SIDES}
+        self.frames = {s: tip_frame_id(self.scenario, s) for s in SIDES}
         self.applied = {s: np.zeros(n) for s in SIDES}
         self.commands: dict[str, dict[int, np.ndarray]] = {s: {} for s in SIDES}
         self.latest = {s: np.zeros(n) for s in SIDES}
@@ -78,6 +80,14 @@ class PlantSim(Node):
         self.pub_js = {s: self.create_publisher(JointState, topics.joint_states(s), q) for s in SIDES}
         self.pub_w = {s: self.create_publisher(WrenchStamped, topics.wrench(s), q) for s in SIDES}
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, q)
+        # each URDF arm's description, as robot_state_publisher publishes it (a bag carries it)
+        self.pub_description = {}
+        for s in self.simulated:
+            arm = self.setup.master_arm if s == 'master' else self.setup.slave_arm
+            if getattr(arm, 'urdf_text', None):
+                pub = self.create_publisher(String, topics.robot_description(s), qos.LATCHED)
+                pub.publish(String(data=arm.urdf_text))
+                self.pub_description[s] = pub
         self.guard = InputGuard(self, self.scenario, self._status)
         self.topic_cmd = {s: self.resolve_topic_name(topics.effort_command(s)) for s in SIDES}
         self.subs = {s: self.create_subscription(
@@ -204,9 +214,9 @@ class PlantSim(Node):
         if self.replay is not None:
             self.pub_w['master'].publish(self.replay['w'][p.k])
         elif 'master' in self.simulated:
-            self.pub_w['master'].publish(make_wrench('master_tool', t, f_h))
+            self.pub_w['master'].publish(make_wrench(self.frames['master'], t, f_h))
         if 'slave' in self.simulated:
-            self.pub_w['slave'].publish(make_wrench('slave_tool', t, f_e))
+            self.pub_w['slave'].publish(make_wrench(self.frames['slave'], t, f_e))
         self.t_wait = time.monotonic()
 
     def _velocity(self, side: str) -> np.ndarray:

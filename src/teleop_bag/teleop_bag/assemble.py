@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from teleop_core.scenario import Scenario, build
+from teleop_core.scenario import Scenario, build, joint_count, task_dim
 from teleop_core.simulation import SimResult
 
 __all__ = ['RunAssembler', 'stamp_s']
@@ -42,11 +42,12 @@ class RunAssembler:
             self.steps = int(rows) - 1
         self.lockstep = scenario.graph.mode == 'lockstep'
         rows = self.steps + 1
-        n = len(scenario.master.masses_kg)
+        n = joint_count(scenario)
         self.n = n
+        self.dim = task_dim(scenario)
         self.data = {k: np.full((rows, n), np.nan) for k in
                      ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s')}
-        self.data.update({k: np.full((rows, 2), np.nan) for k in ('f_h', 'f_e')})
+        self.data.update({k: np.full((rows, self.dim), np.nan) for k in ('f_h', 'f_e')})
         self.data['norms'] = np.full((rows, 4), np.nan)
         self.stamp_f = np.full(rows, np.nan)
         self.stamp_b = np.full(rows, np.nan)
@@ -111,7 +112,7 @@ class RunAssembler:
         k = (self._row(msg.header.stamp) if self.lockstep
              else self.rt_rows[side].get(stamp_s(msg.header.stamp)))
         key = 'f_h' if side == 'master' else 'f_e'
-        f = (msg.wrench.force.x, msg.wrench.force.y)
+        f = (msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z)[:self.dim]
         if k is not None and k >= 0 and (not self.lockstep or self._free(key, k, f)):
             self.data[key][k] = f
 

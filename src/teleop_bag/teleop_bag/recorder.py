@@ -44,11 +44,14 @@ for _s in SIDES:
         f'/{_s}/controller/diagnostics': 'std_msgs/msg/Float64MultiArray',
         f'/{_s}/controller/mode': 'std_msgs/msg/String',
         f'/{_s}/controller/mode_events': 'diagnostic_msgs/msg/DiagnosticArray',
+        f'/{_s}/robot_description': 'std_msgs/msg/String',
     })
 IGNORED = {'/rosout', '/parameter_events'}
-PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t and '/controller/mode' not in t}
+PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t and '/controller/mode' not in t
+            and 'robot_description' not in t}
 #: every change must be in the bag: transient-local and reliable whatever the graph's QoS
-EVENT_TOPICS = {t for t in GRAPH_TOPICS if '/controller/mode' in t}
+#: (the robots' descriptions too: published once, latched)
+EVENT_TOPICS = {t for t in GRAPH_TOPICS if '/controller/mode' in t or 'robot_description' in t}
 PLANT_TOPICS = {'/clock', '/master/joint_states', '/slave/joint_states', '/master/wrench',
                 '/slave/wrench'}
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,

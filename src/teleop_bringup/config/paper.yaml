@@ -8,17 +8,22 @@
     plant_dt_s: 0.001
     control_period_s: 0.001
     gravity_m_s2: 9.81
+    plant.engine: auto
+    master.model: planar
     master.masses_kg:
     - 4.0
     - 0.5
     master.lengths_m:
     - 1.0
     - 1.0
+    master.urdf: ''
+    master.joints: []
+    master.locked_joints: []
+    master.locked_positions: []
+    master.tip_frame: ''
     master.viscous_friction:
     - 0.5
-    - 0.5
     master.coulomb_friction:
-    - 0.2
     - 0.2
     master.q0_rad:
     - 0.7853981633974483
@@ -27,17 +32,21 @@
     - 0.0
     - 0.0
     master.torque_limit_nm: []
+    slave.model: planar
     slave.masses_kg:
     - 3.4
     - 0.25
     slave.lengths_m:
     - 1.0
     - 1.0
+    slave.urdf: ''
+    slave.joints: []
+    slave.locked_joints: []
+    slave.locked_positions: []
+    slave.tip_frame: ''
     slave.viscous_friction:
     - 0.5
-    - 0.5
     slave.coulomb_friction:
-    - 0.2
     - 0.2
     slave.q0_rad:
     - 1.0471975511965976
@@ -96,9 +105,7 @@
     controller.proposed.error_damping: 0.1
     controller.proposed.damping:
     - 10.0
-    - 10.0
     controller.proposed.stiffness:
-    - 5.0
     - 5.0
     controller.proposed.lambda_w: 1.0
     controller.proposed.lambda_b: 1.0
@@ -112,23 +119,17 @@
     controller.proposed.force_compensation: as_printed
     controller.nuno.damping:
     - 10.0
-    - 10.0
     controller.nuno.stiffness:
-    - 5.0
     - 5.0
     controller.nuno.gravity_compensation: true
     controller.case1.damping:
     - 10.0
-    - 10.0
     controller.case1.stiffness:
-    - 5.0
     - 5.0
     controller.case1.gravity_model_scale: 1.0
     controller.case2.damping:
     - 10.0
-    - 10.0
     controller.case2.stiffness:
-    - 5.0
     - 5.0
     controller.case2.adaptation_rate: 1.0
     controller.case2.leakage: 0.0
@@ -136,12 +137,9 @@
     controller.case2.force_compensation: as_printed
     controller.case3.damping:
     - 10.0
-    - 10.0
     controller.case3.stiffness:
     - 5.0
-    - 5.0
     controller.case3.derivative:
-    - 2.0
     - 2.0
     controller.case3.lambda_theta: 1.0
     controller.case3.leak: 1.0

@@ -29,7 +29,8 @@ from .forces import SpringDamper, Trapezoid
 from .schema import from_dict, param, section, to_dict
 
 __all__ = ['Scenario', 'load_scenario', 'apply_overrides', 'scenario_names', 'dump_scenario',
-           'Setup', 'build', 'torque_limits', 'SCENARIO_DIR']
+           'Setup', 'build', 'torque_limits', 'SCENARIO_DIR', 'joint_count', 'task_dim',
+           'make_arm', 'plant_engine']
 
 SCENARIO_DIR = Path(__file__).resolve().parent / 'scenarios'
 PI = math.pi
@@ -544,6 +545,17 @@ def plant_engine(scn: Scenario) -> str:
         raise ScenarioError('plant.engine', engine, f'builtin for planar arms ({engine} '
                             'integrates urdf arms)')
     return engine
+
+
+def joint_count(scn: Scenario) -> int:
+    """Controlled joints per side (a URDF arm's from its model)."""
+    a = scn.master
+    return len(a.masses_kg) if a.model == 'planar' else make_arm(scn, 'master').n
+
+
+def task_dim(scn: Scenario) -> int:
+    """Task-space axes: 2 for planar arms (their plane), 3 for URDF arms (the base frame)."""
+    return 2 if scn.master.model == 'planar' else 3
 
 
 def engine_options(scn: Scenario, side: str) -> dict[str, Any]:

@@ -35,7 +35,7 @@ import numpy.typing as npt
 from scipy.optimize import minimize
 
 from .errors import ScenarioError
-from .scenario import Scenario, build, controller_gains
+from .scenario import Scenario, build, controller_gains, joint_count
 
 __all__ = ['GainProblem', 'Certificate', 'certify', 'delay_margin', 'classic_pd_condition',
            'problem_from_scenario', 'theorem1_matrices', 'BOUNDARY_TOL']
@@ -219,7 +219,7 @@ def _validate(pb: GainProblem) -> None:
 def problem_from_scenario(scn: Scenario) -> GainProblem:
     """Theorem 1's data from a scenario's proposed-law gains and delay bounds."""
     setup = build(scn)
-    n = len(scn.master.masses_kg)
+    n = joint_count(scn)
     gm = controller_gains_for(scn, 'master')
     gs = controller_gains_for(scn, 'slave')
 

@@ -39,7 +39,7 @@ from teleop_core.safety import Watchdog, clip_torque
 from teleop_core.scenario import build, torque_limits
 
 from . import qos, topics
-from .conversions import joint_names, make_joint_state, stamp_ns, step_of
+from .conversions import make_joint_state, side_joint_names, stamp_ns, step_of
 from .params import declare_scenario
 from .validation import MAX_STEPS_AHEAD, InputGuard
 
@@ -61,12 +61,13 @@ class ControllerNode(Node):
         self.mode = self.scenario.graph.mode
         self.safety = self.scenario.safety
         self.limit = np.array(torque_limits(self.scenario, side))
-        self.names = joint_names(side, self.n)
-        self.remote_names = joint_names(self.remote, self.n)
+        self.names = side_joint_names(self.scenario, side)
+        self.remote_names = side_joint_names(self.scenario, self.remote)
+        self.dim = self.controller.arm.task_dim
         remote_cfg = getattr(self.scenario, self.remote)
         self.remote_q = np.array(remote_cfg.q0_rad, dtype=np.float64)
         self.remote_qd = np.array(remote_cfg.qd0_rad_s, dtype=np.float64)
-        self.force = np.zeros(2)
+        self.force = np.zeros(self.dim)
         self.last_qd: np.ndarray | None = None
         # the channel towards this side: its delay bound widens the real-time clock check
         towards = setup.forward_delay if side == 'slave' else setup.backward_delay
@@ -159,7 +160,7 @@ class ControllerNode(Node):
         ns = self.guard.stamp_ok(self.topic_wrench, msg.header.stamp)
         if ns is None:
             return
-        f = self.guard.force(self.topic_wrench, msg)
+        f = self.guard.force(self.topic_wrench, msg, self.dim)
         if f is not None:
             self.guard.accept(self.topic_wrench, ns)
             self.force = f
@@ -190,7 +191,7 @@ class ControllerNode(Node):
                 return
             state, wrench, remote = self.states.pop(k), self.wrenches.pop(k), self.remotes.popleft()
             t_k = k * self.tc
-            f = self.guard.force(self.topic_wrench, wrench)
+            f = self.guard.force(self.topic_wrench, wrench, self.dim)
             if f is not None:
                 self.guard.accept(self.topic_wrench)
                 self.force = f

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
 __all__ = ['to_stamp', 'from_stamp', 'stamp_ns', 'joint_names', 'make_joint_state',
-           'make_wrench', 'wrench_force', 'step_of']
+           'make_wrench', 'wrench_force', 'step_of', 'side_joint_names', 'tip_frame_id']
 
 
 def to_stamp(t: float) -> Time:
@@ -31,7 +33,27 @@ def step_of(stamp: Time, period_s: float) -> int:
 
 
 def joint_names(side: str, n: int) -> list[str]:
+    """The JointState names of a planar arm: ``<side>_joint1`` ..."""
     return [f'{side}_joint{i + 1}' for i in range(n)]
+
+
+def side_joint_names(scn: Any, side: str) -> list[str]:
+    """The JointState names of one side: a URDF arm's own joint names (the same on both
+    sides when both are one robot: the topics' namespaces tell them apart), else
+    ``<side>_joint<i>``."""
+    from teleop_core.scenario import joint_count, make_arm
+    if getattr(scn, side).model == 'urdf':
+        return list(make_arm(scn, side).joint_names)
+    return joint_names(side, joint_count(scn))
+
+
+def tip_frame_id(scn: Any, side: str) -> str:
+    """The wrench's frame: ``<side>/<tip frame>`` for a URDF arm (the /tf prefix of the
+    side), ``<side>_tool`` for a planar arm."""
+    from teleop_core.scenario import make_arm
+    if getattr(scn, side).model == 'urdf':
+        return f'{side}/{make_arm(scn, side).tip}'
+    return f'{side}_tool'
 
 
 def make_joint_state(names: list[str], t: float, q: np.ndarray | None = None,
@@ -54,8 +76,13 @@ def make_wrench(frame: str, t: float, force: np.ndarray) -> WrenchStamped:
     msg.header.frame_id = frame
     msg.wrench.force.x = float(force[0])
     msg.wrench.force.y = float(force[1])
+    if len(force) > 2:
+        msg.wrench.force.z = float(force[2])
     return msg
 
 
-def wrench_force(msg: WrenchStamped) -> np.ndarray:
-    return np.array([msg.wrench.force.x, msg.wrench.force.y])
+def wrench_force(msg: WrenchStamped, dim: int = 2) -> np.ndarray:
+    """The force [N]: (x, y) in a planar arm's plane (dim 2), (x, y, z) in a URDF arm's base
+    frame (dim 3)."""
+    f = msg.wrench.force
+    return np.array([f.x, f.y, f.z][:dim])

@@ -40,6 +40,12 @@ def controller_mode_events(side: str) -> str:
     return f'{side}/controller/mode_events'
 
 
+def robot_description(side: str) -> str:
+    """std_msgs/String, reliable, transient-local (as robot_state_publisher's): the URDF of a
+    side's arm (URDF arms), published once by plant_sim."""
+    return f'{side}/robot_description'
+
+
 def to_side(side: str) -> str:
     """What the relay delivers to ``side``: the other side's delayed joint states."""
     return f'channel/to_{side}/joint_states'

@@ -153,8 +153,9 @@ class InputGuard:
             return None
         return np.array(msg.position, dtype=np.float64), np.array(msg.velocity, dtype=np.float64)
 
-    def force(self, topic: str, msg: WrenchStamped) -> np.ndarray | None:
-        """The planar force (x, y) [N] of a wrench, or None."""
+    def force(self, topic: str, msg: WrenchStamped, dim: int = 2) -> np.ndarray | None:
+        """The force of a wrench [N], or None: (x, y) for a planar arm (dim 2), (x, y, z)
+        for a URDF arm (dim 3)."""
         f, tq = msg.wrench.force, msg.wrench.torque
         vals = (f.x, f.y, f.z, tq.x, tq.y, tq.z)
         if not math.isfinite(sum(map(abs, vals))):
@@ -165,7 +166,7 @@ class InputGuard:
             self.reject(topic, 'out_of_limits', f'|force| {big:.4g} N (limit '
                         f'{self.safety.max_force_n:g} N)')
             return None
-        return np.array((f.x, f.y))
+        return np.array((f.x, f.y, f.z)[:dim])
 
     def effort(self, topic: str, msg: JointState, names: list[str]) -> np.ndarray | None:
         """The torques [N m] of an effort command, or None (limits are the caller's: clip)."""
