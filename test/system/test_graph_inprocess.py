@@ -73,3 +73,16 @@ def test_ros2_control_commands(domain_id):
         assert len(got[side]) >= 400  # it may join a few steps late (it is not waited for)
         rows = {tuple(r) for r in tau}
         assert all(tuple(v) in rows for v in got[side])  # each is one of the applied torques
+
+
+def test_lockstep_graph_with_panda_arms_equals_monolithic(domain_id):
+    """Panda on both sides (pinocchio engine), 1 s: the graph's run equals the monolithic one
+    within 1e-9 rad, with the URDF's joint names and 3-D wrenches on the wire."""
+    over = ['duration_s=1']
+    res = run_graph('panda', over, domain_id=domain_id)
+    mono = simulate(load_scenario('panda', over))
+    assert res.f_h.shape == mono.f_h.shape == (1001, 3)
+    for name in FIELDS:
+        a, b = getattr(res, name), getattr(mono, name)
+        assert np.all(np.isfinite(a)), f'{name} has gaps'
+        assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())

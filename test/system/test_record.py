@@ -382,3 +382,32 @@ def test_play_bad_topic_named(recorded):
     p = subprocess.run([BAGCLI, 'play', str(bag), '--topics', '/nope'], capture_output=True,
                        text=True, timeout=60)
     assert p.returncode == 2 and '/nope is not in the bag' in p.stderr
+
+
+def test_panda_graph_multiprocess_records_its_robots(tmp_path, domain_id):
+    """Panda on both sides, one process per node, 1 s lock-step, recorded: the run equals the
+    monolithic one within 1e-9 rad; the bag carries both URDFs (robot_description), the URDF's
+    joint names and 3-D wrenches in the tip frame; analyze reads it back."""
+    bag, out = tmp_path / 'bag', tmp_path / 'out'
+    p = subprocess.run([LAUNCH, '--scenario', 'panda', '--duration', '1', '--record', str(bag),
+                        '--out', str(out), '--domain-id', str(domain_id), '--quiet',
+                        '--no-figures'], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stdout + p.stderr
+    mono = simulate(load_scenario('panda', ['duration_s=1']))
+    data = np.loadtxt(out / 'timeseries.csv', delimiter=',', skiprows=1)
+    n = 7
+    assert np.abs(data[:, 1:1 + n] - mono.q_m).max() <= 1e-9
+    assert np.abs(data[:, 1 + 3 * n:1 + 4 * n] - mono.q_s).max() <= 1e-9
+    reader = BagReader(bag)
+    for side in ('master', 'slave'):
+        urdf = [m.data for _, m in reader.decoded(topics=[f'/{side}/robot_description'])]
+        assert len(urdf) == 1 and '<robot name="panda"' in urdf[0]
+        _, js = next(iter(reader.decoded(topics=[f'/{side}/joint_states'])))
+        assert list(js.name) == [f'panda_joint{i}' for i in range(1, 8)]
+        wr = [m for _, m in reader.decoded(topics=[f'/{side}/wrench'])]
+        assert len(wr) == 1001 and wr[0].header.frame_id == f'{side}/panda_hand_tcp'
+    # the operator's 3-D force reaches the record: the master's wrench has a z component
+    f_z = np.array([m.wrench.force.z for _, m in reader.decoded(topics=['/master/wrench'])])
+    np.testing.assert_allclose(f_z, mono.f_h[:, 2], atol=1e-12)
+    res, _ = analyze_bag(bag)
+    assert np.abs(res.q_s - mono.q_s).max() <= 1e-9
