@@ -86,3 +86,20 @@ def test_lockstep_graph_with_panda_arms_equals_monolithic(domain_id):
         a, b = getattr(res, name), getattr(mono, name)
         assert np.all(np.isfinite(a)), f'{name} has gaps'
         assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())
+
+
+#: panda_wall, short: the push starts at once and the wall is 8 mm ahead of the slave's tip
+WALL_SOON = ['duration_s=1.5', 'operator.force.t_rise_start_s=0',
+             'operator.force.t_rise_end_s=0.2', 'plant.mujoco.wall.point_m=[0.325, 0, 0]']
+
+
+def test_lockstep_graph_on_mujoco_with_contact_equals_monolithic(domain_id):
+    """The mujoco engine in the graph: the slave reaches the wall; states, torques and the
+    measured contact force equal the monolithic run's within 1e-9."""
+    res = run_graph('panda_wall', WALL_SOON, domain_id=domain_id)
+    mono = simulate(load_scenario('panda_wall', WALL_SOON))
+    assert mono.f_e[-1, 0] > 1.0  # in contact at the end
+    for name in FIELDS:
+        a, b = getattr(res, name), getattr(mono, name)
+        assert np.all(np.isfinite(a)), f'{name} has gaps'
+        assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())

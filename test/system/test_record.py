@@ -411,3 +411,21 @@ def test_panda_graph_multiprocess_records_its_robots(tmp_path, domain_id):
     np.testing.assert_allclose(f_z, mono.f_h[:, 2], atol=1e-12)
     res, _ = analyze_bag(bag)
     assert np.abs(res.q_s - mono.q_s).max() <= 1e-9
+
+
+def test_mujoco_graph_multiprocess_records_the_contact_force(tmp_path, domain_id):
+    """panda_wall (mujoco engine), one process per node, lock-step, the wall reached within
+    1.5 s: the recorded slave wrench is MuJoCo's contact force, equal to the monolithic run's."""
+    bag, out = tmp_path / 'bag', tmp_path / 'out'
+    sets = ['operator.force.t_rise_start_s=0', 'operator.force.t_rise_end_s=0.2',
+            'plant.mujoco.wall.point_m=[0.325, 0, 0]']
+    args = [a for s in sets for a in ('--set', s)]
+    p = subprocess.run([LAUNCH, '--scenario', 'panda_wall', '--duration', '1.5', *args,
+                        '--record', str(bag), '--out', str(out), '--domain-id', str(domain_id),
+                        '--quiet', '--no-figures'], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stdout + p.stderr
+    mono = simulate(load_scenario('panda_wall', ['duration_s=1.5', *sets]))
+    f_e = np.array([(m.wrench.force.x, m.wrench.force.y, m.wrench.force.z)
+                    for _, m in BagReader(bag).decoded(topics=['/slave/wrench'])])
+    assert f_e.shape == mono.f_e.shape and f_e[-1, 0] > 1.0
+    np.testing.assert_allclose(f_e, mono.f_e, atol=1e-9)

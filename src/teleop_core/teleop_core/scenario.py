@@ -78,11 +78,37 @@ class ArmConfig:
 
 
 @dataclass(frozen=True)
+class WallConfig:
+    enabled: bool = param(False, '', 'mujoco engine: a wall in the slave\'s environment')
+    point_m: tuple[float, ...] = param((0.5, 0.0, 0.4), 'm', 'a point of the wall (base frame)',
+                                       length=3)
+    normal: tuple[float, ...] = param((-1.0, 0.0, 0.0), '1', 'the wall\'s normal, out of the '
+                                      'wall towards the arm (normalised)', length=3)
+    stiffness_n_per_m: float = param(5000.0, 'N/m', 'contact stiffness (MuJoCo solref[0] = '
+                                     '-stiffness)', lo=0.0, lo_open=True)
+    damping_n_s_per_m: float = param(50.0, 'N s/m', 'contact damping (solref[1] = -damping)',
+                                     lo=0.0)
+    solimp: tuple[float, ...] = param((0.9, 0.95, 0.001, 0.5, 2.0), '1', 'MuJoCo solimp of the '
+                                      'contact (d0, d_width, width [m], midpoint, power)',
+                                      length=5)
+    tip_radius_m: float = param(0.01, 'm', 'radius of the sphere at the tip that touches the '
+                                'wall', lo=0.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class MujocoConfig:
+    integrator: str = param('implicitfast', '', 'MuJoCo\'s integrator at plant_dt_s',
+                            choices=('Euler', 'implicit', 'implicitfast', 'RK4'))
+    wall: WallConfig = section(WallConfig, 'a wall the slave\'s tip can touch')
+
+
+@dataclass(frozen=True)
 class PlantConfig:
     engine: str = param('auto', '', 'what integrates the arms: builtin (compiled RK4, planar '
                         'arms), pinocchio (ABA, the same RK4 and zero-order hold; urdf arms), '
                         'mujoco (MuJoCo\'s integrator at plant_dt_s; urdf arms, contact); auto: '
                         'builtin for two planar arms, else pinocchio', choices=ENGINES)
+    mujoco: MujocoConfig = section(MujocoConfig, 'the mujoco engine\'s options')
 
 
 def _slave_arm() -> ArmConfig:
@@ -453,7 +479,19 @@ def validate(scn: Scenario) -> None:
         if len(value) != dim:
             raise ScenarioError(key, list(value), f'{dim} numbers (one per task axis of a '
                                 f'{scn.master.model} arm)')
-    plant_engine(scn)
+    engine = plant_engine(scn)
+    w = scn.plant.mujoco.wall
+    if w.enabled and engine != 'mujoco':
+        raise ScenarioError('plant.mujoco.wall.enabled', True, f'plant.engine mujoco (the wall '
+                            f'is MuJoCo contact; the engine is {engine})')
+    if w.enabled and not math.sqrt(sum(v * v for v in w.normal)) > 0.0:
+        raise ScenarioError('plant.mujoco.wall.normal', list(w.normal), 'a non-zero vector')
+    if engine == 'mujoco':
+        for side in ('master', 'slave'):
+            arm = make_arm(scn, side)
+            if not arm.tip_is_link:
+                raise ScenarioError(f'{side}.tip_frame', arm.tip, 'a link of the URDF for the '
+                                    'mujoco engine (it measures the tip on a body)')
     n = counts['master']
     for side in ('master', 'slave'):
         gains = controller_gains(scn, side)
@@ -560,7 +598,11 @@ def task_dim(scn: Scenario) -> int:
 
 def engine_options(scn: Scenario, side: str) -> dict[str, Any]:
     """Options of the engine of one side (the environment MuJoCo models for the slave)."""
-    return {}
+    if plant_engine(scn) != 'mujoco':
+        return {}
+    mj = scn.plant.mujoco
+    wall = mj.wall if (side == 'slave' and mj.wall.enabled) else None
+    return {'integrator': mj.integrator, 'wall': wall}
 
 
 def _per_joint(value: tuple[float, ...], n: int) -> tuple[float, ...]:

@@ -161,6 +161,8 @@ class UrdfArm(ArmModel):
                     raise UrdfError('locked joint', nm, 'a 1-DOF joint with a plain coordinate')
                 q_ref[jm.idx_q] = float(locked[nm])
         model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full
+        #: every joint of the URDF that is not controlled, and where it is held [rad or m]
+        self.locked = {nm: float(locked.get(nm, 0.0)) for nm in names if nm not in joints}
         # the reduced model keeps the URDF's order; the controlled order is the user's
         order = [list(model.names)[1:].index(j) for j in joints]
         if order != sorted(order):
@@ -184,6 +186,7 @@ class UrdfArm(ArmModel):
         bodies = [i for i in matches if model.frames[i].type == pin.FrameType.BODY]
         self.tip = tip
         self.fid = (bodies or matches)[0]
+        self.tip_is_link = bool(bodies)
         self.gravity = float(-model.gravity.linear[2])
         self._continuous = model.nq != model.nv
         self._neutral = pin.neutral(model)
