@@ -104,6 +104,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     print(f'benchmarks, medians of {args.reps} runs; simulation ...', file=sys.stderr)
     rows = bench_simulation(args.reps, not args.no_peers) + bench_batch(args.reps)
+    sys.path.insert(0, str(HERE))
+    import robot_bench
+    print('URDF arms (Panda: pinocchio, MuJoCo) ...', file=sys.stderr)
+    rows += robot_bench.rows(args.reps, row)
     if not args.core_only:
         sys.path.insert(0, str(HERE))
         import bag_bench

@@ -71,7 +71,7 @@ def test_malformed_yaml_and_missing_file(tmp_path):
         load_scenario(p)
     with pytest.raises(ScenarioError, match='an existing YAML file'):
         load_scenario(tmp_path / 'nope.yaml')
-    with pytest.raises(ScenarioError, match='one of: panda, paper, ur5'):
+    with pytest.raises(ScenarioError, match='one of: panda, panda_wall, paper, ur5'):
         load_scenario('nope')
 
 

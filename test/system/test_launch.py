@@ -136,3 +136,21 @@ def test_realtime_mode_runs(tmp_path, domain_id):
     sim, wall = (float(v) for v in re.search(r'done: (\S+) s simulated in (\S+) s wall', log).groups())
     lost = float(re.search(r'; (\S+) s dropped', log).group(1))
     assert (sim + lost) / wall > 0.95, log[-1500:]
+
+
+def test_realtime_panda_runs_and_reports_its_jitter(tmp_path, domain_id):
+    """Panda on both sides at 1 kHz in real time, one process per node: the run completes on
+    the wall clock with the URDF's joints, and plant_sim reports its control-period jitter."""
+    p = _launch(['--scenario', 'panda', '--real-time', '--duration', '2', '--out',
+                 str(tmp_path), '--domain-id', str(domain_id), '--no-figures', '--quiet'])
+    assert p.returncode == 0, p.stdout + p.stderr
+    data = _series(tmp_path)
+    header = (tmp_path / 'timeseries.csv').read_text().splitlines()[0].split(',')
+    assert data.shape[1] == len(header) == 1 + 6 * 7 + 4 + 6 + 4  # 7 joints, 3-D forces
+    assert 'f_e_z_n' in header
+    assert np.all(np.isfinite(data[:, 1:8]))
+    assert data[-1, 0] - data[0, 0] > 1.9
+    log = (tmp_path / 'logs' / 'plant_sim.log').read_text()
+    jitter = re.search(r'jitter \|period - 1 ms\| p50 (\S+) ms, p99 (\S+) ms', log)
+    assert jitter, log[-1500:]
+    assert 0.0 <= float(jitter.group(1)) <= float(jitter.group(2))

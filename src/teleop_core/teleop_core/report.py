@@ -31,15 +31,17 @@ def result_metrics(res: SimResult) -> dict[str, Any]:
     return m
 
 
-def timeseries_columns(n: int) -> list[str]:
+def timeseries_columns(n: int, dim: int = 2) -> list[str]:
+    """Column names for n joints and ``dim`` task axes (2: planar arms, 3: URDF arms)."""
     cols = ['t_s']
     for side in ('m', 's'):
         cols += [f'q_{side}{i + 1}_rad' for i in range(n)]
         cols += [f'qd_{side}{i + 1}_rad_s' for i in range(n)]
         cols += [f'tau_{side}{i + 1}_nm' for i in range(n)]
-    cols += ['d_m_s', 'd_s_s', 'applied_d_m_s', 'applied_d_s_s',
-             'f_h_x_n', 'f_h_y_n', 'f_e_x_n', 'f_e_y_n',
-             'norm_W_m', 'norm_w_m', 'norm_W_s', 'norm_w_s']
+    axes = 'xyz'[:dim]
+    cols += ['d_m_s', 'd_s_s', 'applied_d_m_s', 'applied_d_s_s']
+    cols += [f'f_h_{a}_n' for a in axes] + [f'f_e_{a}_n' for a in axes]
+    cols += ['norm_W_m', 'norm_w_m', 'norm_W_s', 'norm_w_s']
     return cols
 
 
@@ -48,7 +50,7 @@ def write_timeseries(res: SimResult, path: Path) -> None:
     data = np.column_stack([res.t, res.q_m, res.qd_m, res.tau_m, res.q_s, res.qd_s, res.tau_s,
                             res.d_m, res.d_s, res.applied_forward, res.applied_backward,
                             res.f_h, res.f_e, res.norms])
-    np.savetxt(path, data, delimiter=',', header=','.join(timeseries_columns(n)), comments='',
+    np.savetxt(path, data, delimiter=',', header=','.join(timeseries_columns(n, res.f_h.shape[1])), comments='',
                fmt='%.17g')  # round-trips every float64 exactly
 
 

@@ -355,14 +355,14 @@ def simulate_stepwise(scn: Scenario, steps: int | None = None,
         tau_m = cm.step(plant.qm, plant.qdm, qs_r, qds_r, f_h)
         tau_s = cs.step(plant.qs, plant.qds, qm_r, qdm_r, f_e)
         rec['tau_m'][k], rec['tau_s'][k] = tau_m, tau_s
-        if not (np.all(np.isfinite(tau_m)) and np.all(np.isfinite(tau_s))):
+        if not _k_finite(tau_m, tau_s):
             raise _diverged(rec, k, tc)
         if progress is not None and k > 0 and (k % per_chunk == 0 or k == K):
             progress(k * tc, K * tc)
         if k == K:
             break
         plant.advance(tau_m, tau_s)
-        if not all(np.all(np.isfinite(v)) for v in (plant.qm, plant.qdm, plant.qs, plant.qds)):
+        if not _k_finite(plant.qm, plant.qdm, plant.qs, plant.qds):
             raise SimulationDiverged((k + 1) * tc, {'q_m': plant.qm.tolist(),
                                                     'q_s': plant.qs.tolist()})
     wall = time.perf_counter() - start

@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit
 
 from ..schema import param
+from ..errors import ScenarioError
 from .base import Controller, _k_frobenius_norms, register
 
 __all__ = ['Case3Gains', 'Case3Controller', 'fuzzy_basis', 'rule_centers']
@@ -50,6 +51,17 @@ class Case3Gains:
                                    lo=0.0)
     membership_width: float = param(1.0, 'rad, rad/s', 'w: membership width', lo=0.0,
                                     lo_open=True)
+
+
+#: more rules than this would not fit a control period (each costs 2n exponentials a step)
+MAX_RULES = 20_000
+
+
+def _max_count(inputs: int) -> int:
+    count = 1
+    while (count + 1) ** inputs <= MAX_RULES:
+        count += 1
+    return count
 
 
 def rule_centers(inputs: int, count: int, span: float) -> np.ndarray:
@@ -123,6 +135,13 @@ class Case3Controller(Controller):
     estimate_labels = ('|Theta_hat|_F',)
 
     def _centers(self, g: Case3Gains) -> np.ndarray:
+        rules = g.membership_count ** (2 * self.arm.n)
+        if rules > MAX_RULES:
+            # the rule grid grows as count^(2n): 3 memberships on a 7-joint arm are 4.8 million
+            raise ScenarioError('controller.case3.membership_count', g.membership_count,
+                                f'at most {_max_count(2 * self.arm.n)} for {self.arm.n} joints '
+                                f'({g.membership_count}^{2 * self.arm.n} = {rules:,} rules; '
+                                f'the limit is {MAX_RULES:,})')
         return rule_centers(2 * self.arm.n, g.membership_count, g.membership_span)
 
     def _pack(self, g: Case3Gains) -> np.ndarray:

@@ -4,12 +4,15 @@ The arm comes from its URDF: MuJoCo loads the kinematic tree and the inertias; v
 collision meshes are dropped (MuJoCo's URDF loader cannot resolve ``package://`` paths, and
 only the tip touches anything here). Joints that are not controlled are welded at their locked
 positions, so that MuJoCo integrates the same n-joint arm as Pinocchio. The URDF's damping and
-friction are zeroed: friction is the scenario's, applied with the joint torque. The URDF's
-position limits stay (MuJoCo enforces them as constraints; the pinocchio engine does not).
+friction are replaced by the scenario's: viscous friction becomes MuJoCo's joint damping
+(integrated implicitly by the implicit integrators) and Coulomb friction its frictionloss (a
+constraint: a joint at rest stays at rest, where a Coulomb torque applied with the joint torque
+would flip sign every step on a light wrist joint). The URDF's position limits stay (MuJoCo
+enforces them as constraints; the pinocchio engine does not).
 
-Each plant step: ``qfrc_applied = tau - f(qdot) - J^T F_spring`` (the spring-damper of the
-tip, evaluated at the start of the step and held over it), then ``mj_step`` with the
-scenario's integrator (``plant.mujoco.integrator``).
+Each plant step: ``qfrc_applied = tau - J^T F_spring`` (the spring-damper of the tip,
+evaluated at the start of the step and held over it), then ``mj_step`` with the scenario's
+integrator (``plant.mujoco.integrator``).
 
 The environment (slave side): an optional wall, a plane through ``point_m`` with the normal
 ``normal`` (pointing out of the wall), touched by a sphere of ``tip_radius_m`` at the tip; its
@@ -56,6 +59,7 @@ def mujoco_model(arm: UrdfArm, dt: float, integrator: str = 'implicitfast',
     for eq in list(spec.equalities):  # a URDF mimic of a locked joint (the Panda's fingers)
         if eq.name1 in arm.locked or eq.name2 in arm.locked:
             spec.delete(eq)
+    friction = dict(zip(arm.joint_names, zip(arm.viscous, arm.coulomb)))
     for j in list(spec.joints):
         if j.name in arm.locked:  # weld it where it is locked
             body, pos = j.parent, arm.locked[j.name]
@@ -69,8 +73,11 @@ def mujoco_model(arm: UrdfArm, dt: float, integrator: str = 'implicitfast',
                 body.pos = np.array(body.pos) + r.reshape(3, 3) @ (np.array(j.axis) * pos)
             spec.delete(j)
         else:
-            j.damping = np.zeros(3)
-            j.frictionloss = 0.0
+            viscous, coulomb = friction.get(j.name, (0.0, 0.0))
+            damping = np.zeros(3)
+            damping[0] = viscous
+            j.damping = damping
+            j.frictionloss = float(coulomb)
             j.armature = 0.0
     tip = spec.body(arm.tip)
     if tip is None:
@@ -159,13 +166,12 @@ class MujocoEngine(Engine):
         return f + self.contact_force
 
     def step(self, q: Arr, qd: Arr, tau: Arr, f0: Arr, fh: Arr, f1: Arr) -> None:
-        m, d, a = self.model, self.data, self.arm
+        m, d = self.model, self.data
         self._set(q, qd)
         self._mj.mj_kinematics(m, d)
         self._mj.mj_comPos(m, d)
         f, jac = self._spring(qd, f0)
-        d.qfrc_applied[self.didx] = (tau - (a.viscous * qd + a.coulomb * np.sign(qd))
-                                     - jac.T @ f)
+        d.qfrc_applied[self.didx] = tau - jac.T @ f
         self._mj.mj_step(m, d)
         q[:] = d.qpos[self.qidx]
         qd[:] = d.qvel[self.didx]

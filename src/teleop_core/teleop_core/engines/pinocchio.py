@@ -9,11 +9,52 @@ Any URDF arm (:class:`~teleop_core.models.urdf.UrdfArm`).
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from ..models.urdf import UrdfArm
 from .base import Arr, Engine
 
 __all__ = ['PinocchioEngine']
+
+
+@njit(cache=True)
+def _k_spring(jac6, x, x0, qd, fext, b, k):
+    """F = f_ext + b J qdot + k (X - x0) [N] from the linear rows of the frame Jacobian."""
+    f = np.empty(3)
+    n = qd.shape[0]
+    for r in range(3):
+        xd = 0.0
+        for i in range(n):
+            xd += jac6[r, i] * qd[i]
+        f[r] = fext[r] + b * xd + k * (x[r] - x0[r])
+    return f
+
+
+@njit(cache=True)
+def _k_net(jac6, x, x0, q, qd, tau, fext, b, k, visc, coul):
+    """tau - f(qdot) - J^T F: the torque ABA integrates (friction: viscous + Coulomb)."""
+    f = _k_spring(jac6, x, x0, qd, fext, b, k)
+    n = qd.shape[0]
+    net = np.empty(n)
+    for i in range(n):
+        v = qd[i]
+        sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+        net[i] = tau[i] - visc[i] * v - coul[i] * sgn - (jac6[0, i] * f[0] + jac6[1, i] * f[1]
+                                                          + jac6[2, i] * f[2])
+    return net
+
+
+@njit(cache=True)
+def _k_stage(q, qd, v, a, h):
+    """The next RK4 stage's state: (q + h v, qdot + h a)."""
+    return q + h * v, qd + h * a
+
+
+@njit(cache=True)
+def _k_combine(q, qd, v1, v2, v3, v4, a1, a2, a3, a4, dt):
+    for i in range(q.shape[0]):
+        q[i] += dt / 6.0 * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
+        qd[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
 
 
 class PinocchioEngine(Engine):
@@ -35,32 +76,27 @@ class PinocchioEngine(Engine):
             raise TypeError('continuous joints: use the joints\' angle form (not supported by '
                             'the pinocchio engine yet)')
 
-    def _force(self, q: Arr, qd: Arr, fext: Arr) -> tuple[Arr, Arr]:
-        jac = self._jac(self._m, self._d, q, self._fid, self._lwa)[:3]
-        x = self._d.oMf[self._fid].translation
-        return fext + self._b * (jac @ qd) + self._k * (x - self._x0), jac
-
     def tip_force(self, q: Arr, qd: Arr, fext: Arr) -> Arr:
-        return self._force(np.asarray(q, dtype=np.float64), np.asarray(qd, dtype=np.float64),
-                           np.asarray(fext, dtype=np.float64))[0]
+        q = np.asarray(q, dtype=np.float64)
+        jac = self._jac(self._m, self._d, q, self._fid, self._lwa)
+        return _k_spring(jac, self._d.oMf[self._fid].translation, self._x0,
+                         np.asarray(qd, dtype=np.float64), np.asarray(fext, dtype=np.float64),
+                         self._b, self._k)
 
     def _accel(self, q: Arr, qd: Arr, tau: Arr, fext: Arr) -> Arr:
-        f, jac = self._force(q, qd, fext)
-        net = tau - jac.T @ f - (self._visc * qd + self._coul * np.sign(qd))
+        jac = self._jac(self._m, self._d, q, self._fid, self._lwa)
+        net = _k_net(jac, self._d.oMf[self._fid].translation, self._x0, q, qd, tau, fext,
+                     self._b, self._k, self._visc, self._coul)
         return self._aba(self._m, self._d, q, qd, net)
 
     def step(self, q: Arr, qd: Arr, tau: Arr, f0: Arr, fh: Arr, f1: Arr) -> None:
         dt = self.dt
-        a1 = self._accel(q, qd, tau, f0)
         v1 = qd.copy()
-        q2 = q + 0.5 * dt * v1
-        v2 = qd + 0.5 * dt * a1
+        a1 = self._accel(q, v1, tau, f0)
+        q2, v2 = _k_stage(q, qd, v1, a1, 0.5 * dt)
         a2 = self._accel(q2, v2, tau, fh)
-        q3 = q + 0.5 * dt * v2
-        v3 = qd + 0.5 * dt * a2
+        q3, v3 = _k_stage(q, qd, v2, a2, 0.5 * dt)
         a3 = self._accel(q3, v3, tau, fh)
-        q4 = q + dt * v3
-        v4 = qd + dt * a3
+        q4, v4 = _k_stage(q, qd, v3, a3, dt)
         a4 = self._accel(q4, v4, tau, f1)
-        q += dt / 6.0 * (v1 + 2.0 * v2 + 2.0 * v3 + v4)
-        qd += dt / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        _k_combine(q, qd, v1, v2, v3, v4, a1, a2, a3, a4, dt)

@@ -29,6 +29,10 @@ slave:
   q0_rad: [0.3, -0.6, 0.2, -2.1, 0.1, 1.7, 0.6]
   qd0_rad_s: [0, 0, 0, 0, 0, 0, 0]
   torque_limit_nm: []
+controller:
+  name: proposed
+  case3:
+    membership_count: 1     # 2n = 14 inputs: the rule grid is count^14 (see docs/robots.md)
 operator:                           # F_h = f_h(t) + b_h Xdot_m + k_h (X_m - x_m0), base frame
   stiffness_n_per_m: 10.0
   damping_n_s_per_m: 2.0

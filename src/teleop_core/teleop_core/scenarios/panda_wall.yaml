@@ -34,6 +34,8 @@ master: &panda
 slave: *panda
 controller:
   name: nuno
+  case3:
+    membership_count: 1     # 2n = 14 inputs: the rule grid is count^14 (see docs/robots.md)
 operator:                 # F_h: the force the master's tip exerts on the operator
   stiffness_n_per_m: 0.0
   damping_n_s_per_m: 5.0

@@ -29,6 +29,10 @@ slave:
   q0_rad: [0.3, -1.3, 1.3, -1.4, -1.5, 0.2]
   qd0_rad_s: [0, 0, 0, 0, 0, 0]
   torque_limit_nm: []
+controller:
+  name: proposed
+  case3:
+    membership_count: 1     # 2n = 12 inputs: the rule grid is count^12 (see docs/robots.md)
 operator:
   stiffness_n_per_m: 10.0
   damping_n_s_per_m: 2.0
