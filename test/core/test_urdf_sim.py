@@ -56,6 +56,10 @@ def test_shipped_robot_scenarios_run_within_their_limits(name, n):
     assert np.all(np.isfinite(res.q_m)) and np.all(np.isfinite(res.q_s))
     assert np.all(np.abs(res.tau_m) <= limits + 1e-12)
     assert np.all(np.abs(res.tau_s) <= limits + 1e-12)
+    # the end stops hold every joint within the URDF's position limits (1 cm of a radian)
+    lim = setup.master_arm.limits
+    for q in (res.q_m, res.q_s):
+        assert np.all(q >= lim.position_lo - 0.01) and np.all(q <= lim.position_hi + 0.01)
     # the slave follows: after 20 s the joint error is a fraction of its initial value
     e0 = np.abs(res.q_m[0] - res.q_s[0]).max()
     assert np.abs(res.q_m[-1] - res.q_s[-1]).max() < 0.25 * e0
@@ -70,3 +74,15 @@ def test_master_and_slave_may_be_different_robots_with_as_many_joints():
 def test_a_planar_master_with_a_urdf_slave_is_refused(tmp_path):
     with pytest.raises(ScenarioError, match='slave.model'):
         load_scenario('paper', ['slave.model=urdf', 'slave.urdf=two_dof'])
+
+
+@pytest.mark.parametrize('name', ['panda', 'panda_wall'])
+def test_the_fast_loop_equals_the_node_objects_to_the_bit(name):
+    """simulate (delay choices and the operator's force computed up front) and
+    simulate_stepwise (the DelayLine and Plant objects the nodes use) give the same run."""
+    from teleop_core.simulation import simulate_stepwise
+    scn = load_scenario(name, ['duration_s=1.5'])
+    a, b = simulate(scn), simulate_stepwise(scn)
+    for f in ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s', 'f_h', 'f_e', 'norms'):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+    np.testing.assert_array_equal(np.maximum(a.idx_f, 0), np.maximum(b.idx_f, 0))

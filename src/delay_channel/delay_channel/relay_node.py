@@ -100,13 +100,13 @@ class Relay(Node):
                 return
             self.last_step[direction] = k
             t = k * self.tc  # the grid time, as the core has it
-            if self.guard.joint_values(topic, msg, self.names[src]) is not None:
+            if self.guard.joint_values(topic, msg, self.names[src], src) is not None:
                 self.guard.accept(topic)
                 line.push(t, msg)
             self._forward(direction, t, msg.header.stamp, *line.visible(t))
             return
         ns = self.guard.stamp_ok(topic, msg.header.stamp)
-        if ns is None or self.guard.joint_values(topic, msg, self.names[src]) is None:
+        if ns is None or self.guard.joint_values(topic, msg, self.names[src], src) is None:
             return
         self.guard.accept(topic, ns)
         stamp = ns * 1e-9

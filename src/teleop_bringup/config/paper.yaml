@@ -9,6 +9,26 @@
     control_period_s: 0.001
     gravity_m_s2: 9.81
     plant.engine: auto
+    plant.joint_limits: true
+    plant.mujoco.integrator: implicitfast
+    plant.mujoco.wall.enabled: false
+    plant.mujoco.wall.point_m:
+    - 0.5
+    - 0.0
+    - 0.4
+    plant.mujoco.wall.normal:
+    - -1.0
+    - 0.0
+    - 0.0
+    plant.mujoco.wall.stiffness_n_per_m: 5000.0
+    plant.mujoco.wall.damping_n_s_per_m: 50.0
+    plant.mujoco.wall.solimp:
+    - 0.9
+    - 0.95
+    - 0.001
+    - 0.5
+    - 2.0
+    plant.mujoco.wall.tip_radius_m: 0.01
     master.model: planar
     master.masses_kg:
     - 4.0
@@ -159,6 +179,8 @@
     safety.command_timeout_s: 0.1
     safety.max_position_rad: 100.0
     safety.max_velocity_rad_s: 100.0
+    safety.urdf_position_margin_rad: 0.05
+    safety.urdf_velocity_factor: 2.0
     safety.max_force_n: 1000.0
     safety.clock_tolerance_s: 1.0
     graph.mode: lockstep

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from .models.base import ArmModel
@@ -108,6 +109,8 @@ class PlantConfig:
                         'arms), pinocchio (ABA, the same RK4 and zero-order hold; urdf arms), '
                         'mujoco (MuJoCo\'s integrator at plant_dt_s; urdf arms, contact); auto: '
                         'builtin for two planar arms, else pinocchio', choices=ENGINES)
+    joint_limits: bool = param(True, '', 'pinocchio engine: hold URDF joints inside their '
+                               'position limits (stiff end stops; MuJoCo always enforces them)')
     mujoco: MujocoConfig = section(MujocoConfig, 'the mujoco engine\'s options')
 
 
@@ -232,6 +235,12 @@ class SafetyConfig:
                                     'rejected', lo=0.0, lo_open=True)
     max_velocity_rad_s: float = param(100.0, 'rad/s', 'inputs with a larger |joint velocity| '
                                       'are rejected', lo=0.0, lo_open=True)
+    urdf_position_margin_rad: float = param(0.05, 'rad', 'URDF arms: joint states further than '
+                                            'this outside the URDF\'s position limits are '
+                                            'rejected', lo=0.0)
+    urdf_velocity_factor: float = param(2.0, '1', 'URDF arms: joint states faster than this '
+                                        'times the URDF\'s velocity limit are rejected',
+                                        lo=0.0, lo_open=True)
     max_force_n: float = param(1000.0, 'N', 'wrenches with a larger |force component| are '
                                'rejected', lo=0.0, lo_open=True)
     clock_tolerance_s: float = param(1.0, 's', 'wrong-clock check: real time, stamps further '
@@ -598,7 +607,11 @@ def task_dim(scn: Scenario) -> int:
 
 def engine_options(scn: Scenario, side: str) -> dict[str, Any]:
     """Options of the engine of one side (the environment MuJoCo models for the slave)."""
-    if plant_engine(scn) != 'mujoco':
+    engine = plant_engine(scn)
+    if engine == 'pinocchio':
+        return {'q0': np.array(getattr(scn, side).q0_rad, dtype=np.float64),
+                'joint_limits': scn.plant.joint_limits}
+    if engine != 'mujoco':
         return {}
     mj = scn.plant.mujoco
     wall = mj.wall if (side == 'slave' and mj.wall.enabled) else None

@@ -262,7 +262,7 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
     Raises :class:`SimulationDiverged` at the first non-finite state or torque.
     """
     if plant_engine(scn) != 'builtin':
-        return simulate_stepwise(scn, progress=progress, chunk_s=chunk_s)
+        return _simulate_engines(scn, progress, chunk_s)
     setup = build(scn)
     tc, sub = scn.control_period_s, scn.substeps
     K = control_steps(scn)
@@ -315,6 +315,57 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
                      setup.forward_delay(t), setup.backward_delay(t), idx_f, idx_b,
                      rec['norms'], (int(sat[0]), int(sat[1])), wall, cm.estimate_labels,
                      {'compile_s': compile_s})
+
+
+def _simulate_engines(scn: Scenario, progress: Progress | None, chunk_s: float) -> SimResult:
+    """The monolithic run on an engine other than builtin: the engines' steps and the laws'
+    kernels in a Python loop, with the delay lines' choices and the operator's force computed
+    up front (as the fused kernel does). Equal to :func:`simulate_stepwise` (a test)."""
+    setup = build(scn)
+    tc, sub, dt = scn.control_period_s, scn.substeps, scn.plant_dt_s
+    K = control_steps(scn)
+    t = np.arange(K + 1) * tc
+    idx_f, idx_b = _delay_indices(scn, setup, t)
+    rec = _alloc(setup, K)
+    plant = Plant(setup)
+    em, es = plant.master, plant.slave
+    qm, qdm, qs, qds = plant.qm, plant.qdm, plant.qs, plant.qds
+    # the plant's force grid over the whole run: the same numbers as Plant.advance's
+    fh = setup.operator.external_force(np.arange(2 * K * sub + 1) * 0.5 * dt)
+    zero = plant._zero
+    cm, cs = setup.master_controller, setup.slave_controller
+    r_qm, r_qdm, r_qs, r_qds = rec['q_m'], rec['qd_m'], rec['q_s'], rec['qd_s']
+    r_fh, r_fe, r_tm, r_ts, r_norm = rec['f_h'], rec['f_e'], rec['tau_m'], rec['tau_s'], rec['norms']
+    per_chunk = max(1, int(round(chunk_s / tc)))
+    start = time.perf_counter()
+    for k in range(K + 1):
+        r_qm[k], r_qdm[k], r_qs[k], r_qds[k] = qm, qdm, qs, qds
+        i0 = k * sub
+        f_h = em.tip_force(qm, qdm, fh[2 * i0])
+        f_e = es.tip_force(qs, qds, zero)
+        r_fh[k], r_fe[k] = f_h, f_e
+        jf, jb = max(idx_f[k], 0), max(idx_b[k], 0)
+        r_norm[k] = (*cm.estimate_norms(), *cs.estimate_norms())
+        tau_m = cm.step(qm, qdm, r_qs[jb], r_qds[jb], f_h)
+        tau_s = cs.step(qs, qds, r_qm[jf], r_qdm[jf], f_e)
+        r_tm[k], r_ts[k] = tau_m, tau_s
+        if not _k_finite(tau_m, tau_s):
+            raise _diverged(rec, k, tc)
+        if progress is not None and k > 0 and (k % per_chunk == 0 or k == K):
+            progress(k * tc, K * tc)
+        if k == K:
+            break
+        for j in range(sub):
+            i = i0 + j
+            em.step(qm, qdm, tau_m, fh[2 * i], fh[2 * i + 1], fh[2 * i + 2])
+            es.step(qs, qds, tau_s, zero, zero, zero)
+        if not _k_finite(qm, qdm, qs, qds):
+            raise SimulationDiverged((k + 1) * tc, {'q_m': qm.tolist(), 'q_s': qs.tolist()})
+    wall = time.perf_counter() - start
+    return SimResult(scn, scn.controller.name, t, r_qm, r_qdm, r_tm, r_qs, r_qds, r_ts, r_fh,
+                     r_fe, setup.forward_delay(t), setup.backward_delay(t), idx_f, idx_b,
+                     r_norm, (cm.saturations, cs.saturations), wall, cm.estimate_labels,
+                     {'engine': plant.engine_name})
 
 
 def simulate_stepwise(scn: Scenario, steps: int | None = None,

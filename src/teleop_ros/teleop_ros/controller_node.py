@@ -177,7 +177,7 @@ class ControllerNode(Node):
                                  extra_age_s=self.remote_age_s, monotonic=self.remote_monotonic)
         if ns is None:
             return
-        arr = self.guard.joint_values(self.topic_remote, msg, self.remote_names)
+        arr = self.guard.joint_values(self.topic_remote, msg, self.remote_names, self.remote)
         if arr is None:
             return
         self.guard.accept(self.topic_remote, ns)
@@ -239,7 +239,7 @@ class ControllerNode(Node):
         self._publish(stamp, self.safe.torque(q, self.last_qd))
 
     def _answer(self, state: JointState, now: float) -> None:
-        arr = self.guard.joint_values(self.topic_state, state, self.names)
+        arr = self.guard.joint_values(self.topic_state, state, self.names, self.side)
         if arr is None:
             self._publish_safe(state.header.stamp)
             return

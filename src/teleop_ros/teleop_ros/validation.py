@@ -47,6 +47,19 @@ DIAGNOSTICS = '/diagnostics'
 MAX_STEPS_AHEAD = 10_000
 
 
+def joint_bounds(scn: Scenario, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """A URDF arm's state bounds: its position limits widened by
+    ``safety.urdf_position_margin_rad`` and ``safety.urdf_velocity_factor`` times its velocity
+    limits (the URDF's limits as the defaults of the safety limits); None for a planar arm
+    (the scalar max_position_rad, max_velocity_rad_s apply to every arm)."""
+    if getattr(scn, side).model != 'urdf':
+        return None
+    from teleop_core.scenario import make_arm
+    lim = make_arm(scn, side).limits
+    m, f = scn.safety.urdf_position_margin_rad, scn.safety.urdf_velocity_factor
+    return lim.position_lo - m, lim.position_hi + m, lim.velocity * f
+
+
 class InputGuard:
     """Validation, counts, throttled logging and the diagnostics publisher of one node."""
 
@@ -57,6 +70,7 @@ class InputGuard:
         self.safety = scenario.safety
         self.mode = scenario.graph.mode
         self.tc = scenario.control_period_s
+        self.bounds = {side: joint_bounds(scenario, side) for side in ('master', 'slave')}
         self.accepted: Counter[str] = Counter()
         self.rejected: Counter[tuple[str, str]] = Counter()
         self.last_stamp: dict[str, int] = {}
@@ -130,9 +144,10 @@ class InputGuard:
             return False
         return True
 
-    def joint_values(self, topic: str, msg: JointState,
-                     names: list[str]) -> tuple[np.ndarray, np.ndarray] | None:
-        """(q [rad], qdot [rad/s]) of a joint state, or None (rejected and counted)."""
+    def joint_values(self, topic: str, msg: JointState, names: list[str],
+                     side: str | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+        """(q [rad], qdot [rad/s]) of a joint state of ``side``'s arm, or None (rejected and
+        counted). A URDF arm's states must lie within its limits (see :func:`joint_bounds`)."""
         n = len(names)
         if len(msg.position) != n or len(msg.velocity) != n:
             self.reject(topic, 'joint_count', f'{len(msg.position)} positions and '
@@ -151,7 +166,18 @@ class InputGuard:
                         f'(limits {self.safety.max_position_rad:g}, '
                         f'{self.safety.max_velocity_rad_s:g})')
             return None
-        return np.array(msg.position, dtype=np.float64), np.array(msg.velocity, dtype=np.float64)
+        q, qd = np.array(msg.position, dtype=np.float64), np.array(msg.velocity, dtype=np.float64)
+        bounds = self.bounds.get(side) if side else None
+        if bounds is not None:
+            lo, hi, vmax = bounds
+            bad = np.nonzero((q < lo) | (q > hi) | (np.abs(qd) > vmax))[0]
+            if bad.size:
+                j = int(bad[0])
+                self.reject(topic, 'out_of_limits', f'{names[j]}: q {q[j]:.4g} rad, qdot '
+                            f'{qd[j]:.4g} rad/s (limits [{lo[j]:.4g}, {hi[j]:.4g}] rad, '
+                            f'{vmax[j]:.4g} rad/s)')
+                return None
+        return q, qd
 
     def force(self, topic: str, msg: WrenchStamped, dim: int = 2) -> np.ndarray | None:
         """The force of a wrench [N], or None: (x, y) for a planar arm (dim 2), (x, y, z)

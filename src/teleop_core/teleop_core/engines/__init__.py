@@ -22,7 +22,7 @@ def make_engine(name: str, arm: Any, spring: Any, dt: float, **options: Any) -> 
         return BuiltinEngine(arm, spring, dt)
     if name == 'pinocchio':
         from .pinocchio import PinocchioEngine
-        return PinocchioEngine(arm, spring, dt)
+        return PinocchioEngine(arm, spring, dt, **options)
     if name == 'mujoco':
         from .mujoco import MujocoEngine
         return MujocoEngine(arm, spring, dt, **options)

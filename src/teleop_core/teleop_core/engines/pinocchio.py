@@ -2,7 +2,15 @@
 
 Each of the four RK4 stages evaluates, at the stage's state: the tip's position and Jacobian
 (one ``computeFrameJacobian``, which also places the tip frame), the spring-damper force
-``F = f_ext + b J qdot + k (X - x0)``, and ``qddot = aba(q, qdot, tau - f(qdot) - J^T F)``.
+``F = f_ext + b J qdot + k (X - x0)``, and ``qddot = aba(q, qdot, tau - f(qdot) - J^T F + L)``.
+
+``L`` holds each joint inside the URDF's position limits, as a real arm's end stops and MuJoCo's
+limit constraints do: beyond a limit, a spring-damper ``-k_i (q_i - limit) - b_i qdot_i``
+(towards the inside only, zero within the limits). Its stiffness follows the joint's own
+inertia ``I_i`` (the diagonal of M in the initial pose) and the plant step, so that RK4 stays
+well inside its stability region: ``k_i = I_i (0.3 / dt)^2``, critically damped
+(``b_i = 2 sqrt(k_i I_i)``); for the Panda at 1 ms that is 600 N m/rad at joint 7 and 140,000
+at joint 2, 0.25 mrad into the limit under joint 4's gravity torque.
 Any URDF arm (:class:`~teleop_core.models.urdf.UrdfArm`).
 """
 
@@ -31,8 +39,9 @@ def _k_spring(jac6, x, x0, qd, fext, b, k):
 
 
 @njit(cache=True)
-def _k_net(jac6, x, x0, q, qd, tau, fext, b, k, visc, coul):
-    """tau - f(qdot) - J^T F: the torque ABA integrates (friction: viscous + Coulomb)."""
+def _k_net(jac6, x, x0, q, qd, tau, fext, b, k, visc, coul, lo, hi, k_lim, b_lim):
+    """tau - f(qdot) - J^T F + L: the torque ABA integrates (friction: viscous + Coulomb;
+    L: the end stops beyond the position limits)."""
     f = _k_spring(jac6, x, x0, qd, fext, b, k)
     n = qd.shape[0]
     net = np.empty(n)
@@ -41,6 +50,10 @@ def _k_net(jac6, x, x0, q, qd, tau, fext, b, k, visc, coul):
         sgn = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
         net[i] = tau[i] - visc[i] * v - coul[i] * sgn - (jac6[0, i] * f[0] + jac6[1, i] * f[1]
                                                           + jac6[2, i] * f[2])
+        if q[i] > hi[i]:
+            net[i] -= k_lim[i] * (q[i] - hi[i]) + b_lim[i] * v
+        elif q[i] < lo[i]:
+            net[i] -= k_lim[i] * (q[i] - lo[i]) + b_lim[i] * v
     return net
 
 
@@ -60,10 +73,17 @@ def _k_combine(q, qd, v1, v2, v3, v4, a1, a2, a3, a4, dt):
 class PinocchioEngine(Engine):
     name = 'pinocchio'
 
-    def __init__(self, arm: UrdfArm, spring, dt: float) -> None:  # noqa: ANN001
+    def __init__(self, arm: UrdfArm, spring, dt: float, q0=None,  # noqa: ANN001
+                 joint_limits: bool = True) -> None:
         if not isinstance(arm, UrdfArm):
             raise TypeError('the pinocchio engine integrates URDF arms')
         super().__init__(arm, spring, dt)
+        lim = arm.limits
+        self._lo = lim.position_lo.copy() if joint_limits else np.full(arm.n, -np.inf)
+        self._hi = lim.position_hi.copy() if joint_limits else np.full(arm.n, np.inf)
+        inertia = np.diag(arm.inertia(np.zeros(arm.n) if q0 is None else q0))
+        self._k_lim = inertia * (0.3 / dt) ** 2
+        self._b_lim = 2.0 * np.sqrt(self._k_lim * inertia)
         pin = arm.pin
         self._jac = pin.computeFrameJacobian
         self._aba = pin.aba
@@ -86,7 +106,8 @@ class PinocchioEngine(Engine):
     def _accel(self, q: Arr, qd: Arr, tau: Arr, fext: Arr) -> Arr:
         jac = self._jac(self._m, self._d, q, self._fid, self._lwa)
         net = _k_net(jac, self._d.oMf[self._fid].translation, self._x0, q, qd, tau, fext,
-                     self._b, self._k, self._visc, self._coul)
+                     self._b, self._k, self._visc, self._coul, self._lo, self._hi,
+                     self._k_lim, self._b_lim)
         return self._aba(self._m, self._d, q, qd, net)
 
     def step(self, q: Arr, qd: Arr, tau: Arr, f0: Arr, fh: Arr, f1: Arr) -> None:
