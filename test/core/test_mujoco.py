@@ -96,3 +96,38 @@ def test_engines_share_one_interface():
         eng.step(qq, vv, setup.master_arm.gravity_torque(q), *(np.zeros(3),) * 3)
         assert np.abs(vv).max() < 1e-6  # gravity compensated: it stays
         assert eng.tip_force(qq, vv, np.zeros(3)).shape == (3,)
+
+
+WALL_SOON = ['duration_s=1.5', 'operator.force.t_rise_start_s=0',
+             'operator.force.t_rise_end_s=0.2', 'plant.mujoco.wall.point_m=[0.325, 0, 0]']
+
+
+def test_an_mjcf_of_the_arm_gives_the_urdf_run(tmp_path):
+    """The same Panda written as MJCF (MuJoCo's own export of the URDF) and loaded through
+    <side>.mjcf: the same run, contact force included, to the precision of the export (it
+    writes the inertias with fewer digits: 1e-12 rad at first, 2e-6 rad once the contact,
+    which magnifies differences, has lasted a second)."""
+    import mujoco
+    from teleop_core.engines.mujoco import _strip_geometry
+    from teleop_core.models.urdf import UrdfArm
+    arm = UrdfArm('panda')
+    spec = mujoco.MjSpec.from_string(_strip_geometry(arm.urdf_text))
+    (tmp_path / 'panda.xml').write_text(spec.to_xml())
+    ref = simulate(load_scenario('panda_wall', WALL_SOON))
+    res = simulate(load_scenario('panda_wall', WALL_SOON + [
+        f'master.mjcf={tmp_path / "panda.xml"}', f'slave.mjcf={tmp_path / "panda.xml"}']))
+    assert ref.f_e[-1, 0] > 1.0
+    np.testing.assert_allclose(res.q_s, ref.q_s, atol=2e-5)
+    np.testing.assert_allclose(res.f_e, ref.f_e, atol=0.05)
+    assert np.abs(res.q_s - ref.q_s).max() > 0.0  # the MJCF path was taken
+
+
+def test_a_bad_mjcf_is_a_named_error(tmp_path):
+    bad = tmp_path / 'bad.xml'
+    bad.write_text('<mujoco><worldbody><body name="x"></worldbody></mujoco>')
+    with pytest.raises(ScenarioError, match='slave.mjcf'):
+        simulate(load_scenario('panda_wall', ['duration_s=0.1', f'slave.mjcf={bad}']))
+    with pytest.raises(ScenarioError, match='slave.mjcf: got .nowhere.xml., expected an existing'):
+        load_scenario('panda_wall', ['slave.mjcf=nowhere.xml'])
+    with pytest.raises(ScenarioError, match='master.mjcf'):
+        load_scenario('panda', [f'master.mjcf={bad}'])

@@ -62,6 +62,9 @@ class ArmConfig:
     locked_positions: tuple[float, ...] = param((), 'rad or m', 'positions of locked_joints')
     tip_frame: str = param('', '', "model urdf: the frame whose origin is the tip, where the "
                            "forces act (empty: the robot's own, else the last frame)")
+    mjcf: str = param('', '', 'mujoco engine: an MJCF of the same arm to load instead of the '
+                      'URDF (its joint names; a body named as tip_frame), relative to the '
+                      'scenario file; the URDF still gives the laws their model')
     viscous_friction: tuple[float, ...] = param((0.5,), 'N m s/rad', 'viscous friction per '
                                                 'joint (one value: every joint)', lo=0.0,
                                                 min_length=1)
@@ -495,6 +498,13 @@ def validate(scn: Scenario) -> None:
                             f'is MuJoCo contact; the engine is {engine})')
     if w.enabled and not math.sqrt(sum(v * v for v in w.normal)) > 0.0:
         raise ScenarioError('plant.mujoco.wall.normal', list(w.normal), 'a non-zero vector')
+    for side in ('master', 'slave'):
+        mjcf = getattr(scn, side).mjcf
+        if mjcf and engine != 'mujoco':
+            raise ScenarioError(f'{side}.mjcf', mjcf, f'plant.engine mujoco (the engine is '
+                                f'{engine})')
+        if mjcf and not Path(engine_options(scn, side)['mjcf']).is_file():
+            raise ScenarioError(f'{side}.mjcf', mjcf, 'an existing MJCF file')
     if engine == 'mujoco':
         for side in ('master', 'slave'):
             arm = make_arm(scn, side)
@@ -615,7 +625,10 @@ def engine_options(scn: Scenario, side: str) -> dict[str, Any]:
         return {}
     mj = scn.plant.mujoco
     wall = mj.wall if (side == 'slave' and mj.wall.enabled) else None
-    return {'integrator': mj.integrator, 'wall': wall}
+    mjcf = getattr(scn, side).mjcf
+    if mjcf and not Path(mjcf).expanduser().is_absolute() and scn.base_dir:
+        mjcf = str(Path(scn.base_dir) / mjcf)
+    return {'integrator': mj.integrator, 'wall': wall, 'mjcf': mjcf}
 
 
 def _per_joint(value: tuple[float, ...], n: int) -> tuple[float, ...]:

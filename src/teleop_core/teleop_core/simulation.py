@@ -121,6 +121,20 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
     return -1
 
 
+def _engine(name: str, setup: Setup, side: str, dt: float) -> Any:
+    """The engine of one side; a model it cannot load is a named error."""
+    scn = setup.scenario
+    arm = setup.master_arm if side == 'master' else setup.slave_arm
+    spring = setup.operator if side == 'master' else setup.environment
+    options = engine_options(scn, side)
+    try:
+        return make_engine(name, arm, spring, dt, **options)
+    except (ValueError, TypeError) as exc:
+        key = f'{side}.mjcf' if options.get('mjcf') else 'plant.engine'
+        value = options.get('mjcf') or name
+        raise ScenarioError(key, value, f'a model the {name} engine can load ({exc})') from None
+
+
 class Plant:
     """Both arms with their force models, stepped one control period at a time (plant_sim and
     the stepped simulation), each by the scenario's engine (``plant.engine``)."""
@@ -137,10 +151,8 @@ class Plant:
         self.k = 0
         name = plant_engine(scn)
         self.engine_name = name
-        self.master = make_engine(name, setup.master_arm, setup.operator, self.dt,
-                                  **engine_options(scn, 'master'))
-        self.slave = make_engine(name, setup.slave_arm, setup.environment, self.dt,
-                                 **engine_options(scn, 'slave'))
+        self.master = _engine(name, setup, 'master', self.dt)
+        self.slave = _engine(name, setup, 'slave', self.dt)
         self.master.reset(self.qm, self.qdm)
         self.slave.reset(self.qs, self.qds)
         self._zero = np.zeros(setup.environment.x0.shape)

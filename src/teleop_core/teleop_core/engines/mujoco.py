@@ -52,10 +52,18 @@ def _axis_angle_quat(axis: Arr, angle: float) -> Arr:
 
 
 def mujoco_model(arm: UrdfArm, dt: float, integrator: str = 'implicitfast',
-                 wall: Any = None) -> tuple[Any, int, int, np.ndarray, np.ndarray]:
-    """(MjModel, tip site id, tip geom id or -1, qpos indices, dof indices) of ``arm``."""
+                 wall: Any = None, mjcf: str = '') -> tuple[Any, int, int, np.ndarray, np.ndarray]:
+    """(MjModel, tip site id, wall geom id or -1, qpos indices, dof indices) of ``arm``:
+    from its URDF, or from ``mjcf`` (an MJCF file of the same arm: its joint names, a body
+    named as the tip frame; its geoms are kept and may touch the wall; its actuators are
+    dropped, the joint torque is applied directly)."""
     import mujoco
-    spec = mujoco.MjSpec.from_string(_strip_geometry(arm.urdf_text))
+    if mjcf:
+        spec = mujoco.MjSpec.from_file(mjcf)
+        for act in list(spec.actuators):
+            spec.delete(act)
+    else:
+        spec = mujoco.MjSpec.from_string(_strip_geometry(arm.urdf_text))
     for eq in list(spec.equalities):  # a URDF mimic of a locked joint (the Panda's fingers)
         if eq.name1 in arm.locked or eq.name2 in arm.locked:
             spec.delete(eq)
@@ -87,8 +95,10 @@ def mujoco_model(arm: UrdfArm, dt: float, integrator: str = 'implicitfast',
     spec.option.gravity = np.array([0.0, 0.0, -arm.gravity])
     spec.option.integrator = getattr(mujoco.mjtIntegrator, f'mjINT_{integrator.upper()}')
     if wall is not None:
-        geom = tip.add_geom(name='teleop_tip_sphere', type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                            size=[wall.tip_radius_m, 0, 0], contype=1, conaffinity=0,
+        # collision bits: the sphere (2) touches the wall (1 | 2) only, never the arm's own
+        # geoms (an MJCF's, bit 1), which touch the wall too
+        tip.add_geom(name='teleop_tip_sphere', type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                            size=[wall.tip_radius_m, 0, 0], contype=2, conaffinity=0,
                             density=0.0, condim=1)
         normal = np.asarray(wall.normal, dtype=np.float64)
         normal = normal / np.linalg.norm(normal)
@@ -96,7 +106,7 @@ def mujoco_model(arm: UrdfArm, dt: float, integrator: str = 'implicitfast',
         mujoco.mju_quatZ2Vec(quat, normal)
         spec.worldbody.add_geom(name='teleop_wall', type=mujoco.mjtGeom.mjGEOM_PLANE,
                                 size=[0, 0, 0.01], pos=np.asarray(wall.point_m, dtype=np.float64),
-                                quat=quat, contype=0, conaffinity=1, condim=1,
+                                quat=quat, contype=0, conaffinity=3, condim=1,
                                 solref=[-wall.stiffness_n_per_m, -wall.damping_n_s_per_m],
                                 solimp=list(wall.solimp))
     model = spec.compile()
@@ -105,7 +115,7 @@ def mujoco_model(arm: UrdfArm, dt: float, integrator: str = 'implicitfast',
         raise TypeError(f'MuJoCo kept joints {names}, expected {list(arm.joint_names)}')
     qidx = np.array([model.jnt_qposadr[i] for i in range(model.njnt)])
     didx = np.array([model.jnt_dofadr[i] for i in range(model.njnt)])
-    gid = model.geom('teleop_tip_sphere').id if wall is not None else -1
+    gid = model.geom('teleop_wall').id if wall is not None else -1
     return model, model.site(site.name).id, gid, qidx, didx
 
 
@@ -113,14 +123,14 @@ class MujocoEngine(Engine):
     name = 'mujoco'
 
     def __init__(self, arm: UrdfArm, spring: Any, dt: float, integrator: str = 'implicitfast',
-                 wall: Any = None) -> None:
+                 wall: Any = None, mjcf: str = '') -> None:
         if not isinstance(arm, UrdfArm):
             raise TypeError('the mujoco engine loads URDF arms')
         super().__init__(arm, spring, dt)
         import mujoco
         self._mj = mujoco
-        self.model, self.site, self.tip_geom, self.qidx, self.didx = mujoco_model(
-            arm, dt, integrator, wall)
+        self.model, self.site, self.wall_geom, self.qidx, self.didx = mujoco_model(
+            arm, dt, integrator, wall, mjcf)
         self.data = mujoco.MjData(self.model)
         self._b, self._k = float(spring.b), float(spring.k)
         self._x0 = np.asarray(spring.x0, dtype=np.float64)
@@ -145,24 +155,25 @@ class MujocoEngine(Engine):
         return fext + self._b * (jac @ qd) + self._k * (x - self._x0), jac
 
     def _contact(self) -> Arr:
-        """Force the tip exerts on the wall now [N], base frame."""
+        """Force the arm exerts on the wall now [N], base frame (the tip's sphere; with an
+        MJCF, any of its geoms that touches the wall)."""
         total = np.zeros(3)
         d = self.data
         for i in range(d.ncon):
             c = d.contact[i]
-            if self.tip_geom not in (c.geom1, c.geom2):
+            if self.wall_geom not in (c.geom1, c.geom2):
                 continue
             self._mj.mj_contactForce(self.model, d, i, self._f6)
             on_geom2 = c.frame.reshape(3, 3).T @ self._f6[:3]  # from geom1 on geom2
-            on_tip = on_geom2 if c.geom2 == self.tip_geom else -on_geom2
-            total -= on_tip
+            on_wall = on_geom2 if c.geom2 == self.wall_geom else -on_geom2
+            total += on_wall
         return total
 
     def tip_force(self, q: Arr, qd: Arr, fext: Arr) -> Arr:
         self._set(q, qd)
         self._mj.mj_forward(self.model, self.data)
         f, _ = self._spring(np.asarray(qd, dtype=np.float64), np.asarray(fext, dtype=np.float64))
-        self.contact_force = self._contact() if self.tip_geom >= 0 else np.zeros(3)
+        self.contact_force = self._contact() if self.wall_geom >= 0 else np.zeros(3)
         return f + self.contact_force
 
     def step(self, q: Arr, qd: Arr, tau: Arr, f0: Arr, fh: Arr, f1: Arr) -> None:
