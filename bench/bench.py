@@ -9,12 +9,9 @@ from __future__ import annotations
 
 import argparse
 import platform
-import statistics
 import sys
-import time
 from datetime import datetime, timezone
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -31,14 +28,8 @@ def row(benchmark: str, ours: str, peer: str = '-', ratio: str = '-', bar: str =
     return dict(zip(COLS, (benchmark, ours, peer, ratio, bar, command)))
 
 
-def median_time(fn: Callable[[], float], reps: int) -> float:
-    return statistics.median(fn() for _ in range(reps))
-
-
-def _timed(fn: Callable[[], object]) -> float:
-    t0 = time.perf_counter()
-    fn()
-    return time.perf_counter() - t0
+sys.path.insert(0, str(HERE))
+from timing import median_time, timed as _timed  # noqa: E402
 
 
 def bench_simulation(reps: int, with_peers: bool) -> list[dict[str, str]]:

@@ -3,7 +3,6 @@ paper run, and the cost of one plant step and one control step by part."""
 
 from __future__ import annotations
 
-import statistics
 import time
 import timeit
 from typing import Callable
@@ -14,16 +13,7 @@ from teleop_core.engines import make_engine
 from teleop_core.rbf import _k_rbf_phi, diagonal_centers
 from teleop_core.scenario import build, load_scenario
 from teleop_core.simulation import simulate
-
-
-def _median(fn: Callable[[], float], reps: int) -> float:
-    return statistics.median(fn() for _ in range(reps))
-
-
-def _wall(fn: Callable[[], object]) -> float:
-    t0 = time.perf_counter()
-    fn()
-    return time.perf_counter() - t0
+from timing import median_time as _median, timed as _wall
 
 
 def _per_call(fn: Callable[[], object], number: int = 5000, reps: int = 5) -> float:

@@ -28,6 +28,7 @@ from numba import njit
 
 from ..errors import ScenarioError
 from ..models.base import ArmModel
+from ..schema import param
 
 __all__ = ['Controller', 'register', 'CONTROLLERS', 'make_controller', 'NEEDS_GRAVITY',
            'NEEDS_REGRESSOR']
@@ -37,6 +38,18 @@ CONTROLLERS: dict[str, type['Controller']] = {}
 #: bits of ``Controller.needs``: the law uses G(q); the law uses the gravity regressor Y(q)
 NEEDS_GRAVITY = 1
 NEEDS_REGRESSOR = 2
+
+
+def joint_damping(symbol: str = 'K', default: float = 10.0) -> Any:
+    """The P+d family's joint damping gain field (diagonal, per joint)."""
+    return param((default,), 'N m s/rad', f'{symbol}: joint damping (diagonal; one value: '
+                 'every joint)', lo=0.0, min_length=1)
+
+
+def joint_stiffness(default: float = 5.0) -> Any:
+    """The P+d family's coupling gain field: P on q - q_remote (diagonal, per joint)."""
+    return param((default,), 'N m/rad', 'P: proportional gain on q - q_remote (diagonal; one '
+                 'value: every joint)', lo=0.0, min_length=1)
 
 
 @njit(cache=True)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..schema import param
-from .base import NEEDS_GRAVITY, Controller, register
+from .base import NEEDS_GRAVITY, Controller, joint_damping, joint_stiffness, register
 from .nuno import _k_nuno_step
 
 __all__ = ['Case1Gains', 'Case1Controller']
@@ -29,13 +29,8 @@ __all__ = ['Case1Gains', 'Case1Controller']
 class Case1Gains:
     """P+d with model gravity; the proposed law's K and P as defaults (a like-for-like run)."""
 
-    damping: tuple[float, ...] = param((10.0,), 'N m s/rad', 'K: joint damping '
-                                                '(diagonal; one value: every joint)',
-                                       lo=0.0, min_length=1)
-    stiffness: tuple[float, ...] = param((5.0,), 'N m/rad', 'P: proportional gain on '
-                                         'q - q_remote '
-                                         '(diagonal; one value: every joint)',
-                                       lo=0.0, min_length=1)
+    damping: tuple[float, ...] = joint_damping('K')
+    stiffness: tuple[float, ...] = joint_stiffness()
     gravity_model_scale: float = param(1.0, '1', 'G_hat = scale * G (1: exact model)', lo=0.0)
 
 

@@ -25,7 +25,8 @@ import numpy as np
 from numba import njit
 
 from ..schema import param
-from .base import NEEDS_REGRESSOR, Controller, _k_frobenius_norms, register
+from .base import (NEEDS_REGRESSOR, Controller, joint_damping,
+                   joint_stiffness, _k_frobenius_norms, register)
 from .proposed import FORCE_MODES
 
 __all__ = ['Case2Gains', 'Case2Controller']
@@ -33,13 +34,8 @@ __all__ = ['Case2Gains', 'Case2Controller']
 
 @dataclass(frozen=True)
 class Case2Gains:
-    damping: tuple[float, ...] = param((10.0,), 'N m s/rad', 'K: joint damping '
-                                                '(diagonal; one value: every joint)',
-                                       lo=0.0, min_length=1)
-    stiffness: tuple[float, ...] = param((5.0,), 'N m/rad', 'P: proportional gain on '
-                                         'q - q_remote '
-                                         '(diagonal; one value: every joint)',
-                                       lo=0.0, min_length=1)
+    damping: tuple[float, ...] = joint_damping('K')
+    stiffness: tuple[float, ...] = joint_stiffness()
     adaptation_rate: float = param(1.0, '1', 'Gamma: rate of theta_hat', lo=0.0)
     leakage: float = param(0.0, '1/s', 'sigma: leakage of theta_hat', lo=0.0)
     initial_fraction: float = param(0.0, '1', 'theta_hat(0) = fraction * true theta')

@@ -26,20 +26,15 @@ from numba import njit
 
 from ..schema import param
 from ..errors import ScenarioError
-from .base import Controller, _k_frobenius_norms, register
+from .base import Controller, joint_damping, joint_stiffness, _k_frobenius_norms, register
 
 __all__ = ['Case3Gains', 'Case3Controller', 'fuzzy_basis', 'rule_centers']
 
 
 @dataclass(frozen=True)
 class Case3Gains:
-    damping: tuple[float, ...] = param((10.0,), 'N m s/rad', 'K: joint damping '
-                                                '(diagonal; one value: every joint)',
-                                       lo=0.0, min_length=1)
-    stiffness: tuple[float, ...] = param((5.0,), 'N m/rad', 'P: proportional gain on '
-                                         'q - q_remote '
-                                         '(diagonal; one value: every joint)',
-                                       lo=0.0, min_length=1)
+    damping: tuple[float, ...] = joint_damping('K')
+    stiffness: tuple[float, ...] = joint_stiffness()
     derivative: tuple[float, ...] = param((2.0,), 'N m s/rad', 'D: gain on qdot - qdot_remote '
                                           '(diagonal; one value: every joint)',
                                         lo=0.0, min_length=1)

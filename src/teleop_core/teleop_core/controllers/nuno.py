@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from ..schema import param
-from .base import NEEDS_GRAVITY, Controller, register
+from .base import NEEDS_GRAVITY, Controller, joint_damping, joint_stiffness, register
 
 __all__ = ['NunoGains', 'NunoController']
 
@@ -22,13 +22,8 @@ __all__ = ['NunoGains', 'NunoController']
 class NunoGains:
     """Gains of the P+d law; the proposed law's K and P as defaults, for a fair comparison."""
 
-    damping: tuple[float, ...] = param((10.0,), 'N m s/rad', 'K: joint damping '
-                                                '(diagonal; one value: every joint)',
-                                       lo=0.0, min_length=1)
-    stiffness: tuple[float, ...] = param((5.0,), 'N m/rad', 'P: proportional gain on '
-                                         'q - q_remote '
-                                         '(diagonal; one value: every joint)',
-                                       lo=0.0, min_length=1)
+    damping: tuple[float, ...] = joint_damping('K')
+    stiffness: tuple[float, ...] = joint_stiffness()
     gravity_compensation: bool = param(True, '', 'add the exact model gravity G(q)')
 
 

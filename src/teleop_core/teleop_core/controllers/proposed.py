@@ -27,7 +27,7 @@ from numba import njit
 
 from ..rbf import _k_rbf_phi, diagonal_centers
 from ..schema import param
-from .base import Controller, register
+from .base import Controller, joint_damping, joint_stiffness, register
 
 __all__ = ['ProposedGains', 'ProposedController', 'KAPPA_MODES']
 
@@ -41,13 +41,8 @@ class ProposedGains:
 
     error_damping: float = param(0.1, 'N m/rad^2', 'K_j1: weight of the position-error damping '
                                  'term -K1 kappa e^T e', lo=0.0)
-    damping: tuple[float, ...] = param((10.0,), 'N m s/rad', 'K_j: joint damping '
-                                                '(diagonal; one value: every joint)',
-                                       lo=0.0, min_length=1)
-    stiffness: tuple[float, ...] = param((5.0,), 'N m/rad', 'P: proportional gain on '
-                                         'q - q_remote '
-                                         '(diagonal; one value: every joint)',
-                                       lo=0.0, min_length=1)
+    damping: tuple[float, ...] = joint_damping('K_j')
+    stiffness: tuple[float, ...] = joint_stiffness()
     lambda_w: float = param(1.0, '1', 'Lambda_j1: inverse adaptation rate of What', lo=0.0,
                             lo_open=True)
     lambda_b: float = param(1.0, '1', 'Lambda_j2: inverse adaptation rate of what', lo=0.0,
