@@ -131,3 +131,13 @@ def test_a_bad_mjcf_is_a_named_error(tmp_path):
         load_scenario('panda_wall', ['slave.mjcf=nowhere.xml'])
     with pytest.raises(ScenarioError, match='master.mjcf'):
         load_scenario('panda', [f'master.mjcf={bad}'])
+
+
+def test_the_contact_force_reaches_the_metrics(wall_run):
+    from teleop_core.report import result_metrics
+    scn, res = wall_run
+    m = result_metrics(res)
+    assert m['peak_force_n'][1] == pytest.approx(np.linalg.norm(res.f_e, axis=1).max())
+    assert m['peak_force_n'][1] > 5.0
+    # in contact from its first touch (4.4 s) to the end, but for a bounce
+    assert 7.0 < m['environment_force_time_s'] <= 12.0 - 4.4

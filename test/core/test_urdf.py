@@ -140,10 +140,17 @@ def test_a_law_on_the_urdf_arm_gives_the_planar_torque(tmp_path, law):
 
 
 def test_panda_runs_each_law_on_seven_joints():
+    from teleop_core.controllers import Case3Gains
+    from teleop_core.errors import ScenarioError
     panda = UrdfArm('panda')
     q = np.array([0.0, -0.3, 0.0, -2.0, 0.0, 1.9, 0.8])
-    for law in ('proposed', 'nuno', 'case1', 'case2'):
-        ctrl = make_controller(law, panda, None, torque_limit_nm=panda.limits.effort)
+    with pytest.raises(ScenarioError, match='controller.case3.membership_count: got 3, '
+                       'expected at most 2 for 7 joints'):
+        make_controller('case3', panda)  # 3^14 = 4.8 million rules
+    for law, gains in (('proposed', None), ('nuno', None), ('case1', None), ('case2', None),
+                       ('case3', Case3Gains(membership_count=2)),  # 2^14 = 16,384 rules
+                       ('case3', Case3Gains(membership_count=1))):
+        ctrl = make_controller(law, panda, gains, torque_limit_nm=panda.limits.effort)
         tau = ctrl.step(q, np.zeros(7), q, np.zeros(7), np.array([1.0, 0.0, -2.0]))
         assert tau.shape == (7,) and np.all(np.isfinite(tau))
         assert np.all(np.abs(tau) <= panda.limits.effort)

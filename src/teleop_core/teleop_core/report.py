@@ -26,6 +26,11 @@ def result_metrics(res: SimResult) -> dict[str, Any]:
                         window_s=scn.metrics.steady_state_window_s,
                         estimate_labels=res.estimate_labels)
     m['scenario'] = scn.name
+    # the tip forces: F_h on the master, F_e on the slave (with the mujoco engine, F_e holds
+    # the wall's contact force); their largest magnitude [N] and the time F_e was not zero [s]
+    f_h, f_e = np.linalg.norm(res.f_h, axis=1), np.linalg.norm(res.f_e, axis=1)
+    m['peak_force_n'] = [float(np.nanmax(f_h)), float(np.nanmax(f_e))]
+    m['environment_force_time_s'] = float(np.count_nonzero(f_e > 0.0) * scn.control_period_s)
     m['torque_saturations'] = list(res.saturations)
     m['wall_time_s'] = res.wall_time_s
     return m
