@@ -86,3 +86,23 @@ def test_the_fast_loop_equals_the_node_objects_to_the_bit(name):
     for f in ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s', 'f_h', 'f_e', 'norms'):
         np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
     np.testing.assert_array_equal(np.maximum(a.idx_f, 0), np.maximum(b.idx_f, 0))
+
+
+def test_an_arm_with_continuous_joints_runs_on_both_urdf_engines():
+    """The Kinova's URDF has continuous joints (Pinocchio stores cos, sin): the state is an
+    angle per joint all the same, and the two engines agree in free motion."""
+    q0 = '[0.0, 2.9, 1.3, -2.1, 1.4, 0.0]'
+    base = ['master.urdf=kinova', 'slave.urdf=kinova', f'master.q0_rad={q0}',
+            'slave.q0_rad=[0.1, 2.8, 1.3, -2.0, 1.4, 0.1]', 'master.qd0_rad_s=[0, 0, 0, 0, 0, 0]',
+            'slave.qd0_rad_s=[0, 0, 0, 0, 0, 0]', 'master.joints=[]', 'slave.joints=[]',
+            "master.tip_frame=''", "slave.tip_frame=''", 'controller.name=nuno', 'duration_s=1',
+            'master.viscous_friction=[0]', 'master.coulomb_friction=[0]',
+            'slave.viscous_friction=[0]', 'slave.coulomb_friction=[0]',
+            'operator.stiffness_n_per_m=0', 'operator.damping_n_s_per_m=0',
+            'operator.force.amplitude_n=[0, 0, 0]', 'environment.stiffness_n_per_m=0',
+            'environment.damping_n_s_per_m=0']
+    a = simulate(load_scenario('ur5', base + ['plant.engine=pinocchio']))
+    b = simulate(load_scenario('ur5', base + ['plant.engine=mujoco',
+                                              'plant.mujoco.integrator=RK4']))
+    assert np.abs(a.q_s - a.q_s[0]).max() > 0.01
+    np.testing.assert_allclose(a.q_s, b.q_s, atol=1e-9)

@@ -92,23 +92,24 @@ class PinocchioEngine(Engine):
         self._visc, self._coul = arm.viscous, arm.coulomb
         self._b, self._k = float(spring.b), float(spring.k)
         self._x0 = np.asarray(spring.x0, dtype=np.float64)
-        if arm.model.nq != arm.model.nv:
-            raise TypeError('continuous joints: use the joints\' angle form (not supported by '
-                            'the pinocchio engine yet)')
+        # continuous joints: the state is an angle per joint, Pinocchio's configuration
+        # has (cos, sin) for them: map each stage's angles onto it
+        self._cfg = arm.config if arm.model.nq != arm.model.nv else (lambda q: q)
 
     def tip_force(self, q: Arr, qd: Arr, fext: Arr) -> Arr:
         q = np.asarray(q, dtype=np.float64)
-        jac = self._jac(self._m, self._d, q, self._fid, self._lwa)
+        jac = self._jac(self._m, self._d, self._cfg(q), self._fid, self._lwa)
         return _k_spring(jac, self._d.oMf[self._fid].translation, self._x0,
                          np.asarray(qd, dtype=np.float64), np.asarray(fext, dtype=np.float64),
                          self._b, self._k)
 
     def _accel(self, q: Arr, qd: Arr, tau: Arr, fext: Arr) -> Arr:
-        jac = self._jac(self._m, self._d, q, self._fid, self._lwa)
+        cfg = self._cfg(q)
+        jac = self._jac(self._m, self._d, cfg, self._fid, self._lwa)
         net = _k_net(jac, self._d.oMf[self._fid].translation, self._x0, q, qd, tau, fext,
                      self._b, self._k, self._visc, self._coul, self._lo, self._hi,
                      self._k_lim, self._b_lim)
-        return self._aba(self._m, self._d, q, qd, net)
+        return self._aba(self._m, self._d, cfg, qd, net)
 
     def step(self, q: Arr, qd: Arr, tau: Arr, f0: Arr, fh: Arr, f1: Arr) -> None:
         dt = self.dt
