@@ -41,6 +41,7 @@
     master.locked_joints: []
     master.locked_positions: []
     master.tip_frame: ''
+    master.mjcf: ''
     master.viscous_friction:
     - 0.5
     master.coulomb_friction:
@@ -64,6 +65,7 @@
     slave.locked_joints: []
     slave.locked_positions: []
     slave.tip_frame: ''
+    slave.mjcf: ''
     slave.viscous_friction:
     - 0.5
     slave.coulomb_friction:
