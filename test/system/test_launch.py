@@ -149,8 +149,11 @@ def test_realtime_panda_runs_and_reports_its_jitter(tmp_path, domain_id):
     assert data.shape[1] == len(header) == 1 + 6 * 7 + 4 + 6 + 4  # 7 joints, 3-D forces
     assert 'f_e_z_n' in header
     assert np.all(np.isfinite(data[:, 1:8]))
-    assert data[-1, 0] - data[0, 0] > 1.9
     log = (tmp_path / 'logs' / 'plant_sim.log').read_text()
+    # on the wall clock: the periods simulated plus those dropped (counted) fill the run
+    sim, wall = (float(v) for v in re.search(r'done: (\S+) s simulated in (\S+) s wall', log).groups())
+    lost = float(re.search(r'; (\S+) s dropped', log).group(1))
+    assert (sim + lost) / wall > 0.95, log[-1500:]
     jitter = re.search(r'jitter \|period - 1 ms\| p50 (\S+) ms, p99 (\S+) ms', log)
     assert jitter, log[-1500:]
     assert 0.0 <= float(jitter.group(1)) <= float(jitter.group(2))
