@@ -66,13 +66,13 @@ def main() -> int:
     # the wall
     scn, res = results[('panda_wall', 'nuno')]
     setup = build(scn)
-    w = scn.plant.mujoco.wall
+    w = scn.environment.wall
     xm = np.array([setup.master_arm.fk(q) for q in res.q_m])
     xs = np.array([setup.slave_arm.fk(q) for q in res.q_s])
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     axes[0].plot(res.t, xm[:, 0], label='master tip x')
     axes[0].plot(res.t, xs[:, 0], label='slave tip x')
-    axes[0].axhline(w.point_m[0] - w.tip_radius_m, color='k', ls='--', lw=1,
+    axes[0].axhline(w.point_m[0] - scn.plant.mujoco.tip_radius_m, color='k', ls='--', lw=1,
                     label='wall (minus the tip sphere radius)')
     axes[0].set_ylabel('x [m]')
     axes[0].legend(loc='best', fontsize=8)
@@ -90,7 +90,7 @@ def main() -> int:
     in_contact = res.f_e[:, 0] > 0
     print(f'\npanda_wall: contact from {res.t[in_contact][0]:.2f} s to '
           f'{res.t[in_contact][-1]:.2f} s, peak {res.f_e[:, 0].max():.1f} N, deepest '
-          f'{(xs[:, 0].max() - (w.point_m[0] - w.tip_radius_m)) * 1e3:.2f} mm into the wall')
+          f'{(xs[:, 0].max() - (w.point_m[0] - scn.plant.mujoco.tip_radius_m)) * 1e3:.2f} mm into the wall')
     print(f'wrote {args.figures}/robot_tracking.png, {args.figures}/panda_wall.png')
     return 0
 

@@ -50,14 +50,14 @@ def wall_run():
 def test_the_slave_meets_the_wall_and_pushes_on_it(wall_run):
     scn, res = wall_run
     setup = build(scn)
-    w = scn.plant.mujoco.wall
+    w = scn.environment.wall
     x_s = np.array([setup.slave_arm.fk(q) for q in res.q_s])
     t = res.t
     before = t < 2.0
     assert np.all(res.f_e[before] == 0.0)  # no spring, no contact yet
     pushing = (t > 5.0) & (t < 7.0)
     # the tip stops at the wall: it never goes more than 5 mm into it
-    surface = w.point_m[0] - w.tip_radius_m
+    surface = w.point_m[0] - scn.plant.mujoco.tip_radius_m
     assert x_s[:, 0].max() <= surface + 0.005
     assert np.all(x_s[pushing, 0] > surface - 0.005)
     # the measured force is the tip pushing on the wall: along -normal (+x), several newtons
@@ -71,7 +71,7 @@ def test_the_slave_meets_the_wall_and_pushes_on_it(wall_run):
 
 
 def test_wall_needs_the_mujoco_engine():
-    with pytest.raises(ScenarioError, match='plant.mujoco.wall.enabled'):
+    with pytest.raises(ScenarioError, match='environment.wall.enabled'):
         load_scenario('panda_wall', ['plant.engine=pinocchio'])
 
 
@@ -99,7 +99,7 @@ def test_engines_share_one_interface():
 
 
 WALL_SOON = ['duration_s=1.5', 'operator.force.t_rise_start_s=0',
-             'operator.force.t_rise_end_s=0.2', 'plant.mujoco.wall.point_m=[0.325, 0, 0]']
+             'operator.force.t_rise_end_s=0.2', 'environment.wall.point_m=[0.325, 0, 0]']
 
 
 def test_an_mjcf_of_the_arm_gives_the_urdf_run(tmp_path):

@@ -90,7 +90,7 @@ def test_lockstep_graph_with_panda_arms_equals_monolithic(domain_id):
 
 #: panda_wall, short: the push starts at once and the wall is 8 mm ahead of the slave's tip
 WALL_SOON = ['duration_s=1.5', 'operator.force.t_rise_start_s=0',
-             'operator.force.t_rise_end_s=0.2', 'plant.mujoco.wall.point_m=[0.325, 0, 0]']
+             'operator.force.t_rise_end_s=0.2', 'environment.wall.point_m=[0.325, 0, 0]']
 
 
 def test_lockstep_graph_on_mujoco_with_contact_equals_monolithic(domain_id):

@@ -418,7 +418,7 @@ def test_mujoco_graph_multiprocess_records_the_contact_force(tmp_path, domain_id
     1.5 s: the recorded slave wrench is MuJoCo's contact force, equal to the monolithic run's."""
     bag, out = tmp_path / 'bag', tmp_path / 'out'
     sets = ['operator.force.t_rise_start_s=0', 'operator.force.t_rise_end_s=0.2',
-            'plant.mujoco.wall.point_m=[0.325, 0, 0]']
+            'environment.wall.point_m=[0.325, 0, 0]']
     args = [a for s in sets for a in ('--set', s)]
     p = subprocess.run([LAUNCH, '--scenario', 'panda_wall', '--duration', '1.5', *args,
                         '--record', str(bag), '--out', str(out), '--domain-id', str(domain_id),

@@ -11,24 +11,13 @@
     plant.engine: auto
     plant.joint_limits: true
     plant.mujoco.integrator: implicitfast
-    plant.mujoco.wall.enabled: false
-    plant.mujoco.wall.point_m:
-    - 0.5
-    - 0.0
-    - 0.4
-    plant.mujoco.wall.normal:
-    - -1.0
-    - 0.0
-    - 0.0
-    plant.mujoco.wall.stiffness_n_per_m: 5000.0
-    plant.mujoco.wall.damping_n_s_per_m: 50.0
-    plant.mujoco.wall.solimp:
+    plant.mujoco.solimp:
     - 0.9
     - 0.95
     - 0.001
     - 0.5
     - 2.0
-    plant.mujoco.wall.tip_radius_m: 0.01
+    plant.mujoco.tip_radius_m: 0.01
     master.model: planar
     master.masses_kg:
     - 4.0
@@ -94,6 +83,17 @@
     environment.rest_point_m:
     - 0.5
     - 0.866
+    environment.wall.enabled: false
+    environment.wall.point_m:
+    - 0.5
+    - 0.0
+    - 0.4
+    environment.wall.normal:
+    - -1.0
+    - 0.0
+    - 0.0
+    environment.wall.stiffness_n_per_m: 5000.0
+    environment.wall.damping_n_s_per_m: 50.0
     delay.forward.kind: sinusoid
     delay.forward.offset_s: 0.3
     delay.forward.amplitudes_s:

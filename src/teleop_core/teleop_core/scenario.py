@@ -82,28 +82,14 @@ class ArmConfig:
 
 
 @dataclass(frozen=True)
-class WallConfig:
-    enabled: bool = param(False, '', 'mujoco engine: a wall in the slave\'s environment')
-    point_m: tuple[float, ...] = param((0.5, 0.0, 0.4), 'm', 'a point of the wall (base frame)',
-                                       length=3)
-    normal: tuple[float, ...] = param((-1.0, 0.0, 0.0), '1', 'the wall\'s normal, out of the '
-                                      'wall towards the arm (normalised)', length=3)
-    stiffness_n_per_m: float = param(5000.0, 'N/m', 'contact stiffness (MuJoCo solref[0] = '
-                                     '-stiffness)', lo=0.0, lo_open=True)
-    damping_n_s_per_m: float = param(50.0, 'N s/m', 'contact damping (solref[1] = -damping)',
-                                     lo=0.0)
-    solimp: tuple[float, ...] = param((0.9, 0.95, 0.001, 0.5, 2.0), '1', 'MuJoCo solimp of the '
-                                      'contact (d0, d_width, width [m], midpoint, power)',
-                                      length=5)
-    tip_radius_m: float = param(0.01, 'm', 'radius of the sphere at the tip that touches the '
-                                'wall', lo=0.0, lo_open=True)
-
-
-@dataclass(frozen=True)
 class MujocoConfig:
     integrator: str = param('implicitfast', '', 'MuJoCo\'s integrator at plant_dt_s',
                             choices=('Euler', 'implicit', 'implicitfast', 'RK4'))
-    wall: WallConfig = section(WallConfig, 'a wall the slave\'s tip can touch')
+    solimp: tuple[float, ...] = param((0.9, 0.95, 0.001, 0.5, 2.0), '1', 'solimp of the wall\'s '
+                                      'contact (d0, d_width, width [m], midpoint, power)',
+                                      length=5)
+    tip_radius_m: float = param(0.01, 'm', 'radius of the sphere at the slave\'s tip that '
+                                'touches the wall', lo=0.0, lo_open=True)
 
 
 @dataclass(frozen=True)
@@ -142,12 +128,29 @@ class OperatorConfig:
 
 
 @dataclass(frozen=True)
+class WallConfig:
+    enabled: bool = param(False, '', 'a wall in the slave\'s environment (the mujoco engine: '
+                          'MuJoCo contact)')
+    point_m: tuple[float, ...] = param((0.5, 0.0, 0.4), 'm', 'a point of the wall (one value '
+                                       'per task axis)', min_length=2)
+    normal: tuple[float, ...] = param((-1.0, 0.0, 0.0), '1', 'the wall\'s normal, out of the '
+                                      'wall towards the arm (normalised; one value per task '
+                                      'axis)', min_length=2)
+    stiffness_n_per_m: float = param(5000.0, 'N/m', 'contact stiffness (MuJoCo: solref[0] = '
+                                     '-stiffness)', lo=0.0, lo_open=True)
+    damping_n_s_per_m: float = param(50.0, 'N s/m', 'contact damping (MuJoCo: solref[1] = '
+                                     '-damping)', lo=0.0)
+
+
+@dataclass(frozen=True)
 class EnvironmentConfig:
     stiffness_n_per_m: float = param(10.0, 'N/m', 'k_e', lo=0.0)
     damping_n_s_per_m: float = param(2.5, 'N s/m', 'b_e', lo=0.0)
     rest_point_m: tuple[float, ...] = param((0.5, 0.866), 'm', 'x_s0 (as printed; the end of '
                                             "the slave's link 1, not its initial end point; one "
                                             'value per task axis)', min_length=2)
+    wall: WallConfig = section(WallConfig, 'a wall the slave\'s tip can touch, besides the '
+                               'spring')
 
 
 DELAY_KINDS = ('constant', 'sinusoid', 'trace', 'jitter')
@@ -492,12 +495,17 @@ def validate(scn: Scenario) -> None:
             raise ScenarioError(key, list(value), f'{dim} numbers (one per task axis of a '
                                 f'{scn.master.model} arm)')
     engine = plant_engine(scn)
-    w = scn.plant.mujoco.wall
+    w = scn.environment.wall
     if w.enabled and engine != 'mujoco':
-        raise ScenarioError('plant.mujoco.wall.enabled', True, f'plant.engine mujoco (the wall '
+        raise ScenarioError('environment.wall.enabled', True, f'plant.engine mujoco (the wall '
                             f'is MuJoCo contact; the engine is {engine})')
-    if w.enabled and not math.sqrt(sum(v * v for v in w.normal)) > 0.0:
-        raise ScenarioError('plant.mujoco.wall.normal', list(w.normal), 'a non-zero vector')
+    if w.enabled:
+        for key, value in (('environment.wall.point_m', w.point_m),
+                           ('environment.wall.normal', w.normal)):
+            if len(value) != dim:
+                raise ScenarioError(key, list(value), f'{dim} numbers (one per task axis)')
+        if not math.sqrt(sum(v * v for v in w.normal)) > 0.0:
+            raise ScenarioError('environment.wall.normal', list(w.normal), 'a non-zero vector')
     for side in ('master', 'slave'):
         mjcf = getattr(scn, side).mjcf
         if mjcf and engine != 'mujoco':
@@ -624,11 +632,13 @@ def engine_options(scn: Scenario, side: str) -> dict[str, Any]:
     if engine != 'mujoco':
         return {}
     mj = scn.plant.mujoco
-    wall = mj.wall if (side == 'slave' and mj.wall.enabled) else None
+    w = scn.environment.wall
+    wall = w if (side == 'slave' and w.enabled) else None
     mjcf = getattr(scn, side).mjcf
     if mjcf and not Path(mjcf).expanduser().is_absolute() and scn.base_dir:
         mjcf = str(Path(scn.base_dir) / mjcf)
-    return {'integrator': mj.integrator, 'wall': wall, 'mjcf': mjcf}
+    return {'integrator': mj.integrator, 'wall': wall, 'mjcf': mjcf, 'solimp': mj.solimp,
+            'tip_radius_m': mj.tip_radius_m}
 
 
 def _per_joint(value: tuple[float, ...], n: int) -> tuple[float, ...]:

@@ -14,10 +14,10 @@ Each plant step: ``qfrc_applied = tau - J^T F_spring`` (the spring-damper of the
 evaluated at the start of the step and held over it), then ``mj_step`` with the scenario's
 integrator (``plant.mujoco.integrator``).
 
-The environment (slave side): an optional wall, a plane through ``point_m`` with the normal
-``normal`` (pointing out of the wall), touched by a sphere of ``tip_radius_m`` at the tip; its
-stiffness and damping go to MuJoCo as ``solref = (-k, -b)`` (MuJoCo's direct form) with
-``solimp``. The measured tip force is ``F_spring + F_contact``, where ``F_contact`` is the
+The environment (slave side): an optional wall (``environment.wall``), a plane through
+``point_m`` with the normal ``normal`` (pointing out of the wall), touched by a sphere of
+``plant.mujoco.tip_radius_m`` at the tip; its stiffness and damping go to MuJoCo as
+``solref = (-k, -b)`` (MuJoCo's direct form) with ``plant.mujoco.solimp``. The measured tip force is ``F_spring + F_contact``, where ``F_contact`` is the
 force the tip exerts on the wall (minus the contact force MuJoCo computes on the tip), in the
 base frame: what the wrench topic carries and the controller sees.
 """
@@ -52,7 +52,8 @@ def _axis_angle_quat(axis: Arr, angle: float) -> Arr:
 
 
 def mujoco_model(arm: UrdfArm, dt: float, integrator: str = 'implicitfast',
-                 wall: Any = None, mjcf: str = '') -> tuple[Any, int, int, np.ndarray, np.ndarray]:
+                 wall: Any = None, mjcf: str = '', solimp: Any = (0.9, 0.95, 0.001, 0.5, 2.0),
+                 tip_radius_m: float = 0.01) -> tuple[Any, int, int, np.ndarray, np.ndarray]:
     """(MjModel, tip site id, wall geom id or -1, qpos indices, dof indices) of ``arm``:
     from its URDF, or from ``mjcf`` (an MJCF file of the same arm: its joint names, a body
     named as the tip frame; its geoms are kept and may touch the wall; its actuators are
@@ -98,7 +99,7 @@ def mujoco_model(arm: UrdfArm, dt: float, integrator: str = 'implicitfast',
         # collision bits: the sphere (2) touches the wall (1 | 2) only, never the arm's own
         # geoms (an MJCF's, bit 1), which touch the wall too
         tip.add_geom(name='teleop_tip_sphere', type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                            size=[wall.tip_radius_m, 0, 0], contype=2, conaffinity=0,
+                            size=[tip_radius_m, 0, 0], contype=2, conaffinity=0,
                             density=0.0, condim=1)
         normal = np.asarray(wall.normal, dtype=np.float64)
         normal = normal / np.linalg.norm(normal)
@@ -108,7 +109,7 @@ def mujoco_model(arm: UrdfArm, dt: float, integrator: str = 'implicitfast',
                                 size=[0, 0, 0.01], pos=np.asarray(wall.point_m, dtype=np.float64),
                                 quat=quat, contype=0, conaffinity=3, condim=1,
                                 solref=[-wall.stiffness_n_per_m, -wall.damping_n_s_per_m],
-                                solimp=list(wall.solimp))
+                                solimp=list(solimp))
     model = spec.compile()
     names = [model.joint(i).name for i in range(model.njnt)]
     if names != list(arm.joint_names):
@@ -123,14 +124,15 @@ class MujocoEngine(Engine):
     name = 'mujoco'
 
     def __init__(self, arm: UrdfArm, spring: Any, dt: float, integrator: str = 'implicitfast',
-                 wall: Any = None, mjcf: str = '') -> None:
+                 wall: Any = None, mjcf: str = '', solimp: Any = (0.9, 0.95, 0.001, 0.5, 2.0),
+                 tip_radius_m: float = 0.01) -> None:
         if not isinstance(arm, UrdfArm):
             raise TypeError('the mujoco engine loads URDF arms')
         super().__init__(arm, spring, dt)
         import mujoco
         self._mj = mujoco
         self.model, self.site, self.wall_geom, self.qidx, self.didx = mujoco_model(
-            arm, dt, integrator, wall, mjcf)
+            arm, dt, integrator, wall, mjcf, solimp, tip_radius_m)
         self.data = mujoco.MjData(self.model)
         self._b, self._k = float(spring.b), float(spring.k)
         self._x0 = np.asarray(spring.x0, dtype=np.float64)

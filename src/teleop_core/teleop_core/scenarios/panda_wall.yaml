@@ -13,13 +13,7 @@ plant:
   engine: mujoco
   mujoco:
     integrator: implicitfast
-    wall:
-      enabled: true
-      point_m: [0.347, 0.0, 0.0]      # 4 cm ahead of the slave's tip in the ready pose
-      normal: [-1.0, 0.0, 0.0]        # facing the arm
-      stiffness_n_per_m: 5000.0
-      damping_n_s_per_m: 50.0
-      tip_radius_m: 0.01
+    tip_radius_m: 0.01              # the sphere at the slave's tip that touches the wall
 master: &panda
   model: urdf
   urdf: panda
@@ -50,3 +44,9 @@ environment:              # no spring: the wall is the environment
   stiffness_n_per_m: 0.0
   damping_n_s_per_m: 0.0
   rest_point_m: [0.307, 0.0, 0.487]
+  wall:
+    enabled: true
+    point_m: [0.347, 0.0, 0.0]      # 4 cm ahead of the slave's tip in the ready pose
+    normal: [-1.0, 0.0, 0.0]        # facing the arm
+    stiffness_n_per_m: 5000.0
+    damping_n_s_per_m: 50.0
