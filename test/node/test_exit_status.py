@@ -4,7 +4,10 @@
 from __future__ import annotations
 
 import re
+import signal
 import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -99,3 +102,24 @@ def test_endless_run_without_a_bag_is_refused():
     p = subprocess.run([launch, '--set', 'duration_s=.inf'], capture_output=True, text=True,
                        timeout=120)
     assert p.returncode == 2 and 'needs graph.mode: realtime' in p.stderr, p.stderr
+
+
+def test_a_hung_shutdown_ends_at_the_stop_deadline():
+    """A node whose main thread is stuck (here: a lock it can never take, as a middleware call
+    that never returns) still exits 0 soon after SIGTERM, and says where it was stuck."""
+    code = ('import threading, sys\n'
+            'from teleop_ros.runner import StopDeadline, StopFlag\n'
+            'StopDeadline("stuck", 0.5).install()\n'
+            'StopFlag().install()\n'
+            'print("ready", flush=True)\n'
+            'lock = threading.Lock(); lock.acquire(); lock.acquire()\n')
+    proc = subprocess.Popen([sys.executable, '-c', code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == 'ready'
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, err
+    assert time.monotonic() - t0 < 5.0
+    assert 'shutdown still not finished 0.5 s after the stop signal' in err
+    assert 'lock.acquire()' in err or 'File "<string>"' in err  # the stuck thread's stack

@@ -27,6 +27,8 @@ from teleop_ros.params import write_params_file
 NODES = [('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
          ('teleop_master', 'master_controller'), ('teleop_slave', 'slave_controller')]
 #: what must never appear in the output of a node that was stopped
+#: what a node prints when its stop deadline ended a hung shutdown (teleop_ros.runner)
+FORCED = 'shutdown still not finished'
 BAD = re.compile(r'Traceback|\[FATAL\]|terminate called|Fatal Python error|Exception in ')
 REPEATS = 2
 BAGCLI = str(Path(get_package_prefix('teleop_bag')) / 'lib' / 'teleop_bag' / 'teleop-bag')
@@ -78,11 +80,13 @@ def _run_and_stop(tmp: Path, mode: str, sig: int) -> dict[str, int]:
             if p.poll() is None:
                 os.killpg(p.pid, signal.SIGKILL)
                 p.wait()
+    forced = 0
     for label, code in codes.items():
         text = logs[label].read_text()
         assert code == 0, f'{label} exited {code}:\n{text[-3000:]}'
         assert not BAD.search(text), f'{label}:\n{text[-3000:]}'
-    return codes
+        forced += FORCED in text
+    return forced
 
 
 @pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
@@ -92,10 +96,11 @@ def test_busy_graph_stops_cleanly(mode, sig, tmp_path, domain_id):
     0 and no traceback, each of several runs; the bag's summary, metadata.yaml and an
     independent reader count the same messages; in real time no command was rejected for its
     clock at start-up (compiled code is warmed before a node appears on the graph)."""
+    forced = 0
     for rep in range(REPEATS):
         tmp = tmp_path / f'run{rep}'
         tmp.mkdir()
-        _run_and_stop(tmp, mode, sig)
+        forced += _run_and_stop(tmp, mode, sig)
         bag = tmp / 'bag'
         info = subprocess.run([BAGCLI, 'info', str(bag), '--json'], capture_output=True,
                               text=True, timeout=60)
@@ -108,6 +113,9 @@ def test_busy_graph_stops_cleanly(mode, sig, tmp_path, domain_id):
             for label in ('plant_sim', 'master_controller', 'slave_controller'):
                 text = (tmp / f'{label}.log').read_text()
                 assert 'wrong_clock' not in text, text[-3000:]
+    # a hung middleware teardown, ended by the stop deadline, was seen once in hundreds of
+    # stops: tolerated once here, a pattern is a failure
+    assert forced <= 1, f'{forced} of {(len(NODES) + 1) * REPEATS} stops needed the stop deadline'
     # the bag recorded as the docs say holds its scenario: analysis needs nothing else
     out = tmp_path / 'analysis'
     p = subprocess.run([BAGCLI, 'analyze', str(tmp_path / 'run0' / 'bag'), '--out', str(out)],

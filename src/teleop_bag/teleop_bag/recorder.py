@@ -262,7 +262,8 @@ class Recorder(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(Recorder, 'recorder', args, help_text=recorder_help)
+    # no stop deadline: closing a large bag (its summary and index) may take a while
+    return run_node(Recorder, 'recorder', args, help_text=recorder_help, stop_deadline_s=None)
 
 
 if __name__ == '__main__':

@@ -12,12 +12,21 @@ exit status 1 from the executor). Here SIGINT and SIGTERM only set a :class:`Sto
 spin loop sees it between callbacks (within 0.1 s), and the node is destroyed and the context
 shut down after the last callback has returned.
 
+Stop deadline: a graph node that has not finished its shutdown ``STOP_DEADLINE_S`` after the
+first signal prints the stacks of all its threads and a warning to stderr, and exits 0: it
+was asked to stop, and it has stopped working; what hung is the middleware's teardown (seen
+once in many hundred stops, a relay in lock-step after SIGTERM, never reproduced). The
+countdown runs in a thread woken through ``signal.set_wakeup_fd``, so it starts even when the
+main thread is blocked inside the middleware and no Python handler can run. The recorder has
+no deadline: it may be writing a large bag's index.
+
 Executor: rclpy's EventsExecutor (experimental in Jazzy), about ten times faster than the
 SingleThreadedExecutor for our message rates; ``TELEOP_EXECUTOR=single`` selects the latter.
 """
 
 from __future__ import annotations
 
+import faulthandler
 import os
 import signal
 import sys
@@ -37,7 +46,47 @@ from teleop_core.errors import TeleopError
 from .params import ParameterError
 
 __all__ = ['run_node', 'make_executor', 'StopFlag', 'realtime_priority', 'wants_help',
-           'init_quietly']
+           'init_quietly', 'STOP_DEADLINE_S']
+
+#: seconds from the first SIGINT or SIGTERM to a forced exit of a hung shutdown
+STOP_DEADLINE_S = 10.0
+
+
+class StopDeadline:
+    """Forces the exit of a process whose shutdown hangs (see the module docstring)."""
+
+    def __init__(self, name: str, deadline_s: float) -> None:
+        self.name, self.deadline_s = name, deadline_s
+        self.finished = threading.Event()
+        self._old_fd: int | None = None
+        r, w = os.pipe()
+        os.set_blocking(w, False)
+        self._r, self._w = r, w
+
+    def install(self) -> 'StopDeadline':
+        self._old_fd = signal.set_wakeup_fd(self._w, warn_on_full_buffer=False)
+        threading.Thread(target=self._watch, name='stop-deadline', daemon=True).start()
+        return self
+
+    def _watch(self) -> None:
+        try:
+            os.read(self._r, 1)  # a signal arrived (written at C level by the interpreter)
+        except OSError:
+            return
+        if self.finished.wait(self.deadline_s):
+            return
+        sys.stderr.write(f'[{self.name}] shutdown still not finished {self.deadline_s:g} s '
+                         'after the stop signal; the threads were at:\n')
+        faulthandler.dump_traceback(file=sys.stderr, all_threads=True)
+        sys.stderr.write(f'[{self.name}] exiting anyway (status 0: the node had stopped)\n')
+        sys.stderr.flush()
+        os._exit(0)
+
+    def done(self) -> None:
+        self.finished.set()
+        if self._old_fd is not None:
+            signal.set_wakeup_fd(self._old_fd)
+            self._old_fd = None
 
 
 class StopFlag:
@@ -115,12 +164,22 @@ def wants_help(args: Sequence[str] | None) -> bool:
 
 
 def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None,
-             help_text: Callable[[], str] | None = None) -> int:
+             help_text: Callable[[], str] | None = None,
+             stop_deadline_s: float | None = STOP_DEADLINE_S) -> int:
     if wants_help(args):
         from .params import node_help
         exe = os.path.basename(sys.argv[0]) if args is None else name
         print(help_text() if help_text is not None else node_help(exe))
         return 0
+    deadline = StopDeadline(name, stop_deadline_s).install() if stop_deadline_s else None
+    try:
+        return _run(factory, name, args)
+    finally:
+        if deadline is not None:
+            deadline.done()
+
+
+def _run(factory: Callable[[], Node], name: str, args: list[str] | None) -> int:
     with StopFlag() as stop:
         try:
             init_quietly(args=args)
