@@ -109,7 +109,7 @@ def test_energy_conserved_unforced_frictionless():
     energies = []
     for _ in range(10_000):
         _k_rk4_arm(arm.masses, arm.lengths, arm.gravity, arm.viscous, arm.coulomb, q, qd, tau,
-                   0.0, 0.0, zero2, zero2, zero2, zero2, 1e-3)
+                   0.0, 0.0, zero2, np.zeros(6), zero2, zero2, zero2, 1e-3)
         energies.append(arm.energy(q, qd))
     drift = np.max(np.abs(np.array(energies) - e0)) / abs(e0)
     assert drift < 1e-6, drift
@@ -126,17 +126,19 @@ def test_bad_shapes_and_parameters_are_named(master_arm):
         PlanarArm(ArmParams((1.0, 1.0), (1.0,)))
 
 
-def test_two_link_closed_form_equals_general_model():
-    """The allocation-free two-link derivative equals the general n-link one."""
+@pytest.mark.parametrize('wall', [np.zeros(6), np.array([3000.0, 30.0, 0.0, 0.5, 0.0, 1.0])])
+def test_two_link_closed_form_equals_general_model(wall):
+    """The allocation-free two-link derivative equals the general n-link one, with and
+    without a wall (here a floor at y = 0.5 that many of the random states are below)."""
     from teleop_core.engines.builtin import _k_deriv, _k_deriv2
     arm = PlanarArm(ArmParams((4.0, 0.5), (1.0, 0.8), (0.5, 0.3), (0.2, 0.1), 9.81))
     x0 = np.array([0.3, 1.1])
     for q, qd in zip(*_random_states(200)):
         tau, f = RNG.normal(size=2) * 10, RNG.normal(size=2)
         general = _k_deriv(arm.masses, arm.lengths, 9.81, arm.viscous, arm.coulomb, q, qd, tau,
-                           2.0, 10.0, x0, f)
+                           2.0, 10.0, x0, wall, f)
         closed = _k_deriv2(4.0, 0.5, 1.0, 0.8, 9.81, 0.5, 0.3, 0.2, 0.1, q[0], q[1], qd[0], qd[1],
-                           tau[0], tau[1], 2.0, 10.0, x0[0], x0[1], f[0], f[1])
+                           tau[0], tau[1], 2.0, 10.0, x0[0], x0[1], wall, f[0], f[1])
         np.testing.assert_allclose(closed, general, rtol=1e-10, atol=1e-10)
 
 
@@ -148,5 +150,5 @@ def test_energy_conserved_three_links():
     zero2 = np.zeros(2)
     for _ in range(5000):
         _k_rk4_arm(arm.masses, arm.lengths, arm.gravity, arm.viscous, arm.coulomb, q, qd,
-                   np.zeros(3), 0.0, 0.0, zero2, zero2, zero2, zero2, 1e-3)
+                   np.zeros(3), 0.0, 0.0, zero2, np.zeros(6), zero2, zero2, zero2, 1e-3)
     assert abs(arm.energy(q, qd) - e0) / abs(e0) < 1e-6

@@ -70,9 +70,16 @@ def test_the_slave_meets_the_wall_and_pushes_on_it(wall_run):
     assert res.f_e[-1, 0] < 0.5 * res.f_e[t <= 8.0, 0].max()
 
 
-def test_wall_needs_the_mujoco_engine():
-    with pytest.raises(ScenarioError, match='environment.wall.enabled'):
-        load_scenario('panda_wall', ['plant.engine=pinocchio'])
+def test_the_same_wall_on_the_pinocchio_engine():
+    """environment.wall on the pinocchio engine: a unilateral spring-damper at the plane (no
+    tip sphere), which stops the slave too."""
+    scn = load_scenario('panda_wall', ['plant.engine=pinocchio'])
+    res = simulate(scn)
+    x_s = np.array([build(scn).slave_arm.fk(q) for q in res.q_s])
+    wall_x = scn.environment.wall.point_m[0]
+    assert x_s[:, 0].max() <= wall_x + 0.005  # 5000 N/m: about 2 mm at 11 N
+    pushing = (res.t > 5.0) & (res.t < 7.0)
+    assert np.all(res.f_e[pushing, 0] > 3.0)
 
 
 def test_mujoco_tip_must_be_a_link():

@@ -103,3 +103,16 @@ def test_lockstep_graph_on_mujoco_with_contact_equals_monolithic(domain_id):
         a, b = getattr(res, name), getattr(mono, name)
         assert np.all(np.isfinite(a)), f'{name} has gaps'
         assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())
+
+
+def test_lockstep_graph_with_the_stiff_wall_equals_monolithic(domain_id):
+    """The planar `wall` scenario (the built-in model's unilateral wall), 3.5 s: the slave is
+    in contact by the end; the graph equals the monolithic run within 1e-9."""
+    over = ['duration_s=3.5']
+    res = run_graph('wall', over, domain_id=domain_id)
+    mono = simulate(load_scenario('wall', over))
+    assert mono.f_e[-1, 0] > 0.5
+    for name in FIELDS:
+        a, b = getattr(res, name), getattr(mono, name)
+        assert np.all(np.isfinite(a)), f'{name} has gaps'
+        assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())

@@ -70,7 +70,8 @@ def _k_batch(kind, needs, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim_m, p
         state = (init[b, 0].copy(), init[b, 1].copy(), init[b, 2].copy(), init[b, 3].copy())
         bad = _k_run((arm_m[b, 0], arm_m[b, 1], arm_m[b, 2], arm_m[b, 3]),
                      (arm_s[b, 0], arm_s[b, 1], arm_s[b, 2], arm_s[b, 3]), grav[b],
-                     (op[b, 0], op[b, 1], op[b, 2:4]), (env[b, 0], env[b, 1], env[b, 2:4]), fh,
+                     (op[b, 0], op[b, 1], op[b, 2:4], op[b, 4:10]),
+                     (env[b, 0], env[b, 1], env[b, 2:4], env[b, 4:10]), fh,
                      (kind, p_m[b], st_m[b].copy(), lim_m[b], needs),
                      (kind, p_s[b], st_s[b].copy(), lim_s[b], needs), dt, sub, tc, idx_f[b], idx_b[b],
                      state, (r_qm, r_qdm, r_taum, r_qs, r_qds, r_taus, r_fh, r_fe, r_norm, sat),
@@ -166,8 +167,10 @@ def simulate_batch(scenarios: Sequence[Scenario], chunk: int = 32,
         arm_s = np.array([[x.slave_arm.masses, x.slave_arm.lengths, x.slave_arm.viscous,
                            x.slave_arm.coulomb] for x in part])
         grav = np.array([x.master_arm.gravity for x in part])
-        op = np.array([[x.operator.b, x.operator.k, *x.operator.x0] for x in part])
-        env = np.array([[x.environment.b, x.environment.k, *x.environment.x0] for x in part])
+        op = np.array([[x.operator.b, x.operator.k, *x.operator.x0, *x.operator.wall]
+                       for x in part])
+        env = np.array([[x.environment.b, x.environment.k, *x.environment.x0,
+                         *x.environment.wall] for x in part])
         trap = np.array([[*x.operator.external.amp, x.operator.external.t0, x.operator.external.t1,
                           x.operator.external.t2, x.operator.external.t3] for x in part])
         cm = [x.master_controller for x in part]

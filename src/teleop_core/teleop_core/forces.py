@@ -49,13 +49,29 @@ class Trapezoid:
 
 
 class SpringDamper:
-    """``F = f_ext(t) + b Xdot + k (X - x0)`` [N]; b [N s/m], k [N/m], x0 [m]."""
+    """``F = f_ext(t) + b Xdot + k (X - x0) - lambda n`` [N]; b [N s/m], k [N/m], x0 [m].
+
+    ``wall``: an optional unilateral wall, a plane through ``point`` with the unit normal
+    ``n`` out of it, as ``(stiffness [N/m], damping [N s/m], point [m], normal)``. At depth
+    d = (point - X) . n > 0 it pushes back with lambda = k_w d - b_w Xdot . n when that is
+    positive (it never pulls), so the arm's force on it is -lambda n. Packed for the compiled
+    kernels as ``self.wall`` = [k_w, b_w, point, n] (k_w = 0: no wall).
+    """
 
     def __init__(self, damping: float, stiffness: float, rest_point: npt.ArrayLike,
-                 external: Trapezoid | None = None) -> None:
+                 external: Trapezoid | None = None,
+                 wall: tuple[float, float, npt.ArrayLike, npt.ArrayLike] | None = None) -> None:
         self.b, self.k = float(damping), float(stiffness)
         self.x0 = np.asarray(rest_point, dtype=np.float64).reshape(-1)
         self.external = external
+        dim = self.x0.size
+        self.wall = np.zeros(2 + 2 * dim)
+        if wall is not None:
+            kw, bw, point, normal = wall
+            n = np.asarray(normal, dtype=np.float64).reshape(-1)
+            self.wall = np.concatenate([[float(kw), float(bw)],
+                                        np.asarray(point, dtype=np.float64).reshape(-1),
+                                        n / np.linalg.norm(n)])
         if external is not None and external.amp.shape != self.x0.shape:
             raise ScenarioError('operator.force.amplitude_n', external.amp.tolist(),
                                 f'{self.x0.size} numbers, as many as rest_point_m')

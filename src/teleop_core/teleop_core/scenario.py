@@ -129,8 +129,9 @@ class OperatorConfig:
 
 @dataclass(frozen=True)
 class WallConfig:
-    enabled: bool = param(False, '', 'a wall in the slave\'s environment (the mujoco engine: '
-                          'MuJoCo contact)')
+    enabled: bool = param(False, '', 'a wall in the slave\'s environment: a unilateral '
+                          'spring-damper at a plane (builtin, pinocchio engines), MuJoCo contact '
+                          '(mujoco engine)')
     point_m: tuple[float, ...] = param((0.5, 0.0, 0.4), 'm', 'a point of the wall (one value '
                                        'per task axis)', min_length=2)
     normal: tuple[float, ...] = param((-1.0, 0.0, 0.0), '1', 'the wall\'s normal, out of the '
@@ -496,9 +497,6 @@ def validate(scn: Scenario) -> None:
                                 f'{scn.master.model} arm)')
     engine = plant_engine(scn)
     w = scn.environment.wall
-    if w.enabled and engine != 'mujoco':
-        raise ScenarioError('environment.wall.enabled', True, f'plant.engine mujoco (the wall '
-                            f'is MuJoCo contact; the engine is {engine})')
     if w.enabled:
         for key, value in (('environment.wall.point_m', w.point_m),
                            ('environment.wall.normal', w.normal)):
@@ -718,8 +716,13 @@ def build(scn: Scenario) -> Setup:
                       scn.operator.rest_point_m,
                       Trapezoid(f.amplitude_n, f.t_rise_start_s, f.t_rise_end_s,
                                 f.t_fall_start_s, f.t_fall_end_s))
+    w = scn.environment.wall
+    # the builtin and pinocchio engines model the wall as a unilateral spring-damper; MuJoCo
+    # as its own contact (engine_options)
+    wall = ((w.stiffness_n_per_m, w.damping_n_s_per_m, w.point_m, w.normal)
+            if w.enabled and plant_engine(scn) != 'mujoco' else None)
     env = SpringDamper(scn.environment.damping_n_s_per_m, scn.environment.stiffness_n_per_m,
-                       scn.environment.rest_point_m)
+                       scn.environment.rest_point_m, wall=wall)
     return Setup(scn, m_arm, s_arm, make_side_controller(scn, 'master', m_arm),
                  make_side_controller(scn, 'slave', s_arm), make_profile(scn, 'forward'),
                  make_profile(scn, 'backward'), op, env)

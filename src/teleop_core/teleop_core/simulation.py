@@ -67,8 +67,8 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
     step at which a value stopped being finite."""
     m_mass, m_len, m_visc, m_coul = arm_m
     s_mass, s_len, s_visc, s_coul = arm_s
-    bh, kh, x0h = op
-    be, ke, x0e = env
+    bh, kh, x0h, wh = op
+    be, ke, x0e, we = env
     kind_m, p_m, st_m, lim_m, needs_m = ctrl_m
     kind_s, p_s, st_s, lim_s, needs_s = ctrl_s
     qm, qdm, qs, qds = state
@@ -86,8 +86,8 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
         r_qs[k] = qs
         r_qds[k] = qds
         i0 = (k - k0) * sub  # plant step index within this chunk
-        f_h = _k_force(m_len, qm, qdm, bh, kh, x0h, fh[2 * i0])
-        f_e = _k_force(s_len, qs, qds, be, ke, x0e, zero2)
+        f_h = _k_force(m_len, qm, qdm, bh, kh, x0h, wh, fh[2 * i0])
+        f_e = _k_force(s_len, qs, qds, be, ke, x0e, we, zero2)
         r_fh[k] = f_h
         r_fe[k] = f_e
         jf = idx_f[k] if idx_f[k] >= 0 else 0
@@ -112,9 +112,9 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
             break
         for j in range(sub):
             i = i0 + j
-            _k_rk4_arm(m_mass, m_len, g, m_visc, m_coul, qm, qdm, tau_m, bh, kh, x0h,
+            _k_rk4_arm(m_mass, m_len, g, m_visc, m_coul, qm, qdm, tau_m, bh, kh, x0h, wh,
                        fh[2 * i], fh[2 * i + 1], fh[2 * i + 2], dt)
-            _k_rk4_arm(s_mass, s_len, g, s_visc, s_coul, qs, qds, tau_s, be, ke, x0e,
+            _k_rk4_arm(s_mass, s_len, g, s_visc, s_coul, qs, qds, tau_s, be, ke, x0e, we,
                        zero2, zero2, zero2, dt)
         if not _k_finite(qm, qdm, qs, qds):
             return k + 1
@@ -299,7 +299,7 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
         fh = op.external_force(times)
         return int(_k_run((ma.masses, ma.lengths, ma.viscous, ma.coulomb),
                           (sa.masses, sa.lengths, sa.viscous, sa.coulomb), ma.gravity,
-                          (op.b, op.k, op.x0), (env.b, env.k, env.x0), fh,
+                          (op.b, op.k, op.x0, op.wall), (env.b, env.k, env.x0, env.wall), fh,
                           (cm.kind, cm.params, ctrl_states[0], cm.limit, cm.needs),
                           (cs.kind, cs.params, ctrl_states[1], cs.limit, cs.needs),
                           scn.plant_dt_s, sub,

@@ -20,20 +20,41 @@ __all__ = ['BuiltinEngine']
 
 
 @njit(cache=True)
-def _k_force(lengths, q, qd, b, k, x0, fext):
-    """F = f_ext + b Xdot + k (X - x0) at the end point [N]."""
+def _k_wall(wall, x0, x1, xd0, xd1):
+    """The push of a unilateral wall, lambda >= 0 [N], and its normal: ``wall`` = [k, b, p_x,
+    p_y, n_x, n_y] (k = 0: no wall). Depth d = (p - X) . n (n out of the wall), d_dot =
+    -Xdot . n; lambda = k d + b d_dot where d > 0 and that is positive, else 0. The arm's
+    force on the wall is -lambda n."""
+    if wall[0] == 0.0:
+        return 0.0
+    nx, ny = wall[4], wall[5]
+    d = (wall[2] - x0) * nx + (wall[3] - x1) * ny
+    if d <= 0.0:
+        return 0.0
+    lam = wall[0] * d - wall[1] * (xd0 * nx + xd1 * ny)
+    return lam if lam > 0.0 else 0.0
+
+
+@njit(cache=True)
+def _k_force(lengths, q, qd, b, k, x0, wall, fext):
+    """F = f_ext + b Xdot + k (X - x0) - lambda n at the end point [N] (lambda: the wall's
+    push, :func:`_k_wall`)."""
     x = _k_fk(lengths, q)
     jac = _k_jacobian(lengths, q)
     xd = jac @ qd
     f = np.empty(2)
     for a in range(2):
         f[a] = fext[a] + b * xd[a] + k * (x[a] - x0[a])
+    lam = _k_wall(wall, x[0], x[1], xd[0], xd[1])
+    if lam > 0.0:
+        f[0] -= lam * wall[4]
+        f[1] -= lam * wall[5]
     return f
 
 
 @njit(cache=True)
-def _k_deriv(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, fext):
-    f = _k_force(lengths, q, qd, b, k, x0, fext)
+def _k_deriv(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, fext):
+    f = _k_force(lengths, q, qd, b, k, x0, wall, fext)
     jac = _k_jacobian(lengths, q)
     return _k_accel(masses, lengths, g, visc, coul, q, qd, tau - jac.T @ f)
 
@@ -44,7 +65,8 @@ def _sgn(v):
 
 
 @njit(cache=True)
-def _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, q1, q2, v1, v2, t1, t2, b, k, x0, x1, fx, fy):
+def _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, q1, q2, v1, v2, t1, t2, b, k, x0, x1, wall,
+              fx, fy):
     """Two-link closed form of :func:`_k_deriv` (same model, no array allocation)."""
     s1, co1 = math.sin(q1), math.cos(q1)
     s12, co12 = math.sin(q1 + q2), math.cos(q1 + q2)
@@ -56,6 +78,10 @@ def _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, q1, q2, v1, v2, t1, t2, b, k, x
     xdx, xdy = j11 * v1 + j12 * v2, j21 * v1 + j22 * v2
     f_x = fx + b * xdx + k * (xx - x0)
     f_y = fy + b * xdy + k * (xy - x1)
+    lam = _k_wall(wall, xx, xy, xdx, xdy)
+    if lam > 0.0:
+        f_x -= lam * wall[4]
+        f_y -= lam * wall[5]
     # M, C qdot, G, friction (Table 1 form)
     h = l1 * l2 * m2 * sq2
     m11 = l1 * l1 * (m1 + m2) + l2 * m2 * (2.0 * l1 * cq2 + l2)
@@ -72,25 +98,25 @@ def _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, q1, q2, v1, v2, t1, t2, b, k, x
 
 
 @njit(cache=True)
-def _k_rk4_arm2(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0, fh, f1, dt):
+def _k_rk4_arm2(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, f0, fh, f1, dt):
     m1, m2, l1, l2 = masses[0], masses[1], lengths[0], lengths[1]
     b1, b2, c1, c2 = visc[0], visc[1], coul[0], coul[1]
     t1, t2, xa, xb = tau[0], tau[1], x0[0], x0[1]
     p1, p2, v1, v2 = q[0], q[1], qd[0], qd[1]
     a1, a2 = _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, p1, p2, v1, v2, t1, t2, b, k, xa, xb,
-                       f0[0], f0[1])
+                       wall, f0[0], f0[1])
     pb1, pb2 = p1 + 0.5 * dt * v1, p2 + 0.5 * dt * v2
     vb1, vb2 = v1 + 0.5 * dt * a1, v2 + 0.5 * dt * a2
     ab1, ab2 = _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, pb1, pb2, vb1, vb2, t1, t2, b, k,
-                         xa, xb, fh[0], fh[1])
+                         xa, xb, wall, fh[0], fh[1])
     pc1, pc2 = p1 + 0.5 * dt * vb1, p2 + 0.5 * dt * vb2
     vc1, vc2 = v1 + 0.5 * dt * ab1, v2 + 0.5 * dt * ab2
     ac1, ac2 = _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, pc1, pc2, vc1, vc2, t1, t2, b, k,
-                         xa, xb, fh[0], fh[1])
+                         xa, xb, wall, fh[0], fh[1])
     pd1, pd2 = p1 + dt * vc1, p2 + dt * vc2
     vd1, vd2 = v1 + dt * ac1, v2 + dt * ac2
     ad1, ad2 = _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, pd1, pd2, vd1, vd2, t1, t2, b, k,
-                         xa, xb, f1[0], f1[1])
+                         xa, xb, wall, f1[0], f1[1])
     q[0] = p1 + dt / 6.0 * (v1 + 2.0 * vb1 + 2.0 * vc1 + vd1)
     q[1] = p2 + dt / 6.0 * (v2 + 2.0 * vb2 + 2.0 * vc2 + vd2)
     qd[0] = v1 + dt / 6.0 * (a1 + 2.0 * ab1 + 2.0 * ac1 + ad1)
@@ -98,23 +124,23 @@ def _k_rk4_arm2(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0, fh, f1
 
 
 @njit(cache=True)
-def _k_rk4_arm(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0, fh, f1, dt):
+def _k_rk4_arm(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, f0, fh, f1, dt):
     """One RK4 step of one arm under held torque; f0, fh, f1: external force at t, t + dt/2,
     t + dt. Updates q, qd in place. Two-link arms take the closed form."""
     if q.shape[0] == 2:
-        _k_rk4_arm2(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0, fh, f1, dt)
+        _k_rk4_arm2(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, f0, fh, f1, dt)
         return
-    a1 = _k_deriv(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, f0)
+    a1 = _k_deriv(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, f0)
     v1 = qd
     q2 = q + 0.5 * dt * v1
     v2 = qd + 0.5 * dt * a1
-    a2 = _k_deriv(masses, lengths, g, visc, coul, q2, v2, tau, b, k, x0, fh)
+    a2 = _k_deriv(masses, lengths, g, visc, coul, q2, v2, tau, b, k, x0, wall, fh)
     q3 = q + 0.5 * dt * v2
     v3 = qd + 0.5 * dt * a2
-    a3 = _k_deriv(masses, lengths, g, visc, coul, q3, v3, tau, b, k, x0, fh)
+    a3 = _k_deriv(masses, lengths, g, visc, coul, q3, v3, tau, b, k, x0, wall, fh)
     q4 = q + dt * v3
     v4 = qd + dt * a3
-    a4 = _k_deriv(masses, lengths, g, visc, coul, q4, v4, tau, b, k, x0, f1)
+    a4 = _k_deriv(masses, lengths, g, visc, coul, q4, v4, tau, b, k, x0, wall, f1)
     for i in range(q.shape[0]):
         q[i] += dt / 6.0 * (v1[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
         qd[i] += dt / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
@@ -132,9 +158,9 @@ class BuiltinEngine(Engine):
 
     def tip_force(self, q, qd, fext):  # noqa: ANN001, ANN201
         s = self.spring
-        return _k_force(self.arm.lengths, q, qd, s.b, s.k, s.x0, fext)
+        return _k_force(self.arm.lengths, q, qd, s.b, s.k, s.x0, s.wall, fext)
 
     def step(self, q, qd, tau, f0, fh, f1) -> None:  # noqa: ANN001
         a, s = self.arm, self.spring
         _k_rk4_arm(a.masses, a.lengths, a.gravity, a.viscous, a.coulomb, q, qd, tau, s.b, s.k,
-                   s.x0, f0, fh, f1, self.dt)
+                   s.x0, s.wall, f0, fh, f1, self.dt)

@@ -26,23 +26,34 @@ __all__ = ['PinocchioEngine']
 
 
 @njit(cache=True)
-def _k_spring(jac6, x, x0, qd, fext, b, k):
-    """F = f_ext + b J qdot + k (X - x0) [N] from the linear rows of the frame Jacobian."""
+def _k_spring(jac6, x, x0, qd, fext, b, k, wall):
+    """F = f_ext + b J qdot + k (X - x0) - lambda n [N] from the linear rows of the frame
+    Jacobian; ``wall`` = [k_w, b_w, point (3), n (3)] (k_w = 0: none; see SpringDamper)."""
     f = np.empty(3)
+    xd = np.zeros(3)
     n = qd.shape[0]
     for r in range(3):
-        xd = 0.0
         for i in range(n):
-            xd += jac6[r, i] * qd[i]
-        f[r] = fext[r] + b * xd + k * (x[r] - x0[r])
+            xd[r] += jac6[r, i] * qd[i]
+        f[r] = fext[r] + b * xd[r] + k * (x[r] - x0[r])
+    if wall[0] != 0.0:
+        d = 0.0
+        dd = 0.0
+        for r in range(3):
+            d += (wall[2 + r] - x[r]) * wall[5 + r]
+            dd -= xd[r] * wall[5 + r]
+        lam = wall[0] * d + wall[1] * dd if d > 0.0 else 0.0
+        if lam > 0.0:
+            for r in range(3):
+                f[r] -= lam * wall[5 + r]
     return f
 
 
 @njit(cache=True)
-def _k_net(jac6, x, x0, q, qd, tau, fext, b, k, visc, coul, lo, hi, k_lim, b_lim):
+def _k_net(jac6, x, x0, q, qd, tau, fext, b, k, wall, visc, coul, lo, hi, k_lim, b_lim):
     """tau - f(qdot) - J^T F + L: the torque ABA integrates (friction: viscous + Coulomb;
     L: the end stops beyond the position limits)."""
-    f = _k_spring(jac6, x, x0, qd, fext, b, k)
+    f = _k_spring(jac6, x, x0, qd, fext, b, k, wall)
     n = qd.shape[0]
     net = np.empty(n)
     for i in range(n):
@@ -92,6 +103,7 @@ class PinocchioEngine(Engine):
         self._visc, self._coul = arm.viscous, arm.coulomb
         self._b, self._k = float(spring.b), float(spring.k)
         self._x0 = np.asarray(spring.x0, dtype=np.float64)
+        self._wall = np.asarray(spring.wall, dtype=np.float64)
         # continuous joints: the state is an angle per joint, Pinocchio's configuration
         # has (cos, sin) for them: map each stage's angles onto it
         self._cfg = arm.config if arm.model.nq != arm.model.nv else (lambda q: q)
@@ -101,13 +113,13 @@ class PinocchioEngine(Engine):
         jac = self._jac(self._m, self._d, self._cfg(q), self._fid, self._lwa)
         return _k_spring(jac, self._d.oMf[self._fid].translation, self._x0,
                          np.asarray(qd, dtype=np.float64), np.asarray(fext, dtype=np.float64),
-                         self._b, self._k)
+                         self._b, self._k, self._wall)
 
     def _accel(self, q: Arr, qd: Arr, tau: Arr, fext: Arr) -> Arr:
         cfg = self._cfg(q)
         jac = self._jac(self._m, self._d, cfg, self._fid, self._lwa)
         net = _k_net(jac, self._d.oMf[self._fid].translation, self._x0, q, qd, tau, fext,
-                     self._b, self._k, self._visc, self._coul, self._lo, self._hi,
+                     self._b, self._k, self._wall, self._visc, self._coul, self._lo, self._hi,
                      self._k_lim, self._b_lim)
         return self._aba(self._m, self._d, cfg, qd, net)
 
