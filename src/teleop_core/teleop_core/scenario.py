@@ -639,7 +639,7 @@ def engine_options(scn: Scenario, side: str) -> dict[str, Any]:
             'tip_radius_m': mj.tip_radius_m}
 
 
-def _per_joint(value: tuple[float, ...], n: int) -> tuple[float, ...]:
+def per_joint(value: tuple[float, ...], n: int) -> tuple[float, ...]:
     return tuple(value) * n if len(value) == 1 and n != 1 else tuple(value)
 
 
@@ -660,8 +660,8 @@ def make_arm(scn: Scenario, side: str) -> ArmModel:
     a: ArmConfig = getattr(scn, side)
     if a.model == 'planar':
         n = len(a.masses_kg)
-        return PlanarArm(ArmParams(a.masses_kg, a.lengths_m, _per_joint(a.viscous_friction, n),
-                                   _per_joint(a.coulomb_friction, n), scn.gravity_m_s2))
+        return PlanarArm(ArmParams(a.masses_kg, a.lengths_m, per_joint(a.viscous_friction, n),
+                                   per_joint(a.coulomb_friction, n), scn.gravity_m_s2))
     if not a.urdf:
         raise ScenarioError(f'{side}.urdf', a.urdf, 'a URDF path or a robot name (model urdf)')
     from .models.urdf import ROBOTS, UrdfError
@@ -673,17 +673,10 @@ def make_arm(scn: Scenario, side: str) -> ArmModel:
     if len(a.locked_joints) != len(a.locked_positions):
         raise ScenarioError(f'{side}.locked_positions', list(a.locked_positions),
                             f'one position per locked joint ({len(a.locked_joints)})')
-    friction = (a.viscous_friction, a.coulomb_friction)
-    try:
-        arm = _load_urdf(path, tuple(a.joints), a.tip_frame,
-                         tuple(zip(a.locked_joints, a.locked_positions)), (), (),
-                         scn.gravity_m_s2)
-        if any(len(f) not in (1, arm.n) for f in friction):
-            return arm  # validate names the bad friction list
+    try:  # the arm checks the friction lists (one value, or one per joint)
         return _load_urdf(path, tuple(a.joints), a.tip_frame,
                           tuple(zip(a.locked_joints, a.locked_positions)),
-                          _per_joint(friction[0], arm.n), _per_joint(friction[1], arm.n),
-                          scn.gravity_m_s2)
+                          tuple(a.viscous_friction), tuple(a.coulomb_friction), scn.gravity_m_s2)
     except UrdfError as exc:
         key = _URDF_KEYS.get(exc.what, 'urdf')
         raise ScenarioError(f'{side}.{key}', exc.value, exc.expected) from None

@@ -261,6 +261,16 @@ def _alloc(setup: Setup, K: int) -> dict[str, Arr]:
     return rec
 
 
+def _result(setup: Setup, t: Arr, rec: dict[str, Arr], idx_f: Any, idx_b: Any,
+            saturations: tuple[int, int], wall: float, extra: dict[str, Any]) -> SimResult:
+    scn = setup.scenario
+    return SimResult(scn, scn.controller.name, t, rec['q_m'], rec['qd_m'], rec['tau_m'],
+                     rec['q_s'], rec['qd_s'], rec['tau_s'], rec['f_h'], rec['f_e'],
+                     setup.forward_delay(t), setup.backward_delay(t), idx_f, idx_b,
+                     rec['norms'], saturations, wall, setup.master_controller.estimate_labels,
+                     extra)
+
+
 def _diverged(res_rec: dict[str, Arr], k: int, tc: float) -> SimulationDiverged:
     state = {name: res_rec[name][min(k, len(res_rec[name]) - 1)].tolist()
              for name in ('q_m', 'qd_m', 'q_s', 'qd_s', 'tau_m', 'tau_s')}
@@ -322,11 +332,8 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
             progress(reported * tc, K * tc)
         k0 = k1
     wall = time.perf_counter() - start
-    return SimResult(scn, scn.controller.name, t, rec['q_m'], rec['qd_m'], rec['tau_m'],
-                     rec['q_s'], rec['qd_s'], rec['tau_s'], rec['f_h'], rec['f_e'],
-                     setup.forward_delay(t), setup.backward_delay(t), idx_f, idx_b,
-                     rec['norms'], (int(sat[0]), int(sat[1])), wall, cm.estimate_labels,
-                     {'compile_s': compile_s})
+    return _result(setup, t, rec, idx_f, idx_b, (int(sat[0]), int(sat[1])), wall,
+                   {'compile_s': compile_s})
 
 
 def _simulate_engines(scn: Scenario, progress: Progress | None, chunk_s: float) -> SimResult:
@@ -374,10 +381,8 @@ def _simulate_engines(scn: Scenario, progress: Progress | None, chunk_s: float) 
         if not _k_finite(qm, qdm, qs, qds):
             raise SimulationDiverged((k + 1) * tc, {'q_m': qm.tolist(), 'q_s': qs.tolist()})
     wall = time.perf_counter() - start
-    return SimResult(scn, scn.controller.name, t, r_qm, r_qdm, r_tm, r_qs, r_qds, r_ts, r_fh,
-                     r_fe, setup.forward_delay(t), setup.backward_delay(t), idx_f, idx_b,
-                     r_norm, (cm.saturations, cs.saturations), wall, cm.estimate_labels,
-                     {'engine': plant.engine_name})
+    return _result(setup, t, rec, idx_f, idx_b, (cm.saturations, cs.saturations), wall,
+                   {'engine': plant.engine_name})
 
 
 def simulate_stepwise(scn: Scenario, steps: int | None = None,
@@ -429,8 +434,5 @@ def simulate_stepwise(scn: Scenario, steps: int | None = None,
             raise SimulationDiverged((k + 1) * tc, {'q_m': plant.qm.tolist(),
                                                     'q_s': plant.qs.tolist()})
     wall = time.perf_counter() - start
-    return SimResult(scn, scn.controller.name, t, rec['q_m'], rec['qd_m'], rec['tau_m'],
-                     rec['q_s'], rec['qd_s'], rec['tau_s'], rec['f_h'], rec['f_e'],
-                     setup.forward_delay(t), setup.backward_delay(t), idx_f, idx_b,
-                     rec['norms'], (cm.saturations, cs.saturations), wall, cm.estimate_labels,
-                     {'engine': plant.engine_name})
+    return _result(setup, t, rec, idx_f, idx_b, (cm.saturations, cs.saturations), wall,
+                   {'engine': plant.engine_name})

@@ -35,7 +35,7 @@ import numpy.typing as npt
 from scipy.optimize import minimize
 
 from .errors import ScenarioError
-from .scenario import Scenario, build, controller_gains, joint_count
+from .scenario import Scenario, build, controller_gains, joint_count, per_joint
 
 __all__ = ['GainProblem', 'Certificate', 'certify', 'delay_margin', 'classic_pd_condition',
            'problem_from_scenario', 'theorem1_matrices', 'BOUNDARY_TOL']
@@ -224,7 +224,7 @@ def problem_from_scenario(scn: Scenario) -> GainProblem:
     gs = controller_gains_for(scn, 'slave')
 
     def vec(v: tuple[float, ...]) -> tuple[float, ...]:
-        return tuple(v) * n if len(v) == 1 else tuple(v)
+        return per_joint(v, n)
 
     if vec(gm.stiffness) != vec(gs.stiffness):
         raise ScenarioError('controller.slave.stiffness', list(gs.stiffness),
