@@ -158,7 +158,7 @@ def validation_cost(n: int = 20000) -> dict[str, float]:
             'state': timeit.timeit(lambda: (g.stamp_ok('/t', js.header.stamp, monotonic=False),
                                             g.joint_values('/t', js, names)), number=n) / n,
             'wrench': timeit.timeit(lambda: g.force('/t', w), number=n) / n,
-            'law': timeit.timeit(lambda: node.controller.step(q, q, q, q, np.zeros(2)), number=n) / n,
+            'law': timeit.timeit(lambda: node.controller.step(q, q, node.controller.state_payload(q, q), np.zeros(2)), number=n) / n,
         }
         node.destroy_node()
         return out

@@ -81,7 +81,7 @@ def rows(reps: int, row: Callable[..., dict[str, str]]) -> list[dict[str, str]]:
             lambda: arm.pin.computeFrameJacobian(arm.model, arm.data, q, arm.fid,
                                                  arm.pin.ReferenceFrame.LOCAL_WORLD_ALIGNED),
         'control step (the proposed law, Controller.step)':
-            lambda: ctrl.step(q, qd, q, qd, z3),
+            lambda: ctrl.step(q, qd, ctrl.state_payload(q, qd), z3),
         '  of which J^T F from the model': lambda: arm.jtf(q, z3),
         '  of which the RBF basis (7 nodes, 14 inputs)': None,
     }

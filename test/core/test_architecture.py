@@ -70,17 +70,24 @@ def test_the_dispatch_runs_each_laws_own_kernel(name, n):
         kw['membership_count'] = 2
     ctrl: Controller = cls(arm, cls.gains_type(**kw), torque_limit_nm=30.0)
     twin: Controller = cls(arm, cls.gains_type(**kw), torque_limit_nm=30.0)
-    for _ in range(20):
-        q, qd, qr, qdr = (rng.uniform(-1.5, 1.5, n) for _ in range(4))
+    for k in range(20):
+        q, qd = (rng.uniform(-1.5, 1.5, n) for _ in range(2))
+        remote = rng.uniform(-1.5, 1.5, cls.payload_width(n))
+        if cls.channel_scalars:
+            remote[-1] = k  # a step count or an energy: increasing
         f = rng.uniform(-20, 20, 2)
-        tau = ctrl.step(q, qd, qr, qdr, f)
+        tau = ctrl.step(q, qd, remote, f)
         grav = arm.gravity_torque(q) if cls.needs & NEEDS_GRAVITY else np.zeros(n)
         reg = arm.gravity_regressor(q) if cls.needs & NEEDS_REGRESSOR else np.zeros((n, 0))
-        out = np.empty(n)
-        _dispatch._k_control(cls.kind, twin.params, twin.state, q, qd, qr, qdr,
-                             arm.jtf(q, f), grav, reg, twin.dt, twin.limit, out)
+        out, aux = np.empty(n), np.empty(n + 3)
+        _dispatch._k_control(cls.kind, twin.params, twin.state, q, qd, remote,
+                             arm.jtf(q, f), grav, reg, twin.dt, twin.limit, out, aux)
         np.testing.assert_array_equal(tau, out)
+        np.testing.assert_array_equal(ctrl.aux, aux)
         np.testing.assert_array_equal(ctrl.state, twin.state)
+        pay = np.empty(cls.payload_width(n))
+        _dispatch._k_emit(cls.kind, twin.params, twin.state, q, qd, arm.jtf(q, f), pay)
+        np.testing.assert_array_equal(ctrl.emit(q, qd, f), pay)
         a, b = np.zeros(2), np.zeros(2)
         _dispatch._k_estimate_norms(cls.kind, twin.params, twin.state, n, b)
         a[:] = ctrl.estimate_norms()

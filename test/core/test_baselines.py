@@ -31,7 +31,7 @@ def test_case2_law_and_adaptation_by_hand(master_arm):
     c = Case2Controller(master_arm, Case2Gains(initial_fraction=1.0))
     q, qd, qr = np.array([0.3, 0.5]), np.array([0.2, -0.1]), np.array([0.1, 0.4])
     theta0 = c.state.copy()
-    tau = c.step(q, qd, qr, np.zeros(2), np.zeros(2))
+    tau = c.step(q, qd, c.state_payload(qr, np.zeros(2)), np.zeros(2))
     np.testing.assert_allclose(tau, -10 * qd - 5 * (q - qr) + master_arm.gravity_torque(q),
                                rtol=1e-12)
     np.testing.assert_allclose(c.state, theta0 - 1e-3 * c.arm.gravity_regressor(q).T @ qd, rtol=1e-14)
@@ -53,20 +53,24 @@ def test_case3_law_by_hand(master_arm):
     """Zero fuzzy weights: tau = -K qd - P (q - q_r) - D (qd - qd_r); no gravity, no force."""
     c = Case3Controller(master_arm, Case3Gains())
     q, qd, qr, qdr = (np.array(v) for v in ([0.3, 0.5], [0.2, -0.1], [0.1, 0.4], [0.5, 0.5]))
-    tau = c.step(q, qd, qr, qdr, np.array([3.0, 4.0]))
+    tau = c.step(q, qd, c.state_payload(qr, qdr), np.array([3.0, 4.0]))
     np.testing.assert_allclose(tau, -10 * qd - 5 * (q - qr) - 2 * (qd - qdr), rtol=1e-14)
     xi = fuzzy_basis(rule_centers(4, 3, 1.5), 1.0, np.concatenate([q, qd]))
     np.testing.assert_allclose(c.estimates()['Theta_hat'], -1e-3 * np.outer(xi, qd), rtol=1e-13)
 
 
+
+def _stepped(c, q, qd, qr, qdr, f):
+    return c.step(q, qd, c.state_payload(qr, qdr), f)
+
 def test_case1_is_pd_plus_model_gravity(master_arm):
     """Case 1 computes what Nuno's P+d with exact gravity computes; scale 0 drops G."""
     q, qd, qr = np.array([0.3, 0.5]), np.array([0.2, -0.1]), np.array([0.1, 0.4])
-    a = Case1Controller(master_arm).step(q, qd, qr, qd, np.zeros(2))
-    b = NunoController(master_arm).step(q, qd, qr, qd, np.zeros(2))
+    a = _stepped(Case1Controller(master_arm), q, qd, qr, qd, np.zeros(2))
+    b = _stepped(NunoController(master_arm), q, qd, qr, qd, np.zeros(2))
     np.testing.assert_array_equal(a, b)
     c = Case1Controller(master_arm, Case1Gains(gravity_model_scale=0.0))
-    np.testing.assert_allclose(c.step(q, qd, qr, qd, np.zeros(2)), -10 * qd - 5 * (q - qr))
+    np.testing.assert_allclose(c.step(q, qd, c.state_payload(qr, qd), np.zeros(2)), -10 * qd - 5 * (q - qr))
 
 
 @pytest.mark.parametrize('name', ['case1', 'case2', 'case3'])

@@ -21,7 +21,7 @@ def test_proposed_law_worked_by_hand(master_arm):
     then what = -dt qd = [-.001, .002] and What = -dt phi(x) qd^T."""
     c = ProposedController(master_arm, ProposedGains(kappa='sign'), control_period_s=1e-3)
     q, qr, qd = np.array([0.5, 0.2]), np.array([0.3, 0.1]), np.array([1.0, -2.0])
-    tau = c.step(q, qd, qr, np.zeros(2), np.zeros(2))
+    tau = c.step(q, qd, c.state_payload(qr, np.zeros(2)), np.zeros(2))
     np.testing.assert_allclose(tau, [-11.005, 19.505], rtol=1e-14)
     est = c.estimates()
     np.testing.assert_allclose(est['w_hat'], [-0.001, 0.002], rtol=1e-14)
@@ -38,12 +38,12 @@ def test_proposed_uses_estimates_and_force(master_arm):
     est = c.estimates()
     phi = RBFNetwork(diagonal_centers(4, 7, 1.5), 1.0).phi(np.concatenate([q, qd]))
     force = np.array([1.0, -2.0])
-    tau = c.step(q, qd, q, qd, force)
+    tau = c.step(q, qd, c.state_payload(q, qd), force)
     expected = est['W_hat'].T @ phi + est['w_hat'] + master_arm.jacobian(q).T @ force
     np.testing.assert_allclose(tau, expected, rtol=1e-13)
     c2 = ProposedController(master_arm, ProposedGains(force_compensation='inverted',
                                                       damping=(0.0, 0.0)))
-    tau2 = c2.step(q, qd, q, qd, force)
+    tau2 = c2.step(q, qd, c2.state_payload(q, qd), force)
     np.testing.assert_allclose(tau2, -master_arm.jacobian(q).T @ force, rtol=1e-13)
 
 
@@ -57,7 +57,7 @@ def test_kappa_term_only_dissipates(master_arm, mode):
         q, qr = rng.normal(size=2), rng.normal(size=2)
         qd = rng.normal(size=2) * rng.choice([1e-4, 1e-2, 1.0])
         qd[rng.integers(2)] *= rng.choice([0.0, 1.0])
-        tau = c.step(q, qd, qr, np.zeros(2), np.zeros(2))
+        tau = c.step(q, qd, c.state_payload(qr, np.zeros(2)), np.zeros(2))
         # estimates are zero before the first step, so tau is the kappa term alone
         assert qd @ tau <= 1e-12
 
@@ -67,7 +67,7 @@ def test_kappa_paper_is_reciprocal(master_arm):
     g = ProposedGains(kappa='paper', damping=(0.0, 0.0), stiffness=(0.0, 0.0),
                       error_damping=1.0)
     c = ProposedController(master_arm, g)
-    tau = c.step([1.0, 0.0], [0.5, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+    tau = c.step([1.0, 0.0], [0.5, 0.0], c.state_payload([0.0, 0.0], [0.0, 0.0]), [0.0, 0.0])
     np.testing.assert_allclose(tau, [-1.0 / 0.5 * 1.0, 0.0])
 
 
@@ -76,7 +76,7 @@ def test_adaptive_leakage_decays_estimates(master_arm):
     c = ProposedController(master_arm, ProposedGains())
     c.state[:] = 1.0
     for _ in range(1000):
-        c.step([0.2, 0.3], [0.0, 0.0], [0.2, 0.3], [0.0, 0.0], [0.0, 0.0])
+        c.step([0.2, 0.3], [0.0, 0.0], c.state_payload([0.2, 0.3], [0.0, 0.0]), [0.0, 0.0])
     np.testing.assert_allclose(c.state, (1 - 1e-3) ** 1000, rtol=1e-12)
 
 
@@ -84,10 +84,10 @@ def test_nuno_law_by_hand(master_arm):
     """tau = -K qd - P (q - q_r) + G(q)."""
     c = NunoController(master_arm, NunoGains())
     q, qd, qr = np.array([0.4, -0.2]), np.array([0.1, 0.3]), np.array([0.0, 0.1])
-    tau = c.step(q, qd, qr, np.zeros(2), np.zeros(2))
+    tau = c.step(q, qd, c.state_payload(qr, np.zeros(2)), np.zeros(2))
     np.testing.assert_allclose(tau, -10 * qd - 5 * (q - qr) + master_arm.gravity_torque(q))
     c = NunoController(master_arm, NunoGains(gravity_compensation=False))
-    np.testing.assert_allclose(c.step(q, qd, qr, np.zeros(2), np.zeros(2)),
+    np.testing.assert_allclose(c.step(q, qd, c.state_payload(qr, np.zeros(2)), np.zeros(2)),
                                -10 * qd - 5 * (q - qr))
 
 
@@ -111,7 +111,7 @@ def test_torque_limit_enforced_and_counted(master_arm):
     """Torques are clipped to the per-joint limit and each clipped joint is counted."""
     c = NunoController(master_arm, NunoGains(gravity_compensation=False),
                        torque_limit_nm=[1.0, 50.0])
-    tau = c.step([0.0, 0.0], [5.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+    tau = c.step([0.0, 0.0], [5.0, 0.0], c.state_payload([0.0, 0.0], [0.0, 0.0]), [0.0, 0.0])
     assert tau[0] == -1.0 and abs(tau[1]) < 50.0
     assert c.saturations == 1
 

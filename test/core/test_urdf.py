@@ -135,8 +135,8 @@ def test_a_law_on_the_urdf_arm_gives_the_planar_torque(tmp_path, law):
     for _ in range(1 if law == 'case2' else 30):
         q, qd, qr, qdr = (RNG.uniform(-1, 1, 2) for _ in range(4))
         f = RNG.uniform(-10, 10, 2)
-        np.testing.assert_allclose(b.step(q, qd, qr, qdr, [f[0], 0.0, f[1]]),
-                                   a.step(q, qd, qr, qdr, f), atol=1e-9)
+        np.testing.assert_allclose(b.step(q, qd, b.state_payload(qr, qdr), [f[0], 0.0, f[1]]),
+                                   a.step(q, qd, a.state_payload(qr, qdr), f), atol=1e-9)
 
 
 def test_panda_runs_each_law_on_seven_joints():
@@ -151,7 +151,7 @@ def test_panda_runs_each_law_on_seven_joints():
                        ('case3', Case3Gains(membership_count=2)),  # 2^14 = 16,384 rules
                        ('case3', Case3Gains(membership_count=1))):
         ctrl = make_controller(law, panda, gains, torque_limit_nm=panda.limits.effort)
-        tau = ctrl.step(q, np.zeros(7), q, np.zeros(7), np.array([1.0, 0.0, -2.0]))
+        tau = ctrl.step(q, np.zeros(7), ctrl.state_payload(q, np.zeros(7)), np.array([1.0, 0.0, -2.0]))
         assert tau.shape == (7,) and np.all(np.isfinite(tau))
         assert np.all(np.abs(tau) <= panda.limits.effort)
 

@@ -168,11 +168,37 @@
     controller.case3.membership_count: 3
     controller.case3.membership_span: 1.5
     controller.case3.membership_width: 1.0
+    controller.wave.impedance:
+    - 10.0
+    controller.wave.damping:
+    - 0.0
+    controller.wave.delay_rate_scaling: true
+    controller.wave.max_wave_gain: 1.0
+    controller.wave.wave_filter_hz: 20.0
+    controller.wave.drift_gain: 0.0
+    controller.wave.gravity_compensation: true
+    controller.tdpa.stiffness:
+    - 20.0
+    controller.tdpa.coupling_damping:
+    - 2.0
+    controller.tdpa.damping:
+    - 1.0
+    controller.tdpa.passivity_controller: true
+    controller.tdpa.gravity_compensation: true
+    controller.fourchannel.stiffness:
+    - 100.0
+    controller.fourchannel.coupling_damping:
+    - 20.0
+    controller.fourchannel.damping:
+    - 5.0
+    controller.fourchannel.force_gain: 1.0
+    controller.fourchannel.gravity_compensation: true
     controller.master: '{}'
     controller.slave: '{}'
     metrics.settling_band_rad: 0.01
     metrics.settling_band_m: 0.01
     metrics.steady_state_window_s: 5.0
+    metrics.divergence_speed_rad_s: 20.0
     safety.torque_limit_nm: 100.0
     safety.watchdog_timeout_s: 0.2
     safety.safe_damping_nm_s_rad: 2.0

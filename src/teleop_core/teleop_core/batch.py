@@ -43,8 +43,9 @@ def _k_trapezoid(tp, t):
 
 
 @njit(parallel=True, cache=True)
-def _k_batch(kind, needs, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim_m, p_s, st_s, lim_s,
-             init, idx_f, idx_b, dt, sub, tc, K, window_rows, band, status, summ):
+def _k_batch(kind, needs, lag, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim_m, p_s, st_s,
+             lim_s, init, pay0_m, pay0_s, idx_f, idx_b, dt, sub, tc, K, window_rows, band,
+             status, summ):
     """summ[b] rows: final |e|, RMS over the window, max |e|, IAE, settling time (per joint),
     then peak |tau| master, slave."""
     B = status.shape[0]
@@ -60,6 +61,12 @@ def _k_batch(kind, needs, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim_m, p
         r_fh = np.full((rows, 2), np.nan)
         r_fe = np.full((rows, 2), np.nan)
         r_norm = np.full((rows, 4), np.nan)
+        r_pm = np.full((rows + 1, pay0_m.shape[1]), np.nan)
+        r_ps = np.full((rows + 1, pay0_s.shape[1]), np.nan)
+        r_pm[0] = pay0_m[b]
+        r_ps[0] = pay0_s[b]
+        r_am = np.full((rows, n + 3), np.nan)
+        r_as = np.full((rows, n + 3), np.nan)
         sat = np.zeros(2, dtype=np.int64)
         n_plant = K * sub
         fh = np.empty((2 * n_plant + 3, 2))
@@ -72,10 +79,11 @@ def _k_batch(kind, needs, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim_m, p
                      (arm_s[b, 0], arm_s[b, 1], arm_s[b, 2], arm_s[b, 3]), grav[b],
                      (op[b, 0], op[b, 1], op[b, 2:4], op[b, 4:10]),
                      (env[b, 0], env[b, 1], env[b, 2:4], env[b, 4:10]), fh,
-                     (kind, p_m[b], st_m[b].copy(), lim_m[b], needs),
-                     (kind, p_s[b], st_s[b].copy(), lim_s[b], needs), dt, sub, tc, idx_f[b], idx_b[b],
-                     state, (r_qm, r_qdm, r_taum, r_qs, r_qds, r_taus, r_fh, r_fe, r_norm, sat),
-                     0, K + 1, K)
+                     (kind, p_m[b], st_m[b].copy(), lim_m[b], needs, lag),
+                     (kind, p_s[b], st_s[b].copy(), lim_s[b], needs, lag), dt, sub, tc,
+                     idx_f[b], idx_b[b], state,
+                     (r_qm, r_qdm, r_taum, r_qs, r_qds, r_taus, r_fh, r_fe, r_norm, sat, r_pm,
+                      r_ps, r_am, r_as), 0, K + 1, K)
         status[b] = bad
         if bad >= 0:
             for c in range(summ.shape[1]):
@@ -185,11 +193,16 @@ def simulate_batch(scenarios: Sequence[Scenario], chunk: int = 32,
         idx_b = np.array([b for _, b in idx])
         st = status[c0:c0 + chunk].copy()
         sm = summ[c0:c0 + chunk].copy()
-        _k_batch(cm[0].kind, cm[0].needs, arm_m, arm_s, grav, op, env, trap,
+        pay0_m = np.array([c.initial_payload(x.scenario.master.q0_rad,
+                                             x.scenario.master.qd0_rad_s)
+                           for c, x in zip(cm, part)])
+        pay0_s = np.array([c.initial_payload(x.scenario.slave.q0_rad, x.scenario.slave.qd0_rad_s)
+                           for c, x in zip(cs, part)])
+        _k_batch(cm[0].kind, cm[0].needs, cm[0].lag, arm_m, arm_s, grav, op, env, trap,
                  _pad([c.params for c in cm], pw), _pad([c.state for c in cm], sw),
                  np.array([c.limit for c in cm]), _pad([c.params for c in cs], pw),
                  _pad([c.state for c in cs], sw), np.array([c.limit for c in cs]), init,
-                 idx_f, idx_b, first.plant_dt_s, sub, tc, K, window_rows,
+                 pay0_m, pay0_s, idx_f, idx_b, first.plant_dt_s, sub, tc, K, window_rows,
                  first.metrics.settling_band_rad, st, sm)
         status[c0:c0 + chunk] = st
         summ[c0:c0 + chunk] = sm

@@ -18,7 +18,9 @@ import numpy.typing as npt
 
 from .models.planar import PlanarArm
 
-__all__ = ['settling_time', 'compute_metrics', 'write_metrics', 'format_table', 'METRIC_UNITS']
+__all__ = ['settling_time', 'compute_metrics', 'write_metrics', 'format_table', 'METRIC_UNITS',
+           'channel_energy', 'aligned_error', 'perceived_stiffness', 'field_metrics',
+           'FIELD_METRICS']
 
 Arr = npt.NDArray[np.float64]
 
@@ -89,6 +91,124 @@ def compute_metrics(t: Arr, q_m: Arr, q_s: Arr, tau_m: Arr, tau_s: Arr, x_m: Arr
                                 'peak': float(np.max(norms[:, 2 * s + j]))}
             for s, side in enumerate(('master', 'slave'))
             for j, label in enumerate(estimate_labels)}
+    return out
+
+
+#: the benchmark's metrics (FIELD.md), name -> (unit, better: 'low', 'high' or 'one' (ratio
+#: nearest 1), description)
+FIELD_METRICS: dict[str, tuple[str, str, str]] = {
+    'aligned_error_rms_rad': ('rad', 'low', 'RMS over the run of |q_m(t - d_m(t)) - q_s(t)|'),
+    'aligned_error_max_rad': ('rad', 'low', 'max over the run of |q_m(t - d_m(t)) - q_s(t)|'),
+    'error_rms_rad': ('rad', 'low', 'RMS over the run of |q_m(t) - q_s(t)|'),
+    'force_error_rms_n': ('N', 'low', 'RMS in contact of |-F_h(t) - F_e(t - d_s(t))|: the '
+                          "operator's force against the environment's, delayed"),
+    'force_ratio': ('1', 'one', "in contact, the operator's force over the environment's "
+                    '(least squares; 1: the operator feels the environment)'),
+    'perceived_stiffness_n_m': ('N/m', 'one', 'in contact with the wall while the operator\'s '
+                                "force ramps down: dF/dx of the operator's force against the "
+                                "master's tip along the wall normal (least squares)"),
+    'stiffness_ratio': ('1', 'one', 'perceived stiffness over the wall stiffness (ideal 1)'),
+    'channel_energy_j': ('J', 'high', 'energy the arms put into the channel and its coupling '
+                         'over the run (< 0: the channel generated energy)'),
+    'channel_energy_min_j': ('J', 'high', 'the minimum over the run of that energy'),
+    'po_violations': ('1', 'low', 'control periods in which a passivity observer saw W < 0 '
+                      'before its controller acted (both sides)'),
+    'po_energy_min_j': ('J', 'high', "the observers' energy W after the controllers acted, "
+                        'its minimum (both sides)'),
+    'pc_dissipated_j': ('J', 'low', 'energy the passivity controllers dissipated (both sides)'),
+    'diverged': ('', 'low', 'the run left the bounded region (non-finite, or a joint faster '
+                 'than metrics.divergence_speed_rad_s)'),
+    'diverged_at_s': ('s', 'high', 'when it did'),
+}
+
+
+def channel_energy(q_m: Arr, q_s: Arr, port_m: Arr, port_s: Arr) -> Arr:
+    """E(t_k) [J]: the energy the arms put into the channel (and its coupling) up to t_k.
+
+    A port torque is held over each control period, so the energy it exchanges over one is
+    exactly ``port_k . (q_{k+1} - q_k)``; the arm puts in the opposite. E >= 0 throughout
+    for a passive channel."""
+    dq_m, dq_s = np.diff(q_m, axis=0), np.diff(q_s, axis=0)
+    step = -(np.sum(port_m[:-1] * dq_m, axis=1) + np.sum(port_s[:-1] * dq_s, axis=1))
+    return np.concatenate([[0.0], np.cumsum(step)])
+
+
+def aligned_error(t: Arr, q_m: Arr, q_s: Arr, d_m: Arr) -> Arr:
+    """q_m(t - d_m(t)) - q_s(t) [rad], q_m interpolated (held at q_m(0) before t = 0)."""
+    back = np.clip(t - d_m, t[0], None)
+    shifted = np.column_stack([np.interp(back, t, q_m[:, i]) for i in range(q_m.shape[1])])
+    return shifted - q_s
+
+
+def _slope(x: Arr, y: Arr) -> float | None:
+    if x.size < 3 or float(np.ptp(x)) <= 0.0:
+        return None
+    a = np.vstack([x, np.ones_like(x)]).T
+    return float(np.linalg.lstsq(a, y, rcond=None)[0][0])
+
+
+def perceived_stiffness(x_m: Arr, f_h: Arr, normal: Arr, contact: npt.NDArray[np.bool_]) -> float | None:
+    """dF/dx [N/m] of the operator's force on the master, -F_h, against the master's tip, both
+    along the wall's inward direction -n, over the samples in contact (least squares)."""
+    u = -np.asarray(normal, dtype=np.float64)
+    if np.count_nonzero(contact) < 3:
+        return None
+    return _slope(x_m[contact] @ u, (-f_h[contact]) @ u)
+
+
+def field_metrics(res: Any, x_m: Arr, x_s: Arr, wall: Arr | None, *, observer: bool = False,
+                  speed_bound: float = 20.0, ramp: npt.NDArray[np.bool_] | None = None
+                  ) -> dict[str, Any]:
+    """The benchmark's metrics (FIELD_METRICS) of one run: a SimResult-like ``res`` with the
+    laws' ``aux`` series, the tips ``x_m``, ``x_s`` [m], and the packed wall (stiffness,
+    damping, point, normal) or None. ``ramp`` marks the samples where the operator's force
+    ramps down (the unloading): the perceived stiffness is fitted on those in contact."""
+    t = res.t
+    n = res.q_m.shape[1]
+    e = res.q_m - res.q_s
+    al = aligned_error(t, res.q_m, res.q_s, res.d_m)
+    out: dict[str, Any] = {
+        'aligned_error_rms_rad': float(np.sqrt(np.mean(np.sum(al ** 2, axis=1)))),
+        'aligned_error_max_rad': float(np.max(np.linalg.norm(al, axis=1))),
+        'error_rms_rad': float(np.sqrt(np.mean(np.sum(e ** 2, axis=1)))),
+    }
+    # force tracking where the environment pushes back
+    contact = np.linalg.norm(res.f_e, axis=1) > 0.0
+    back = np.clip(t - res.d_s, t[0], None)
+    f_e_al = np.column_stack([np.interp(back, t, res.f_e[:, i]) for i in range(res.f_e.shape[1])])
+    if np.any(contact):
+        ef = -res.f_h[contact] - f_e_al[contact]
+        out['force_error_rms_n'] = float(np.sqrt(np.mean(np.sum(ef ** 2, axis=1))))
+        fe = f_e_al[contact].ravel()
+        out['force_ratio'] = (float(np.dot(fe, -res.f_h[contact].ravel()) / np.dot(fe, fe))
+                              if np.dot(fe, fe) > 0.0 else None)
+    else:
+        out['force_error_rms_n'] = None
+        out['force_ratio'] = None
+    out['perceived_stiffness_n_m'] = out['stiffness_ratio'] = None
+    if wall is not None and wall[0] > 0.0:
+        dim = x_m.shape[1]
+        normal = wall[2 + dim:2 + 2 * dim]
+        k = perceived_stiffness(x_m, res.f_h, normal,
+                                contact if ramp is None else contact & ramp)
+        out['perceived_stiffness_n_m'] = k
+        out['stiffness_ratio'] = None if k is None else k / float(wall[0])
+    aux_m, aux_s = getattr(res, 'aux_m', None), getattr(res, 'aux_s', None)
+    if aux_m is not None and aux_s is not None:
+        energy = channel_energy(res.q_m, res.q_s, aux_m[:, :n], aux_s[:, :n])
+        out['channel_energy_j'] = float(energy[-1])
+        out['channel_energy_min_j'] = float(np.min(energy))
+    else:
+        out['channel_energy_j'] = out['channel_energy_min_j'] = None
+    out['po_violations'] = out['pc_dissipated_j'] = out['po_energy_min_j'] = None
+    if observer and aux_m is not None and aux_s is not None:
+        observed = aux_m[:, n + 2] + aux_s[:, n + 2]
+        out['po_violations'] = int(np.sum(observed))
+        out['pc_dissipated_j'] = float(np.sum(aux_m[:, n + 1]) + np.sum(aux_s[:, n + 1]))
+        out['po_energy_min_j'] = float(min(np.min(aux_m[:, n]), np.min(aux_s[:, n])))
+    fast = np.nonzero(np.max(np.abs(np.hstack([res.qd_m, res.qd_s])), axis=1) > speed_bound)[0]
+    out['diverged'] = bool(fast.size)
+    out['diverged_at_s'] = float(t[fast[0]]) if fast.size else None
     return out
 
 

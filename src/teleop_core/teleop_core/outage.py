@@ -62,9 +62,11 @@ def simulate_outage(scn: Scenario, cut_s: tuple[float, float] | None) -> OutageR
     tc = scn.control_period_s
     K = control_steps(scn)
     plant = Plant(setup)
-    fwd = DelayLine(setup.forward_delay, (plant.qm.copy(), plant.qdm.copy()), period_s=tc)
-    bwd = DelayLine(setup.backward_delay, (plant.qs.copy(), plant.qds.copy()), period_s=tc)
     ctrl = {'master': setup.master_controller, 'slave': setup.slave_controller}
+    line = {'master': DelayLine(setup.forward_delay, ctrl['master'].initial_payload(
+                plant.qm, plant.qdm), period_s=tc),
+            'slave': DelayLine(setup.backward_delay, ctrl['slave'].initial_payload(
+                plant.qs, plant.qds), period_s=tc)}
     safe = {'master': safe_mode_for(scn, 'master', setup.master_arm),
             'slave': safe_mode_for(scn, 'slave', setup.slave_arm)}
     dog = {s: Watchdog(scn.safety.watchdog_timeout_s) for s in ctrl}
@@ -74,15 +76,16 @@ def simulate_outage(scn: Scenario, cut_s: tuple[float, float] | None) -> OutageR
     for k in range(K + 1):
         t = k * tc
         q_m[k], q_s[k] = plant.qm, plant.qs
-        if cut_s is None or not cut_s[0] <= t < cut_s[1]:
-            fwd.push(t, (plant.qm.copy(), plant.qdm.copy()))
-            bwd.push(t, (plant.qs.copy(), plant.qds.copy()))
+        linked = cut_s is None or not cut_s[0] <= t < cut_s[1]
         f_h, f_e = plant.forces()
-        seen = {'slave': fwd.visible(t), 'master': bwd.visible(t)}
         own = {'master': (plant.qm, plant.qdm, f_h), 'slave': (plant.qs, plant.qds, f_e)}
+        for side, c in ctrl.items():
+            if linked and not c.lag:
+                line[side].push(t, c.emit(*own[side]))
+        seen = {'slave': line['master'].visible(t), 'master': line['slave'].visible(t)}
         tau = {}
         for side, c in ctrl.items():
-            stamp, (q_r, qd_r) = seen[side]
+            stamp, remote = seen[side]
             if stamp > last[side]:
                 last[side] = stamp
                 dog[side].feed(t)
@@ -94,7 +97,9 @@ def simulate_outage(scn: Scenario, cut_s: tuple[float, float] | None) -> OutageR
                 tau[side] = safe[side].torque(q, qd)
                 flags[side][k] = True
             else:
-                tau[side] = c.step(q, qd, q_r, qd_r, f)
+                tau[side] = c.step(q, qd, remote, f)
+                if linked and c.lag:
+                    line[side].push(t + c.lag * tc, c.emit(q, qd, f))
         if k < K:
             plant.advance(tau['master'], tau['slave'])
     return OutageResult(np.arange(K + 1) * tc, q_m, q_s, flags['master'], flags['slave'], cut_s)

@@ -7,7 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import compute_metrics, task_positions, write_metrics
+from .controllers import CONTROLLERS
+from .metrics import (aligned_error, channel_energy, compute_metrics, field_metrics,
+                      task_positions, write_metrics)
 from .plots import plot_run
 from .scenario import build, dump_scenario
 from .simulation import SimResult
@@ -31,9 +33,23 @@ def result_metrics(res: SimResult) -> dict[str, Any]:
     f_h, f_e = np.linalg.norm(res.f_h, axis=1), np.linalg.norm(res.f_e, axis=1)
     m['peak_force_n'] = [float(np.nanmax(f_h)), float(np.nanmax(f_e))]
     m['environment_force_time_s'] = float(np.count_nonzero(f_e > 0.0) * scn.control_period_s)
+    wall = setup.environment.wall
+    m.update(field_metrics(res, x_m, x_s, wall if wall[0] > 0.0 else None,
+                           observer=CONTROLLERS[res.controller].has_observer,
+                           speed_bound=scn.metrics.divergence_speed_rad_s,
+                           ramp=operator_ramp(setup.operator, res.t)))
     m['torque_saturations'] = list(res.saturations)
     m['wall_time_s'] = res.wall_time_s
     return m
+
+
+def operator_ramp(operator: Any, t: np.ndarray) -> np.ndarray:
+    """Where the operator's exogenous force ramps down (its trapezoid's falling edge: the
+    unloading, from a settled push, where the master is quasi-static)."""
+    ext = operator.external
+    if ext is None:
+        return np.zeros(t.shape, dtype=bool)
+    return (t > ext.t2) & (t < ext.t3)
 
 
 def timeseries_columns(n: int, dim: int = 2) -> list[str]:
@@ -47,14 +63,32 @@ def timeseries_columns(n: int, dim: int = 2) -> list[str]:
     cols += ['d_m_s', 'd_s_s', 'applied_d_m_s', 'applied_d_s_s']
     cols += [f'f_h_{a}_n' for a in axes] + [f'f_e_{a}_n' for a in axes]
     cols += ['norm_W_m', 'norm_w_m', 'norm_W_s', 'norm_w_s']
+    # the benchmark's series (metrics.FIELD_METRICS); empty for a record without them
+    cols += [f'e_aligned_{i + 1}_rad' for i in range(n)]
+    for side in ('m', 's'):
+        cols += [f'port_{side}{i + 1}_nm' for i in range(n)]
+    cols += ['channel_energy_j', 'po_energy_m_j', 'po_energy_s_j', 'pc_dissipated_m_j',
+             'pc_dissipated_s_j']
     return cols
+
+
+def _field_series(res: SimResult) -> np.ndarray:
+    n = res.q_m.shape[1]
+    rows = res.t.size
+    al = aligned_error(res.t, res.q_m, res.q_s, res.d_m)
+    if res.aux_m is None or res.aux_s is None:
+        return np.column_stack([al, np.full((rows, 2 * n + 5), np.nan)])
+    energy = channel_energy(res.q_m, res.q_s, res.aux_m[:, :n], res.aux_s[:, :n])
+    return np.column_stack([al, res.aux_m[:, :n], res.aux_s[:, :n], energy, res.aux_m[:, n],
+                            res.aux_s[:, n], np.cumsum(res.aux_m[:, n + 1]),
+                            np.cumsum(res.aux_s[:, n + 1])])
 
 
 def write_timeseries(res: SimResult, path: Path) -> None:
     n = res.q_m.shape[1]
     data = np.column_stack([res.t, res.q_m, res.qd_m, res.tau_m, res.q_s, res.qd_s, res.tau_s,
                             res.d_m, res.d_s, res.applied_forward, res.applied_backward,
-                            res.f_h, res.f_e, res.norms])
+                            res.f_h, res.f_e, res.norms, _field_series(res)])
     np.savetxt(path, data, delimiter=',', header=','.join(timeseries_columns(n, res.f_h.shape[1])), comments='',
                fmt='%.17g')  # round-trips every float64 exactly
 

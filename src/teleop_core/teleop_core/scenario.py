@@ -21,8 +21,8 @@ import yaml
 
 from .models.base import ArmModel
 from .models.planar import ArmParams, PlanarArm
-from .controllers import (CONTROLLERS, Case1Gains, Case2Gains, Case3Gains, Controller, NunoGains,
-                          ProposedGains)
+from .controllers import (CONTROLLERS, Case1Gains, Case2Gains, Case3Gains, Controller,
+                          FourChannelGains, NunoGains, ProposedGains, TdpaGains, WaveGains)
 from .delay import (ConstantDelay, DelayProfile, JitterDelay, ScaledDelay, SinusoidDelay,
                     TraceDelay)
 from .errors import ScenarioError
@@ -199,7 +199,8 @@ class DelayConfig:
 @dataclass(frozen=True)
 class ControllerConfig:
     name: str = param('proposed', '', 'control law run on both sides',
-                      choices=('proposed', 'nuno', 'case1', 'case2', 'case3'))
+                      choices=('proposed', 'nuno', 'case1', 'case2', 'case3', 'wave', 'tdpa',
+                               'fourchannel'))
     proposed: ProposedGains = section(ProposedGains, 'gains of the proposed law (7), (10)')
     nuno: NunoGains = section(NunoGains, "gains of Nuno's P+d [24]")
     case1: Case1Gains = section(Case1Gains, 'Case 1 [34] (reconstructed): P+d + model gravity')
@@ -207,6 +208,12 @@ class ControllerConfig:
                                 'gravity (linear parameterisation) + force compensation')
     case3: Case3Gains = section(Case3Gains, 'Case 3 [39] (reconstructed): PD+d + adaptive '
                                 'normalised fuzzy compensation')
+    wave: WaveGains = section(WaveGains, 'wave variables (Niemeyer & Slotine 1991) with the '
+                              'time-varying-delay scaling (Lozano, Chopra & Spong 2002)')
+    tdpa: TdpaGains = section(TdpaGains, 'time-domain passivity approach (Ryu & Preusche 2007) '
+                              'on a PD position-position coupling')
+    fourchannel: FourChannelGains = section(FourChannelGains, "Lawrence's four-channel "
+                                            'architecture (1993)')
     master: dict = param({}, '', 'per-side overrides of the selected law\'s gains (master)')
     slave: dict = param({}, '', 'per-side overrides of the selected law\'s gains (slave)')
 
@@ -217,6 +224,9 @@ class MetricsConfig:
     settling_band_m: float = param(0.01, 'm', 'task-space settling band', lo=0.0, lo_open=True)
     steady_state_window_s: float = param(5.0, 's', 'steady-state window at the end of the run',
                                          lo=0.0, lo_open=True)
+    divergence_speed_rad_s: float = param(20.0, 'rad/s', 'a run whose joint speed exceeds '
+                                          'this has diverged (the benchmark\'s stability test)',
+                                          lo=0.0, lo_open=True)
 
 
 @dataclass(frozen=True)

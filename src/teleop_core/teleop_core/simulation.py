@@ -28,7 +28,7 @@ import numpy.typing as npt
 from numba import njit
 
 from .controllers import _dispatch
-from .controllers.base import NEEDS_GRAVITY, NEEDS_REGRESSOR
+from .controllers.base import AUX_EXTRA, NEEDS_GRAVITY, NEEDS_REGRESSOR
 from .engines import make_engine
 from .engines.builtin import _k_force, _k_rk4_arm
 from .models.planar import _k_gravity, _k_gravity_regressor, _k_jtf
@@ -64,15 +64,21 @@ def _k_law_inputs(needs, masses, lengths, g, q, force, no_grav, no_reg):
 def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx_b,
            state, rec, k0, k1, k_last):
     """Control steps k0 .. k1-1 (and the final record at k_last). Returns -1, or the control
-    step at which a value stopped being finite."""
+    step at which a value stopped being finite.
+
+    Payload rows (``r_pay_*``, K + 2 of them): row 0 the initial payload, row j + 1 the one
+    sent at step j; the side at step k reads the other's row ``idx[k] + 1``. A measured
+    payload (lag 0) is written before either law runs, a computed one (lag 1) after.
+    """
     m_mass, m_len, m_visc, m_coul = arm_m
     s_mass, s_len, s_visc, s_coul = arm_s
     bh, kh, x0h, wh = op
     be, ke, x0e, we = env
-    kind_m, p_m, st_m, lim_m, needs_m = ctrl_m
-    kind_s, p_s, st_s, lim_s, needs_s = ctrl_s
+    kind_m, p_m, st_m, lim_m, needs_m, lag_m = ctrl_m
+    kind_s, p_s, st_s, lim_s, needs_s, lag_s = ctrl_s
     qm, qdm, qs, qds = state
-    r_qm, r_qdm, r_taum, r_qs, r_qds, r_taus, r_fh, r_fe, r_norm, r_sat = rec
+    (r_qm, r_qdm, r_taum, r_qs, r_qds, r_taus, r_fh, r_fe, r_norm, r_sat, r_pm, r_ps, r_am,
+     r_as) = rec
     n = qm.shape[0]
     zero2 = np.zeros(2)
     norms = np.zeros(2)
@@ -90,20 +96,28 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
         f_e = _k_force(s_len, qs, qds, be, ke, x0e, we, zero2)
         r_fh[k] = f_h
         r_fe[k] = f_e
-        jf = idx_f[k] if idx_f[k] >= 0 else 0
-        jb = idx_b[k] if idx_b[k] >= 0 else 0
         _dispatch._k_estimate_norms(kind_m, p_m, st_m, n, norms)
         r_norm[k, 0] = norms[0]
         r_norm[k, 1] = norms[1]
         _dispatch._k_estimate_norms(kind_s, p_s, st_s, n, norms)
         r_norm[k, 2] = norms[0]
         r_norm[k, 3] = norms[1]
-        jtf, grav, reg = _k_law_inputs(needs_m, m_mass, m_len, g, qm, f_h, no_grav, no_reg)
-        r_sat[0] += _dispatch._k_control(kind_m, p_m, st_m, qm, qdm, r_qs[jb], r_qds[jb], jtf,
-                                         grav, reg, tc, lim_m, tau_m)
-        jtf, grav, reg = _k_law_inputs(needs_s, s_mass, s_len, g, qs, f_e, no_grav, no_reg)
-        r_sat[1] += _dispatch._k_control(kind_s, p_s, st_s, qs, qds, r_qm[jf], r_qdm[jf], jtf,
-                                         grav, reg, tc, lim_s, tau_s)
+        jtf_m, grav_m, reg_m = _k_law_inputs(needs_m, m_mass, m_len, g, qm, f_h, no_grav,
+                                             no_reg)
+        jtf_s, grav_s, reg_s = _k_law_inputs(needs_s, s_mass, s_len, g, qs, f_e, no_grav,
+                                             no_reg)
+        if lag_m == 0:
+            _dispatch._k_emit(kind_m, p_m, st_m, qm, qdm, jtf_m, r_pm[k + 1])
+        if lag_s == 0:
+            _dispatch._k_emit(kind_s, p_s, st_s, qs, qds, jtf_s, r_ps[k + 1])
+        r_sat[0] += _dispatch._k_control(kind_m, p_m, st_m, qm, qdm, r_ps[idx_b[k] + 1],
+                                         jtf_m, grav_m, reg_m, tc, lim_m, tau_m, r_am[k])
+        r_sat[1] += _dispatch._k_control(kind_s, p_s, st_s, qs, qds, r_pm[idx_f[k] + 1],
+                                         jtf_s, grav_s, reg_s, tc, lim_s, tau_s, r_as[k])
+        if lag_m != 0:
+            _dispatch._k_emit(kind_m, p_m, st_m, qm, qdm, jtf_m, r_pm[k + 1])
+        if lag_s != 0:
+            _dispatch._k_emit(kind_s, p_s, st_s, qs, qds, jtf_s, r_ps[k + 1])
         r_taum[k] = tau_m
         r_taus[k] = tau_s
         if not _k_finite(tau_m, tau_s):
@@ -222,6 +236,14 @@ class SimResult:
     wall_time_s: float = 0.0
     estimate_labels: tuple[str, ...] = ()
     extra: dict[str, Any] = field(default_factory=dict)
+    #: per row: the port torque (n) [N m], then the observer's energy after the passivity
+    #: controller [J], the energy it dissipated in the period [J], 1 if violated (see
+    #: controllers.base); None for a result read back without them
+    aux_m: Arr | None = None
+    aux_s: Arr | None = None
+    #: the payloads sent (row 0: the initial one, row j + 1: sent at step j)
+    payload_m: Arr | None = None
+    payload_s: Arr | None = None
 
     @property
     def applied_forward(self) -> Arr:
@@ -242,11 +264,17 @@ def control_steps(scn: Scenario) -> int:
 
 
 def _delay_indices(scn: Scenario, setup: Setup, t: Arr) -> tuple[Any, Any]:
+    """Which payload each side sees at each step: a computed payload (``lag`` 1) leaves one
+    control period after the state it answers."""
     d, pk = scn.delay, scn.delay.packet
     kw = dict(semantics=d.semantics, loss_probability=pk.loss_probability,
               ordering=pk.ordering)
-    idx_f = visible_indices(setup.forward_delay, t, t, seed=pk.seed, **kw)
-    idx_b = visible_indices(setup.backward_delay, t, t, seed=pk.seed + 1, **kw)
+    tc = scn.control_period_s
+    lag_m, lag_s = setup.master_controller.lag, setup.slave_controller.lag
+    idx_f = visible_indices(setup.forward_delay, t + lag_m * tc if lag_m else t, t,
+                            seed=pk.seed, **kw)
+    idx_b = visible_indices(setup.backward_delay, t + lag_s * tc if lag_s else t, t,
+                            seed=pk.seed + 1, **kw)
     return idx_f, idx_b
 
 
@@ -258,6 +286,12 @@ def _alloc(setup: Setup, K: int) -> dict[str, Arr]:
     rec['f_h'] = np.full((rows, dim), np.nan)
     rec['f_e'] = np.full((rows, dim), np.nan)
     rec['norms'] = np.full((rows, 4), np.nan)
+    for side, c in (('m', setup.master_controller), ('s', setup.slave_controller)):
+        rec['aux_' + side] = np.full((rows, n + AUX_EXTRA), np.nan)
+        pay = np.full((rows + 1, c.payload_width(n)), np.nan)
+        arm = getattr(setup.scenario, 'master' if side == 'm' else 'slave')
+        pay[0] = c.initial_payload(arm.q0_rad, arm.qd0_rad_s)
+        rec['payload_' + side] = pay
     return rec
 
 
@@ -268,7 +302,7 @@ def _result(setup: Setup, t: Arr, rec: dict[str, Arr], idx_f: Any, idx_b: Any,
                      rec['q_s'], rec['qd_s'], rec['tau_s'], rec['f_h'], rec['f_e'],
                      setup.forward_delay(t), setup.backward_delay(t), idx_f, idx_b,
                      rec['norms'], saturations, wall, setup.master_controller.estimate_labels,
-                     extra)
+                     extra, rec['aux_m'], rec['aux_s'], rec['payload_m'], rec['payload_s'])
 
 
 def _diverged(res_rec: dict[str, Arr], k: int, tc: float) -> SimulationDiverged:
@@ -300,7 +334,8 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
              np.array(scn.slave.qd0_rad_s, dtype=np.float64))
     op, env = setup.operator, setup.environment
     recs = (rec['q_m'], rec['qd_m'], rec['tau_m'], rec['q_s'], rec['qd_s'], rec['tau_s'],
-            rec['f_h'], rec['f_e'], rec['norms'], sat)
+            rec['f_h'], rec['f_e'], rec['norms'], sat, rec['payload_m'], rec['payload_s'],
+            rec['aux_m'], rec['aux_s'])
     per_chunk = max(1, int(round(chunk_s / tc)))
 
     def run_chunk(k0: int, k1: int, k_last: int, st: Any, rc: Any, ctrl_states: Any) -> int:
@@ -310,8 +345,8 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
         return int(_k_run((ma.masses, ma.lengths, ma.viscous, ma.coulomb),
                           (sa.masses, sa.lengths, sa.viscous, sa.coulomb), ma.gravity,
                           (op.b, op.k, op.x0, op.wall), (env.b, env.k, env.x0, env.wall), fh,
-                          (cm.kind, cm.params, ctrl_states[0], cm.limit, cm.needs),
-                          (cs.kind, cs.params, ctrl_states[1], cs.limit, cs.needs),
+                          (cm.kind, cm.params, ctrl_states[0], cm.limit, cm.needs, cm.lag),
+                          (cs.kind, cs.params, ctrl_states[1], cs.limit, cs.needs, cs.lag),
                           scn.plant_dt_s, sub,
                           tc, idx_f, idx_b, st, rc, k0, k1, k_last))
 
@@ -355,6 +390,7 @@ def _simulate_engines(scn: Scenario, progress: Progress | None, chunk_s: float) 
     cm, cs = setup.master_controller, setup.slave_controller
     r_qm, r_qdm, r_qs, r_qds = rec['q_m'], rec['qd_m'], rec['q_s'], rec['qd_s']
     r_fh, r_fe, r_tm, r_ts, r_norm = rec['f_h'], rec['f_e'], rec['tau_m'], rec['tau_s'], rec['norms']
+    r_pm, r_ps, r_am, r_as = rec['payload_m'], rec['payload_s'], rec['aux_m'], rec['aux_s']
     per_chunk = max(1, int(round(chunk_s / tc)))
     start = time.perf_counter()
     for k in range(K + 1):
@@ -363,10 +399,19 @@ def _simulate_engines(scn: Scenario, progress: Progress | None, chunk_s: float) 
         f_h = em.tip_force(qm, qdm, fh[2 * i0])
         f_e = es.tip_force(qs, qds, zero)
         r_fh[k], r_fe[k] = f_h, f_e
-        jf, jb = max(idx_f[k], 0), max(idx_b[k], 0)
         r_norm[k] = (*cm.estimate_norms(), *cs.estimate_norms())
-        tau_m = cm.step(qm, qdm, r_qs[jb], r_qds[jb], f_h)
-        tau_s = cs.step(qs, qds, r_qm[jf], r_qdm[jf], f_e)
+        if not cm.lag:
+            r_pm[k + 1] = cm.emit(qm, qdm, f_h)
+        if not cs.lag:
+            r_ps[k + 1] = cs.emit(qs, qds, f_e)
+        tau_m = cm.step(qm, qdm, r_ps[idx_b[k] + 1], f_h)
+        r_am[k] = cm.aux
+        tau_s = cs.step(qs, qds, r_pm[idx_f[k] + 1], f_e)
+        r_as[k] = cs.aux
+        if cm.lag:
+            r_pm[k + 1] = cm.emit(qm, qdm, f_h)
+        if cs.lag:
+            r_ps[k + 1] = cs.emit(qs, qds, f_e)
         r_tm[k], r_ts[k] = tau_m, tau_s
         if not _k_finite(tau_m, tau_s):
             raise _diverged(rec, k, tc)
@@ -399,11 +444,10 @@ def simulate_stepwise(scn: Scenario, steps: int | None = None,
     d, pk = scn.delay, scn.delay.packet
     kw = dict(semantics=d.semantics, period_s=tc, loss_probability=pk.loss_probability,
               ordering=pk.ordering)
-    init_m = (plant.qm.copy(), plant.qdm.copy(), 0)
-    init_s = (plant.qs.copy(), plant.qds.copy(), 0)
-    fwd = DelayLine(setup.forward_delay, init_m, seed=pk.seed, **kw)
-    bwd = DelayLine(setup.backward_delay, init_s, seed=pk.seed + 1, **kw)
     cm, cs = setup.master_controller, setup.slave_controller
+    # a line carries (payload, sent step); it starts with the initial payload
+    fwd = DelayLine(setup.forward_delay, (rec['payload_m'][0], -1), seed=pk.seed, **kw)
+    bwd = DelayLine(setup.backward_delay, (rec['payload_s'][0], -1), seed=pk.seed + 1, **kw)
     idx_f = np.empty(K + 1, dtype=np.int64)
     idx_b = np.empty(K + 1, dtype=np.int64)
     start = time.perf_counter()
@@ -413,15 +457,26 @@ def simulate_stepwise(scn: Scenario, steps: int | None = None,
         rec['q_s'][k], rec['qd_s'][k] = plant.qs, plant.qds
         f_h, f_e = plant.forces()
         rec['f_h'][k], rec['f_e'][k] = f_h, f_e
-        fwd.push(tk, (plant.qm.copy(), plant.qdm.copy(), k))
-        bwd.push(tk, (plant.qs.copy(), plant.qds.copy(), k))
-        stamp_f, (qm_r, qdm_r, jf) = fwd.visible(tk)
-        stamp_b, (qs_r, qds_r, jb) = bwd.visible(tk)
-        idx_f[k] = jf if stamp_f > -math.inf else -1
-        idx_b[k] = jb if stamp_b > -math.inf else -1
+        # a measured payload goes out before the laws run, a computed one after (one
+        # control period later: the controller's compute cycle)
+        for c, line, q, qd, f, key in ((cm, fwd, plant.qm, plant.qdm, f_h, 'payload_m'),
+                                       (cs, bwd, plant.qs, plant.qds, f_e, 'payload_s')):
+            if not c.lag:
+                rec[key][k + 1] = pay = c.emit(q, qd, f)
+                line.push(tk, (pay, k))
+        _, (rem_f, jf) = fwd.visible(tk)
+        _, (rem_b, jb) = bwd.visible(tk)
+        idx_f[k], idx_b[k] = jf, jb
         rec['norms'][k] = (*cm.estimate_norms(), *cs.estimate_norms())
-        tau_m = cm.step(plant.qm, plant.qdm, qs_r, qds_r, f_h)
-        tau_s = cs.step(plant.qs, plant.qds, qm_r, qdm_r, f_e)
+        tau_m = cm.step(plant.qm, plant.qdm, rem_b, f_h)
+        rec['aux_m'][k] = cm.aux
+        tau_s = cs.step(plant.qs, plant.qds, rem_f, f_e)
+        rec['aux_s'][k] = cs.aux
+        for c, line, q, qd, f, key in ((cm, fwd, plant.qm, plant.qdm, f_h, 'payload_m'),
+                                       (cs, bwd, plant.qs, plant.qds, f_e, 'payload_s')):
+            if c.lag:
+                rec[key][k + 1] = pay = c.emit(q, qd, f)
+                line.push(t[k] + c.lag * tc, (pay, k))
         rec['tau_m'][k], rec['tau_s'][k] = tau_m, tau_s
         if not _k_finite(tau_m, tau_s):
             raise _diverged(rec, k, tc)

@@ -12,33 +12,56 @@ import math
 
 from numba import njit
 
-from .base import _k_clip, _k_frobenius_norms, _k_no_norms
+from .base import _k_clip, _k_emit_state, _k_frobenius_norms, _k_no_norms
 from .case2 import _k_case2_step
 from .case3 import _k_case3_step
+from .fourchannel import _k_fourchannel_emit, _k_fourchannel_step
 from .nuno import _k_nuno_step
 from .proposed import _k_proposed_norms, _k_proposed_step
+from .tdpa import _k_tdpa_emit, _k_tdpa_step
+from .wave import _k_wave_emit, _k_wave_step
 
 
 @njit(cache=True)
-def _k_control(kind, p, s, q, qd, qr, qdr, jtf, grav, reg, dt, limit, tau):
-    """Fill ``tau`` [N m] and advance the law's state ``s`` by one control period ``dt`` [s].
+def _k_control(kind, p, s, q, qd, rem, jtf, grav, reg, dt, limit, tau, aux):
+    """Fill ``tau`` [N m] and ``aux`` and advance the law's state ``s`` by one control period
+    ``dt`` [s], for the delivered remote payload ``rem``.
 
     ``jtf`` = J(q)^T F [N m], ``grav`` = G(q) [N m], ``reg`` = Y(q) (see ``base``); ``limit``
     the per-joint torque limit [N m] (inf for none). Returns the number of joints that
     saturated.
     """
     if kind == 0:
-        _k_proposed_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau)
+        _k_proposed_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux)
     elif kind == 1 or kind == 2:  # Nuno's P+d and Case 1 share the P+d + G kernel
-        _k_nuno_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau)
+        _k_nuno_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux)
     elif kind == 3:
-        _k_case2_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau)
+        _k_case2_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux)
     elif kind == 4:
-        _k_case3_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau)
+        _k_case3_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux)
+    elif kind == 5:
+        _k_wave_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux)
+    elif kind == 6:
+        _k_tdpa_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux)
+    elif kind == 7:
+        _k_fourchannel_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux)
     else:
         for i in range(q.shape[0]):
             tau[i] = math.nan
     return _k_clip(tau, limit)
+
+
+@njit(cache=True)
+def _k_emit(kind, p, s, q, qd, jtf, out):
+    """This side's channel payload into ``out`` (see ``base``)."""
+    if kind == 5:
+        _k_wave_emit(p, s, q, qd, jtf, out)
+    elif kind == 6:
+        _k_tdpa_emit(p, s, q, qd, jtf, out)
+    elif kind == 7:
+        _k_fourchannel_emit(p, s, q, qd, jtf, out)
+    else:
+        _k_emit_state(p, s, q, qd, jtf, out)
 
 
 @njit(cache=True)

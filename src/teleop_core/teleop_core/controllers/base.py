@@ -7,13 +7,29 @@ returns the joint torque; its adaptive state advances by one control period.
 A law sees joint-space quantities only. Its compiled kernel (``kernel``) takes, for every law
 alike::
 
-    kernel(p, s, q, qd, q_remote, qd_remote, jtf, grav, reg, dt, tau)
+    kernel(p, s, q, qd, remote, jtf, grav, reg, dt, tau, aux)
 
 with the law's packed gains ``p``, its state ``s`` (advanced in place), ``jtf = J(q)^T F``
 [N m], ``grav = G(q)`` [N m] and ``reg = Y(q)`` (G = Y theta), which the arm's model
 (:mod:`teleop_core.models`) computes: ``grav`` and ``reg`` only for a law whose ``needs`` asks
 for them (zeros and an (n, 0) array otherwise). No law imports a model, and no model a law.
 The fused simulation calls the same kernels through :mod:`._dispatch`.
+
+**What crosses the channel.** Each side sends one payload vector per control period, and the
+other side's law gets the one the delay line delivers as ``remote``. Its layout is the law's
+(``channel_layout``): ``[q (n) [rad], qd (n) [rad/s], signal (n), scalars...]``, where the P+d
+family sends q and qd only, and the other families add one per-joint signal (a wave, an
+external torque) and named scalars (a port's energy, the sample's step). ``emit(p, s, q, qd,
+jtf, out)`` fills it: before the law runs for a payload of measured quantities (``lag`` 0,
+visible to the other side in the same period at zero delay), after it for one the law
+computes (``lag`` 1: it leaves one control period after the state it answers, the
+controller's compute cycle, so a zero-delay channel has no algebraic loop).
+
+``aux`` (n + 3) receives what the metrics need: ``aux[:n]`` the port torque [N m] (the part
+of ``tau`` that couples to the other side: its power at the port is what the channel
+exchanges), ``aux[n]`` the passivity observer's energy after the controller acted [J],
+``aux[n + 1]`` the energy the passivity controller dissipated in this period [J], ``aux[n + 2]``
+1 when the observer was violated before the controller acted (0 for laws without them).
 """
 
 from __future__ import annotations
@@ -31,13 +47,15 @@ from ..models.base import ArmModel
 from ..schema import param
 
 __all__ = ['Controller', 'register', 'CONTROLLERS', 'make_controller', 'NEEDS_GRAVITY',
-           'NEEDS_REGRESSOR']
+           'NEEDS_REGRESSOR', 'AUX_EXTRA']
 
 Vec = npt.NDArray[np.float64]
 CONTROLLERS: dict[str, type['Controller']] = {}
 #: bits of ``Controller.needs``: the law uses G(q); the law uses the gravity regressor Y(q)
 NEEDS_GRAVITY = 1
 NEEDS_REGRESSOR = 2
+#: entries of ``aux`` after the n port torques: observer energy, dissipated energy, violation
+AUX_EXTRA = 3
 
 
 def joint_damping(symbol: str = 'K', default: float = 10.0) -> Any:
@@ -64,6 +82,15 @@ def _k_clip(tau, limit):
             tau[i] = -limit[i]
             saturated += 1
     return saturated
+
+
+@njit(cache=True)
+def _k_emit_state(p, s, q, qd, jtf, out):
+    """The P+d family's payload: [q, qd]."""
+    n = q.shape[0]
+    for i in range(n):
+        out[i] = q[i]
+        out[n + i] = qd[i]
 
 
 @njit(cache=True)
@@ -104,6 +131,15 @@ class Controller:
     norms_kernel: ClassVar[Callable[..., None]] = _k_no_norms
     needs: ClassVar[int] = 0
     estimate_labels: ClassVar[tuple[str, ...]] = ()
+    #: the payload's per-joint signal after q and qd (name, unit), or None (the P+d family)
+    channel_signal: ClassVar[tuple[str, str] | None] = None
+    #: the payload's scalars after the joint blocks: (name, unit) each
+    channel_scalars: ClassVar[tuple[tuple[str, str], ...]] = ()
+    #: 0: the payload is measured (sent before the law runs); 1: computed by the law
+    lag: ClassVar[int] = 0
+    emit_kernel: ClassVar[Callable[..., None]] = _k_emit_state
+    #: the port torques' family: the passivity observer's entries of aux are meaningful
+    has_observer: ClassVar[bool] = False
 
     def __init__(self, arm: ArmModel, gains: Any = None, control_period_s: float = 1e-3,
                  torque_limit_nm: npt.ArrayLike | None = None) -> None:
@@ -125,6 +161,39 @@ class Controller:
         self.state = np.zeros(self._state_size(self.gains))
         self.state[:] = self._initial_state()
         self.saturations = 0
+        self.aux = np.zeros(arm.n + AUX_EXTRA)
+
+    @classmethod
+    def payload_width(cls, n: int) -> int:
+        """Numbers in one channel payload of an n-joint arm."""
+        return (3 if cls.channel_signal else 2) * n + len(cls.channel_scalars)
+
+    def initial_payload(self, q0: npt.ArrayLike, qd0: npt.ArrayLike) -> Vec:
+        """What the other side sees before this side's first payload arrives: the initial
+        state, a zero signal and the scalars' initial values (``_initial_scalars``)."""
+        return self.state_payload(q0, qd0)
+
+    def state_payload(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> Vec:
+        """A payload of this law that carries the state (q [rad], qd [rad/s]) with a zero
+        signal and the scalars' initial values: the whole payload of the P+d family."""
+        n = self.arm.n
+        q0, qd0 = q, qd
+        out = np.zeros(self.payload_width(n))
+        out[:n] = q0
+        out[n:2 * n] = qd0
+        out[out.size - len(self.channel_scalars):] = self._initial_scalars()
+        return out
+
+    def _initial_scalars(self) -> list[float]:
+        return [0.0] * len(self.channel_scalars)
+
+    def emit(self, q: npt.ArrayLike, qd: npt.ArrayLike, force: npt.ArrayLike) -> Vec:
+        """This side's payload now (after :meth:`step` for a law with ``lag`` 1)."""
+        out = np.empty(self.payload_width(self.arm.n))
+        q = np.asarray(q, dtype=np.float64)
+        type(self).emit_kernel(self.params, self.state, q, np.asarray(qd, dtype=np.float64),
+                               self.arm.jtf(q, force), out)
+        return out
 
     def _joint_vec(self, name: str, value: tuple[float, ...]) -> Vec:
         arr = np.asarray(value, dtype=np.float64)
@@ -149,21 +218,27 @@ class Controller:
         self.state[:] = self._initial_state()
         self.saturations = 0
 
-    def step(self, q: npt.ArrayLike, qd: npt.ArrayLike, q_remote: npt.ArrayLike,
-             qd_remote: npt.ArrayLike, force: npt.ArrayLike) -> Vec:
-        """Torque [N m] for own state (q [rad], qd [rad/s]), the delivered remote state and the
-        measured tip force (task_dim,) [N]; advances the adaptive state by one control period."""
+    def step(self, q: npt.ArrayLike, qd: npt.ArrayLike, remote: npt.ArrayLike,
+             force: npt.ArrayLike) -> Vec:
+        """Torque [N m] for own state (q [rad], qd [rad/s]), the delivered remote payload
+        (``payload_width`` numbers; see the module docstring) and the measured tip force
+        (task_dim,) [N]; advances the law's state by one control period. ``self.aux`` then
+        holds the port torque and the observer's numbers of this period."""
         n = self.arm.n
-        args = [np.asarray(v, dtype=np.float64) for v in (q, qd, q_remote, qd_remote)]
-        for label, v in zip(('q', 'qd', 'q_remote', 'qd_remote'), args):
-            if v.shape != (n,):
-                raise ValueError(f'{label} must have shape ({n},), got {v.shape}')
+        q = np.asarray(q, dtype=np.float64)
+        qd = np.asarray(qd, dtype=np.float64)
+        remote = np.asarray(remote, dtype=np.float64)
+        for label, v, shape in (('q', q, (n,)), ('qd', qd, (n,)),
+                                ('remote', remote, (self.payload_width(n),))):
+            if v.shape != shape:
+                raise ValueError(f'{label} must have shape {shape}, got {v.shape}')
         model = self.arm
-        jtf = model.jtf(args[0], force)
-        grav = model.gravity_torque(args[0]) if self.needs & NEEDS_GRAVITY else self._no_grav
-        reg = model.gravity_regressor(args[0]) if self.needs & NEEDS_REGRESSOR else self._no_reg
+        jtf = model.jtf(q, force)
+        grav = model.gravity_torque(q) if self.needs & NEEDS_GRAVITY else self._no_grav
+        reg = model.gravity_regressor(q) if self.needs & NEEDS_REGRESSOR else self._no_reg
         tau = np.empty(n)
-        type(self).kernel(self.params, self.state, *args, jtf, grav, reg, self.dt, tau)
+        type(self).kernel(self.params, self.state, q, qd, remote, jtf, grav, reg, self.dt, tau,
+                          self.aux)
         self.saturations += _k_clip(tau, self.limit)
         return tau
 
@@ -174,7 +249,9 @@ class Controller:
         state, saturations = self.state.copy(), self.saturations
         z = np.zeros(self.arm.n)
         try:
-            self.step(z, z, z, z, np.zeros(self.arm.task_dim))
+            f = np.zeros(self.arm.task_dim)
+            self.step(z, z, self.initial_payload(z, z), f)
+            self.emit(z, z, f)
             self.estimate_norms()
         finally:
             self.state[:] = state

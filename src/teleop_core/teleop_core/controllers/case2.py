@@ -45,8 +45,9 @@ class Case2Gains:
 
 # p layout: [Gamma, sigma, s_F, K (n), P (n)]; s: theta_hat (p, the model's parameters)
 @njit(cache=True)
-def _k_case2_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
+def _k_case2_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
+    qr = rem[:n]
     gam, sig, sf = p[0], p[1], p[2]
     y = reg
     npar = y.shape[1]
@@ -55,6 +56,10 @@ def _k_case2_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
         for a in range(npar):
             comp += y[i, a] * s[a]
         tau[i] = -p[3 + i] * qd[i] - p[3 + n + i] * (q[i] - qr[i]) + comp + sf * jtf[i]
+        aux[i] = -p[3 + n + i] * (q[i] - qr[i])
+    aux[n] = 0.0
+    aux[n + 1] = 0.0
+    aux[n + 2] = 0.0
     for a in range(npar):
         ytq = 0.0
         for i in range(n):

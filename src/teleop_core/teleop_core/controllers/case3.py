@@ -96,8 +96,10 @@ def fuzzy_basis(centers: np.ndarray, width: float, x: np.ndarray) -> np.ndarray:
 # p layout: [rules, width, 1/Lambda, 1/K_leak, K (n), P (n), D (n), centers (rules * 2n)]
 # s layout: Theta_hat (rules * n, row-major rules x n)
 @njit(cache=True)
-def _k_case3_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
+def _k_case3_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
+    qr = rem[:n]
+    qdr = rem[n:2 * n]
     rules = int(p[0])
     width, ilam, ileak = p[1], p[2], p[3]
     o = 4
@@ -113,6 +115,10 @@ def _k_case3_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
             comp += theta[r, i] * xi[r]
         tau[i] = (-p[o + i] * qd[i] - p[o + n + i] * (q[i] - qr[i])
                   - p[o + 2 * n + i] * (qd[i] - qdr[i]) + comp)
+        aux[i] = -p[o + n + i] * (q[i] - qr[i]) - p[o + 2 * n + i] * (qd[i] - qdr[i])
+    aux[n] = 0.0
+    aux[n + 1] = 0.0
+    aux[n + 2] = 0.0
     for r in range(rules):
         for i in range(n):
             theta[r, i] += dt * (-ilam * xi[r] * qd[i] - ileak * theta[r, i])

@@ -29,11 +29,16 @@ class NunoGains:
 
 # p layout: [g_c, K (n), P (n)]; no state
 @njit(cache=True)
-def _k_nuno_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
+def _k_nuno_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
+    qr = rem[:n]
     gc = p[0]
     for i in range(n):
         tau[i] = -p[1 + i] * qd[i] - p[1 + n + i] * (q[i] - qr[i]) + gc * grav[i]
+        aux[i] = -p[1 + n + i] * (q[i] - qr[i])  # the port: P on q - q_remote
+    aux[n] = 0.0
+    aux[n + 1] = 0.0
+    aux[n + 2] = 0.0
 
 
 @register

@@ -67,8 +67,9 @@ _HEAD = 10
 
 
 @njit(cache=True)
-def _k_proposed_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
+def _k_proposed_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
+    qr = rem[:n]
     nodes = int(p[0])
     k1, mode, eps, width = p[1], int(p[2]), p[3], p[4]
     ilw, ilb, ikw, ikb, sf = p[5], p[6], p[7], p[8], p[9]
@@ -99,6 +100,10 @@ def _k_proposed_step(p, s, q, qd, qr, qdr, jtf, grav, reg, dt, tau):
         for k in range(nodes):
             comp += w_hat[k, i] * phi[k]
         tau[i] = -k1 * kap * ee - kd[i] * v - kp[i] * (q[i] - qr[i]) + comp + sf * jtf[i]
+        aux[i] = -k1 * kap * ee - kp[i] * (q[i] - qr[i])  # the port: the terms in q_remote
+    aux[n] = 0.0
+    aux[n + 1] = 0.0
+    aux[n + 2] = 0.0
     # adaptive laws (10), forward Euler over one control period
     for k in range(nodes):
         for i in range(n):
