@@ -116,3 +116,23 @@ def test_lockstep_graph_with_the_stiff_wall_equals_monolithic(domain_id):
         a, b = getattr(res, name), getattr(mono, name)
         assert np.all(np.isfinite(a)), f'{name} has gaps'
         assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())
+
+
+@pytest.mark.parametrize('law,extra', [
+    ('wave', []),
+    ('tdpa', ['delay.semantics=packet', 'delay.packet.loss_probability=0.2']),
+    ('fourchannel', ['delay.forward.kind=constant', 'delay.backward.kind=constant',
+                     'delay.forward.offset_s=0', 'delay.backward.offset_s=0']),
+], ids=['wave', 'tdpa-loss', 'fourchannel-zero-delay'])
+def test_lockstep_graph_runs_each_family_as_the_monolithic_run(domain_id, law, extra):
+    """Each family's payload (teleop_ros.channel) crosses the one relay: in contact with the
+    wall, the graph equals the monolithic run within 1e-9 (computed payloads one period late,
+    TDPA's energies through 20 % loss, the four-channel forces at zero delay)."""
+    over = [f'controller.name={law}', 'duration_s=3.2'] + extra
+    res = run_graph('wall', over, domain_id=domain_id)
+    mono = simulate(load_scenario('wall', over))
+    assert mono.f_e[-1, 0] > 0.5
+    for name in FIELDS:
+        a, b = getattr(res, name), getattr(mono, name)
+        assert np.all(np.isfinite(a)), f'{name} has gaps'
+        assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())

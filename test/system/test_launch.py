@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 from ament_index_python.packages import get_package_prefix
 
 from teleop_core.scenario import load_scenario
@@ -67,6 +68,40 @@ def test_multiprocess_lockstep_equals_monolithic_and_repeats(tmp_path, domain_id
     assert q_m.shape == mono.q_m.shape
     assert np.abs(q_m - mono.q_m).max() <= 1e-9
     assert np.abs(q_s - mono.q_s).max() <= 1e-9
+
+
+@pytest.mark.parametrize('law', ['wave', 'tdpa', 'fourchannel'])
+def test_multiprocess_lockstep_runs_each_family_as_the_monolithic_run(tmp_path, domain_id, law):
+    """One process per node, the wall scenario in contact (3.2 s): every family's payload
+    through the relay process; each joint at each step within 1e-9 rad of the monolithic
+    run, and the bag holds the channel messages."""
+    over = [f'controller.name={law}', 'duration_s=3.2']
+    bag = tmp_path / 'bag'
+    args = ['--scenario', 'wall', '--duration', '3.2', '--set', f'controller.name={law}',
+            '--record', str(bag), '--out', str(tmp_path), '--domain-id', str(domain_id),
+            '--no-figures', '--quiet']
+    p = _launch(args)
+    assert p.returncode == 0, p.stdout + p.stderr
+    data = _series(tmp_path)
+    mono = simulate(load_scenario('wall', over))
+    n = 2
+    assert mono.f_e[-1, 0] > 0.5
+    assert np.abs(data[:, 1:1 + n] - mono.q_m).max() <= 1e-9
+    assert np.abs(data[:, 1 + 3 * n:1 + 4 * n] - mono.q_s).max() <= 1e-9
+    # rosbags decodes the payloads the master sent: the monolithic run's, step by step
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    sent = []
+    with AnyReader([bag], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        conns = [c for c in r.connections if c.topic == '/channel/from_master']
+        assert conns, sorted(c.topic for c in r.connections)
+        for conn, _, raw in r.messages(connections=conns):
+            msg = r.deserialize(raw, conn.msgtype)
+            sent.append(np.concatenate([msg.position[:n], msg.velocity[:n], msg.effort[:n],
+                                        msg.position[n:]]))
+    sent = np.array(sent)
+    assert sent.shape[0] == mono.t.size
+    np.testing.assert_allclose(sent, mono.payload_m[1:], rtol=0, atol=1e-9)
 
 
 def test_ctrl_c_stops_every_child(tmp_path, domain_id):

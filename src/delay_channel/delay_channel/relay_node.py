@@ -12,6 +12,12 @@ Lock-step: each incoming state of step k yields exactly one forwarded message, t
 at t_k (the initial state, stamped 0, until the first sample is old enough). Real time: a
 wall-clock timer at twice the control rate forwards each sample when it becomes visible.
 
+A law that sends more than its arm's state (wave variables, TDPA, four-channel) has its
+controller publish ``channel/from_<side>``; the relay then delays that instead, through the
+same DelayLine (:mod:`teleop_ros.channel` documents the fields). A computed payload (``lag``
+1) counts as sent one control period after its stamp: in lock-step the message of step k
+yields the one visible at t_k+1 (step 0's is the initial payload, which the receiver has).
+
 Every incoming state is validated (:mod:`teleop_ros.validation`); a rejected one is not
 forwarded (in lock-step the step is still answered, with the sample visible before it), so
 the channel never carries a message its receiver would have to reject.
@@ -29,6 +35,7 @@ from sensor_msgs.msg import JointState
 from teleop_core.delay import DelayLine
 from teleop_core.scenario import build
 from teleop_ros import qos, topics
+from teleop_ros.channel import decode_payload, input_topic, payload_message, sends_state
 from teleop_ros.conversions import make_joint_state, side_joint_names, to_stamp
 from teleop_ros.params import declare_scenario
 from teleop_ros.runner import realtime_priority, run_node
@@ -48,7 +55,8 @@ class Relay(Node):
         n = setup.master_arm.n
         self.names = {side: side_joint_names(setup.scenario, side) for side in ('master', 'slave')}
         self.guard = InputGuard(self, scn)
-        self.topic_in = {d: self.resolve_topic_name(topics.joint_states(src))
+        self.laws = {'master': setup.master_controller, 'slave': setup.slave_controller}
+        self.topic_in = {d: self.resolve_topic_name(input_topic(self.laws[src], src))
                          for d, (src, _) in DIRECTIONS.items()}
         self.last_step = {d: -1 for d in DIRECTIONS}
         rel = scn.graph.realtime_reliability
@@ -62,8 +70,13 @@ class Relay(Node):
         for i, (direction, (src, dst)) in enumerate(DIRECTIONS.items()):
             profile = setup.forward_delay if direction == 'forward' else setup.backward_delay
             arm = getattr(scn, src)
-            initial = make_joint_state(self.names[src], 0.0, arm.q0_rad, arm.qd0_rad_s,
-                                       [0.0] * n)
+            law = self.laws[src]
+            if sends_state(law):
+                initial = make_joint_state(self.names[src], 0.0, arm.q0_rad, arm.qd0_rad_s,
+                                           [0.0] * n)
+            else:
+                initial = payload_message(law, self.names[src], 0.0,
+                                          law.initial_payload(arm.q0_rad, arm.qd0_rad_s))
             self.lines[direction] = DelayLine(
                 profile, initial, semantics=scn.delay.semantics, period_s=self.tc,
                 loss_probability=pk.loss_probability, ordering=pk.ordering, seed=pk.seed + i)
@@ -71,7 +84,7 @@ class Relay(Node):
             self.pub_delay[direction] = self.create_publisher(Vector3Stamped,
                                                               topics.delays_to(dst), q)
             self.last_sent[direction] = -math.inf
-            self.create_subscription(JointState, topics.joint_states(src),
+            self.create_subscription(JointState, input_topic(law, src),
                                      lambda m, d=direction: self.on_state(d, m),
                                      qos.reader_for_mode(self.mode, reliability=rel,
                                                          fresh=True))
@@ -100,19 +113,28 @@ class Relay(Node):
                 return
             self.last_step[direction] = k
             t = k * self.tc  # the grid time, as the core has it
-            if self.guard.joint_values(topic, msg, self.names[src], src) is not None:
+            lag = self.laws[src].lag * self.tc  # a computed payload leaves a period later
+            if self._valid(topic, msg, src):
                 self.guard.accept(topic)
-                line.push(t, msg)
-            self._forward(direction, t, msg.header.stamp, *line.visible(t))
+                line.push(t + lag if lag else t, msg)
+            # lag: this message answers step k + 1 at the receiver
+            t_out = (k + self.laws[src].lag) * self.tc
+            self._forward(direction, t_out, msg.header.stamp, *line.visible(t_out))
             return
         ns = self.guard.stamp_ok(topic, msg.header.stamp)
-        if ns is None or self.guard.joint_values(topic, msg, self.names[src], src) is None:
+        if ns is None or not self._valid(topic, msg, src):
             return
         self.guard.accept(topic, ns)
         stamp = ns * 1e-9
         if self.t0 is None:
             self.t0 = stamp
-        line.push(stamp - self.t0, msg)
+        line.push(stamp - self.t0 + self.laws[src].lag * self.tc, msg)
+
+    def _valid(self, topic: str, msg: JointState, src: str) -> bool:
+        law = self.laws[src]
+        if sends_state(law):
+            return self.guard.joint_values(topic, msg, self.names[src], src) is not None
+        return decode_payload(self.guard, topic, msg, law, self.names[src], src) is not None
 
     def _forward(self, direction: str, t: float, recv_stamp: object, stamp: float,
                  msg: JointState) -> None:

@@ -38,6 +38,7 @@ from teleop_core.safety import clip_torque, safe_torque
 from teleop_core.scenario import build, torque_limits
 from teleop_core.simulation import Plant
 from teleop_ros import qos, topics
+from teleop_ros.channel import sends_state
 from teleop_ros.conversions import (make_joint_state, make_wrench, side_joint_names, stamp_ns,
                                     step_of, tip_frame_id, to_stamp)
 from teleop_ros.params import ParameterError, declare_scenario
@@ -55,6 +56,7 @@ class PlantSim(Node):
         self.scenario = declare_scenario(self)
         self.setup = build(self.scenario)
         self.plant = Plant(self.setup)
+        self.law = self.setup.master_controller
         self.plant.warm_up()  # before any endpoint: see ControllerNode
         self.tc = self.scenario.control_period_s
         duration = self.scenario.duration_s
@@ -170,7 +172,11 @@ class PlantSim(Node):
     def check_ready(self) -> None:
         extra = self.scenario.graph.expected_observers
         own = 0 if self.replay is not None else 1  # the master controller listens too
-        ok = all(self.pub_js[s].get_subscription_count() >= (1 + own if s == 'master' else 2) + extra
+        # the relay reads the states only for a law that sends them (the P+d family); the
+        # others' controllers send their payload (teleop_ros.channel)
+        relay = 1 if sends_state(self.law) else 0
+        ok = all(self.pub_js[s].get_subscription_count()
+                 >= (relay + own if s == 'master' else relay + 1) + extra
                  for s in self.simulated)
         ok = ok and all(self.pub_w[s].get_subscription_count() >= 1 + extra for s in self.sides)
         ok = ok and (self.mode != 'lockstep' or self.pub_clock.get_subscription_count() >= extra)
@@ -190,7 +196,8 @@ class PlantSim(Node):
                 self.create_timer(self.tc, self.realtime_tick)
         elif time.monotonic() - self.t_wait > self.scenario.graph.startup_timeout_s:
             missing = [f'{s} controller' for s in self.sides if self.subs[s].get_publisher_count() < 1]
-            if any(self.pub_js[s].get_subscription_count() < 2 + extra for s in self.simulated):
+            if any(self.pub_js[s].get_subscription_count() < relay + 1 + extra
+                   for s in self.simulated):
                 missing.append('delay_channel relay or observers')
             self.get_logger().error('graph did not connect within '
                                     f'{self.scenario.graph.startup_timeout_s:g} s: missing '

@@ -54,6 +54,20 @@ PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t and '/controller/m
 EVENT_TOPICS = {t for t in GRAPH_TOPICS if '/controller/mode' in t or 'robot_description' in t}
 PLANT_TOPICS = {'/clock', '/master/joint_states', '/slave/joint_states', '/master/wrench',
                 '/slave/wrench'}
+def _sends_payload(scenario_yaml: str) -> bool:
+    """Whether the recorded scenario's law sends a payload of its own (teleop_ros.channel)."""
+    import yaml
+
+    from teleop_core.controllers import CONTROLLERS
+    from teleop_ros.channel import sends_state
+    try:
+        name = (yaml.safe_load(scenario_yaml) or {}).get('controller', {}).get('name', 'proposed')
+    except (yaml.YAMLError, AttributeError):
+        return False
+    law = CONTROLLERS.get(name)
+    return law is not None and not sends_state(law)
+
+
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
@@ -140,6 +154,13 @@ class Recorder(Node):
             if 'best_effort' not in given:
                 self.best_effort = scn.graph.realtime_reliability == 'best_effort'
         self.waiting_for = set(sides)
+        # a law that sends more than its state: its controllers' payloads are per-step topics
+        self.graph_topics, self.per_step = dict(GRAPH_TOPICS), set(PER_STEP)
+        if scenario_yaml and _sends_payload(scenario_yaml):
+            for side in SIDES:
+                topic = f'/channel/from_{side}'
+                self.graph_topics[topic] = 'sensor_msgs/msg/JointState'
+                self.per_step.add(topic)
         self.writer = BagWriter(bag, compression=compression)
         if scenario_yaml:
             self.writer.add_metadata('teleop', {'scenario_yaml': scenario_yaml})
@@ -153,7 +174,7 @@ class Recorder(Node):
         self.end_timer: Any = None
         self.fallback_since = 0.0
         # the stamped topics that carry every step; the bag ends once each has the last one
-        self.final_pending = {t for t in PER_STEP if (not self.chosen or t in self.chosen)
+        self.final_pending = {t for t in self.per_step if (not self.chosen or t in self.chosen)
                               and (t.split('/')[1] in self.waiting_for or 'channel' in t
                                    or t.startswith('/slave') or t == '/clock')}
         # timers on the steady clock: sim time stops with the run
@@ -164,7 +185,7 @@ class Recorder(Node):
         # their writers: plant_sim's own (it waits for its observers, so it cannot start first)
         self.phase2 = []
         self.gated = []
-        for topic, mtype in GRAPH_TOPICS.items():
+        for topic, mtype in self.graph_topics.items():
             if self.chosen and topic not in self.chosen:
                 continue
             if topic in PLANT_TOPICS:
@@ -172,7 +193,7 @@ class Recorder(Node):
                 continue
             self._subscribe(topic, mtype)
             side = topic.split('/')[1]
-            if topic in PER_STEP and (not topic.endswith('effort_command') or side in self.waiting_for):
+            if topic in self.per_step and (not topic.endswith('effort_command') or side in self.waiting_for):
                 self.gated.append(self.subscribed[topic])
         self.gate = self.create_timer(0.02, self._open_phase2,
                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -184,7 +205,7 @@ class Recorder(Node):
         if topic in EVENT_TOPICS:
             qos = RECORD_QOS_LATCHED
         else:
-            latched = topic in PER_STEP or topic.endswith('/controller/diagnostics')
+            latched = topic in self.per_step or topic.endswith('/controller/diagnostics')
             qos = RECORD_QOS_LATCHED if (self.lockstep and latched) else RECORD_QOS
             if self.best_effort and not self.lockstep:
                 qos = best_effort(qos)
@@ -201,7 +222,7 @@ class Recorder(Node):
 
     def discover(self) -> None:
         for topic, types in self.get_topic_names_and_types():
-            if topic in self.subscribed or topic in IGNORED or topic in GRAPH_TOPICS or not types:
+            if topic in self.subscribed or topic in IGNORED or topic in self.graph_topics or not types:
                 continue  # graph topics are subscribed (or gated) by name
             if self.chosen and topic not in self.chosen:
                 continue

@@ -39,7 +39,9 @@ from teleop_core.safety import Watchdog, clip_torque
 from teleop_core.scenario import build, torque_limits
 
 from . import qos, topics
-from .conversions import make_joint_state, side_joint_names, stamp_ns, step_of
+from .channel import decode_payload, payload_message, sends_state
+from .conversions import (from_stamp, make_joint_state, side_joint_names, stamp_ns, step_of,
+                          wrench_force)
 from .params import declare_scenario
 from .validation import MAX_STEPS_AHEAD, InputGuard
 
@@ -65,8 +67,15 @@ class ControllerNode(Node):
         self.remote_names = side_joint_names(self.scenario, self.remote)
         self.dim = self.controller.arm.task_dim
         remote_cfg = getattr(self.scenario, self.remote)
-        self.remote_q = np.array(remote_cfg.q0_rad, dtype=np.float64)
-        self.remote_qd = np.array(remote_cfg.qd0_rad_s, dtype=np.float64)
+        own_cfg = getattr(self.scenario, side)
+        # what the other side's law sends (the P+d family: its state; teleop_ros.channel)
+        self.remote_law = setup.slave_controller if side == 'master' else setup.master_controller
+        self.remote_payload = self.remote_law.initial_payload(remote_cfg.q0_rad,
+                                                              remote_cfg.qd0_rad_s)
+        self.sends_payload = not sends_state(self.controller)
+        self.lag = self.controller.lag
+        self.last_payload = self.controller.initial_payload(own_cfg.q0_rad, own_cfg.qd0_rad_s)
+        self.sent_step = -1
         self.force = np.zeros(self.dim)
         self.last_qd: np.ndarray | None = None
         # the channel towards this side: its delay bound widens the real-time clock check
@@ -84,6 +93,8 @@ class ControllerNode(Node):
         rel = self.scenario.graph.realtime_reliability
         q = qos.for_mode(self.mode, rel)
         self.pub = self.create_publisher(JointState, topics.effort_command(side), q)
+        self.pub_channel = (self.create_publisher(JointState, topics.from_side(side), q)
+                            if self.sends_payload else None)
         self.pub_ros2c = (self.create_publisher(Float64MultiArray,
                                                 topics.ros2_control_commands(side), q)
                           if self.scenario.graph.ros2_control_commands else None)
@@ -177,27 +188,75 @@ class ControllerNode(Node):
                                  extra_age_s=self.remote_age_s, monotonic=self.remote_monotonic)
         if ns is None:
             return
-        arr = self.guard.joint_values(self.topic_remote, msg, self.remote_names, self.remote)
-        if arr is None:
+        if sends_state(self.remote_law):
+            arr = self.guard.joint_values(self.topic_remote, msg, self.remote_names, self.remote)
+            payload = None if arr is None else self.remote_law.state_payload(*arr)
+        else:
+            payload = decode_payload(self.guard, self.topic_remote, msg, self.remote_law,
+                                     self.remote_names, self.remote)
+        if payload is None:
             return
         self.guard.accept(self.topic_remote, ns)
-        self.remote_q, self.remote_qd = arr
+        self.remote_payload = payload
         self.watchdog.feed(now)
 
     def _lockstep(self) -> None:
         while True:
             k = self.next_step
-            if k not in self.states or k not in self.wrenches or not self.remotes:
+            if k not in self.states or k not in self.wrenches:
                 return
-            state, wrench, remote = self.states.pop(k), self.wrenches.pop(k), self.remotes.popleft()
+            if self.sends_payload and self.lag == 0 and self.sent_step < k:
+                # a measured payload leaves before the remote one is needed (no deadlock at
+                # zero delay)
+                self._send(self.states[k].header.stamp, self._measured_payload(
+                    self.states[k], self.wrenches[k]))
+            # a computed payload's step 0 is the initial one: the relay sends none for it
+            if not self.remotes and not (self.lag and k == 0
+                                         and not sends_state(self.remote_law)):
+                return
+            state, wrench = self.states.pop(k), self.wrenches.pop(k)
+            remote = self.remotes.popleft() if self.remotes and not (
+                self.lag and k == 0 and not sends_state(self.remote_law)) else None
             t_k = k * self.tc
             f = self.guard.force(self.topic_wrench, wrench, self.dim)
             if f is not None:
                 self.guard.accept(self.topic_wrench)
                 self.force = f
-            self._take_remote(remote, t_k)
+            if remote is not None:
+                self._take_remote(remote, t_k)
+            else:
+                self.watchdog.feed(t_k)
             self._answer(state, t_k)
             self.next_step = k + 1
+
+    def _measured_payload(self, state: JointState, wrench: WrenchStamped) -> np.ndarray:
+        """This side's measured payload (lag 0) from a state and wrench not yet validated:
+        the last one sent when they are not usable (the guard judges them when answered)."""
+        try:
+            q = np.array(state.position, dtype=np.float64)
+            qd = np.array(state.velocity, dtype=np.float64)
+            f = wrench_force(wrench, self.dim)
+        except (TypeError, ValueError):
+            return self.last_payload
+        if (list(state.name) != self.names or q.shape != (self.n,) or qd.shape != (self.n,)
+                or not np.all(np.isfinite(np.concatenate([q, qd, f])))):
+            return self.last_payload
+        return self.controller.emit(q, qd, f)
+
+    def _send(self, stamp: object, payload: np.ndarray) -> None:
+        """Publish this side's channel payload for the step stamped ``stamp``."""
+        if self.pub_channel is None:
+            return
+        self.last_payload = payload
+        self.sent_step = step_of(stamp, self.tc)
+        self.pub_channel.publish(payload_message(self.controller, self.names,
+                                                 from_stamp(stamp), payload))
+
+    def _send_computed(self, stamp: object, payload: np.ndarray | None = None) -> None:
+        """After a step: a computed payload (lag 1), or the last one again when the law did
+        not run (safe torque), so that a lock-step channel still gets one per step."""
+        if self.sends_payload and self.lag:
+            self._send(stamp, self.last_payload if payload is None else payload)
 
     # ---- output
     def _set_mode(self, safe: bool, now: float, q: np.ndarray) -> None:
@@ -242,6 +301,7 @@ class ControllerNode(Node):
         arr = self.guard.joint_values(self.topic_state, state, self.names, self.side)
         if arr is None:
             self._publish_safe(state.header.stamp)
+            self._send_computed(state.header.stamp)
             return
         self.guard.accept(self.topic_state, stamp_ns(state.header.stamp))
         q, qd = arr
@@ -250,14 +310,19 @@ class ControllerNode(Node):
         self._set_mode(safe, now, q)
         if safe:
             self._publish_safe(state.header.stamp, q)
+            self._send_computed(state.header.stamp)
             return
+        if self.sends_payload and self.lag == 0 and self.mode != 'lockstep':
+            self._send(state.header.stamp, self.controller.emit(q, qd, self.force))
         norms = self.controller.estimate_norms()
-        tau = self.controller.step(q, qd, self.remote_q, self.remote_qd, self.force)
+        tau = self.controller.step(q, qd, self.remote_payload, self.force)
         if not np.all(np.isfinite(tau)):
             self.guard.reject(self.topic_state, 'non_finite', 'the control law gave a non-finite '
                               'torque for this input; safe torque instead')
             self._publish_safe(state.header.stamp)
+            self._send_computed(state.header.stamp)
             return
+        self._send_computed(state.header.stamp, self.controller.emit(q, qd, self.force))
         tau, _ = clip_torque(tau, self.limit)  # the core limits it already; never trust one layer
         if step_of(state.header.stamp, self.tc) % self.scenario.graph.diagnostics_every == 0:
             # [t_s, estimate norm 1, estimate norm 2, torque saturations, rejected messages]

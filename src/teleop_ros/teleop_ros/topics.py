@@ -47,8 +47,15 @@ def robot_description(side: str) -> str:
 
 
 def to_side(side: str) -> str:
-    """What the relay delivers to ``side``: the other side's delayed joint states."""
+    """What the relay delivers to ``side``: the other side's delayed joint states (or its
+    law's payload, :mod:`teleop_ros.channel`)."""
     return f'channel/to_{side}/joint_states'
+
+
+def from_side(side: str) -> str:
+    """What ``side``'s controller sends into the channel when its law sends more than its
+    arm's state (sensor_msgs/JointState; fields in :mod:`teleop_ros.channel`)."""
+    return f'channel/from_{side}'
 
 
 def delays_to(side: str) -> str:

@@ -1,0 +1,110 @@
+"""What crosses the channel, as ``sensor_msgs/JointState`` (standard types only: see DESIGN.md).
+
+A P+d law sends its arm's state: the relay forwards plant_sim's ``<side>/joint_states``. The
+other families send a payload their controller publishes on ``channel/from_<side>``, one
+message per control period, which the relay delays into ``channel/to_<other side>/joint_states``
+exactly as it delays a state (one DelayLine, the same sample and packet semantics, loss and
+reordering). The message's fields:
+
+* ``header.stamp``: the control instant t_k the payload answers [s];
+* ``name``: the sender's joint names, then one ``channel/<scalar>`` entry per scalar;
+* ``position``: q [rad] per joint, then the scalars' values (units below);
+* ``velocity``: qdot [rad/s] per joint, then 0 per scalar;
+* ``effort``: the law's per-joint signal, then 0 per scalar; empty for a law without one.
+
+Per law (``Controller.channel_signal``, ``channel_scalars``):
+
+=============  ==============================================  ==============================
+law            effort (per joint)                              scalars
+=============  ==============================================  ==============================
+wave           the outgoing wave w_out [sqrt(W)]               ``channel/step``: the sender's
+                                                               step k [1]
+tdpa           (empty)                                         ``channel/energy_in``: the
+                                                               energy that entered the port,
+                                                               E_in [J]
+fourchannel    J^T F, the arm's measured tip force in joint    (none)
+               space [N m]
+=============  ==============================================  ==============================
+
+A computed payload (wave, tdpa: ``lag`` 1) leaves after the law ran; the relay treats it as
+sent one control period after its stamp, so the graph computes what the monolithic
+simulation does.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from teleop_core.controllers.base import Controller
+
+from . import topics
+from .conversions import to_stamp
+
+__all__ = ['sends_state', 'input_topic', 'payload_names', 'payload_message', 'decode_payload']
+
+
+def sends_state(ctrl: Controller | type[Controller]) -> bool:
+    """A law whose payload is its arm's state (the P+d family): the relay reads plant_sim."""
+    return ctrl.channel_signal is None and not ctrl.channel_scalars and ctrl.lag == 0
+
+
+def input_topic(ctrl: Controller | type[Controller], side: str) -> str:
+    """The topic the relay delays for ``side``'s law."""
+    return topics.joint_states(side) if sends_state(ctrl) else topics.from_side(side)
+
+
+def payload_names(ctrl: Controller | type[Controller], joint_names: list[str]) -> list[str]:
+    return list(joint_names) + [f'channel/{name}' for name, _ in ctrl.channel_scalars]
+
+
+def payload_message(ctrl: Controller | type[Controller], joint_names: list[str], t: float,
+                    payload: np.ndarray) -> JointState:
+    """The JointState carrying ``payload`` (layout: controllers.base) stamped t [s]."""
+    n = len(joint_names)
+    m = len(ctrl.channel_scalars)
+    vals = [float(v) for v in payload]
+    msg = JointState()
+    msg.header.stamp = to_stamp(t)
+    msg.name = payload_names(ctrl, joint_names)
+    scalars = vals[len(vals) - m:] if m else []
+    msg.position = vals[:n] + scalars
+    msg.velocity = vals[n:2 * n] + [0.0] * m
+    if ctrl.channel_signal:
+        msg.effort = vals[2 * n:3 * n] + [0.0] * m
+    return msg
+
+
+def decode_payload(guard: Any, topic: str, msg: JointState, ctrl: Controller,
+                   joint_names: list[str], side: str) -> np.ndarray | None:
+    """The payload of a channel message of ``side``'s law, or None (rejected and counted:
+    wrong names or counts, non-finite values, joint states outside the limits)."""
+    n = len(joint_names)
+    names = payload_names(ctrl, joint_names)
+    m = len(names) - n
+    if list(msg.name) != names or len(msg.position) != n + m or len(msg.velocity) != n + m:
+        guard.reject(topic, 'joint_count' if len(msg.name) != len(names) else 'joint_names',
+                     f'expected the entries {names} in name, position and velocity')
+        return None
+    signal = ctrl.channel_signal is not None
+    if signal and len(msg.effort) != n + m:
+        guard.reject(topic, 'joint_count', f'{len(msg.effort)} efforts for {n + m} entries')
+        return None
+    joint = SimpleNamespace(name=list(msg.name[:n]), position=list(msg.position[:n]),
+                            velocity=list(msg.velocity[:n]))
+    arr = guard.joint_values(topic, joint, joint_names, side)
+    if arr is None:
+        return None
+    extra = list(msg.position[n:]) + (list(msg.effort[:n]) if signal else [])
+    if not all(math.isfinite(v) for v in extra):
+        guard.reject(topic, 'non_finite', 'NaN or Inf in the channel signal or scalars')
+        return None
+    parts = [arr[0], arr[1]]
+    if signal:
+        parts.append(np.array(msg.effort[:n], dtype=np.float64))
+    parts.append(np.array(msg.position[n:], dtype=np.float64))
+    return np.concatenate(parts)
