@@ -28,6 +28,7 @@ setup(
             'teleop-compare = teleop_core.cli:compare_main',
             'teleop-check-gains = teleop_core.cli:check_gains_main',
             'teleop-sweep = teleop_core.cli:sweep_main',
+            'teleop-benchmark = teleop_core.benchmark:main',
         ],
     },
 )

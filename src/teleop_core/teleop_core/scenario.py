@@ -514,6 +514,11 @@ def validate(scn: Scenario) -> None:
                 raise ScenarioError(key, list(value), f'{dim} numbers (one per task axis)')
         if not math.sqrt(sum(v * v for v in w.normal)) > 0.0:
             raise ScenarioError('environment.wall.normal', list(w.normal), 'a non-zero vector')
+        # the arm's base (the task frame's origin) must lie on the free side of the plane
+        if sum(p * v for p, v in zip(w.point_m, w.normal)) >= 0.0:
+            raise ScenarioError('environment.wall.point_m', list(w.point_m),
+                                'a wall in front of the slave arm\'s base (the base at the '
+                                'origin lies behind this plane, inside the wall)')
     for side in ('master', 'slave'):
         mjcf = getattr(scn, side).mjcf
         if mjcf and engine != 'mujoco':

@@ -1,0 +1,507 @@
+"""``teleop-benchmark``: the controller families side by side under FIELD.md's protocol.
+
+A run of the suite is a grid: controllers x scenarios x delay cells, every cell with the same
+seeds, operator, arms and each law's documented default gains (no per-cell tuning).
+
+Scenarios: ``free`` (the paper's free motion) and ``wall@K`` (the ``wall`` scenario, the slave
+pushed into a unilateral wall of stiffness K [N/m] and released).
+
+Delay cells (one name each, both directions unless said):
+
+* ``const:D``   constant delay D [s] both ways (the protocol's 0, 0.01, 0.05, 0.2, 0.5, 1);
+* ``paper:S``   the paper's time-varying, asymmetric profiles scaled by S;
+* ``jitter:A``  the paper's profiles plus seeded jitter of amplitude A [s] (50 ms knots);
+* ``loss:P``    the paper's profiles, packet semantics (FIFO), a seeded loss probability P.
+
+Per cell: every metric of :data:`teleop_core.metrics.FIELD_METRICS` (and the tracking metrics
+of metrics.json). A cell that diverges is a result (``diverged``, ``diverged_at_s``), never a
+crash of the suite. Per controller, two bisections: the largest stable constant delay on
+``wall@1000`` (in [0, 2] s, to 5 ms) and the largest wall stiffness rendered stably under the
+paper's delays (the Z-width, in [1e2, 1e6] N/m, to a factor 1.1). Bisection assumes stability
+is monotone in the variable; the table says where the search ends.
+
+The cells run in parallel processes (``--jobs``); one cell is the compiled monolithic
+simulation (the fused kernel), so a cell's numbers are those ``teleop-sim`` gives.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from .controllers import CONTROLLERS
+from .errors import ScenarioError, SimulationDiverged, TeleopError
+from .metrics import FIELD_METRICS
+
+__all__ = ['Cell', 'parse_delay', 'parse_scenario', 'cell_overrides', 'run_cell', 'run_suite',
+           'bisect_delay', 'bisect_stiffness', 'write_results', 'leaderboard', 'main',
+           'FULL', 'QUICK']
+
+FAMILY = {'proposed': 'P+d', 'nuno': 'P+d', 'case1': 'P+d', 'case2': 'P+d', 'case3': 'P+d',
+          'wave': 'wave variables', 'tdpa': 'TDPA', 'fourchannel': 'four-channel'}
+
+FULL = {
+    'controllers': sorted(CONTROLLERS),
+    'scenarios': ['free', 'wall@100', 'wall@1000', 'wall@10000'],
+    'delays': ['const:0', 'const:0.01', 'const:0.05', 'const:0.2', 'const:0.5', 'const:1',
+               'paper:1', 'jitter:0.02', 'loss:0.05', 'loss:0.2'],
+}
+QUICK = {
+    'controllers': ['nuno', 'proposed', 'wave', 'tdpa', 'fourchannel'],
+    'scenarios': ['free', 'wall@1000'],
+    'delays': ['const:0', 'const:0.2', 'paper:1', 'loss:0.2'],
+}
+#: the tracking metrics of metrics.json a cell reports besides FIELD_METRICS
+TRACKING = ('steady_state_rms_rad', 'max_abs_error_rad')
+
+
+@dataclass(frozen=True)
+class Cell:
+    controller: str
+    scenario: str
+    delay: str
+    seed: int = 0
+    #: scenario overrides for every cell of a run (--set), recorded with the results
+    extra: tuple[str, ...] = ()
+
+    @property
+    def name(self) -> str:
+        return f'{self.controller}/{self.scenario}/{self.delay}'
+
+
+def _number(text: str, what: str, lo: float, hi: float, hi_open: bool = False) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ScenarioError(what, text, 'a number') from None
+    ok = math.isfinite(v) and lo <= v and (v < hi if hi_open else v <= hi)
+    if not ok:
+        raise ScenarioError(what, text, f'a number in [{lo:g}, {hi:g}{")" if hi_open else "]"}')
+    return v
+
+
+def parse_delay(spec: str) -> list[str]:
+    """Scenario overrides for a delay cell name (see the module docstring)."""
+    kind, _, arg = spec.partition(':')
+    if kind == 'const':
+        d = _number(arg, f'delay cell {spec!r}', 0.0, 10.0)
+        return ['delay.forward.kind=constant', 'delay.backward.kind=constant',
+                f'delay.forward.offset_s={d}', f'delay.backward.offset_s={d}']
+    if kind == 'paper':
+        return [f'delay.scale={_number(arg or "1", f"delay cell {spec!r}", 0.0, 10.0)}']
+    if kind == 'jitter':
+        a = _number(arg, f'delay cell {spec!r}', 0.0, 1.0)
+        return ['delay.forward.kind=jitter', 'delay.backward.kind=jitter',
+                f'delay.forward.jitter_amplitude_s={a}', f'delay.backward.jitter_amplitude_s={a}',
+                'delay.forward.seed=1', 'delay.backward.seed=2']
+    if kind == 'loss':
+        p = _number(arg, f'delay cell {spec!r} (loss probability)', 0.0, 1.0, hi_open=True)
+        return ['delay.semantics=packet', f'delay.packet.loss_probability={p}']
+    raise ScenarioError('delay cell', spec, "const:D, paper:S, jitter:A or loss:P")
+
+
+def parse_scenario(spec: str) -> tuple[str, list[str]]:
+    """(scenario name, overrides) of a benchmark scenario name."""
+    if spec == 'free':
+        return 'paper', []
+    name, _, k = spec.partition('@')
+    if name == 'wall':
+        stiffness = _number(k or '2000', f'scenario {spec!r} (wall stiffness [N/m])', 1e-9, 1e9)
+        return 'wall', [f'environment.wall.stiffness_n_per_m={stiffness}']
+    raise ScenarioError('scenario', spec, "free or wall@K (K the wall's stiffness [N/m])")
+
+
+def cell_overrides(cell: Cell) -> tuple[str, list[str]]:
+    if cell.controller not in CONTROLLERS:
+        raise ScenarioError('controller', cell.controller, 'one of ' + ', '.join(sorted(CONTROLLERS)))
+    name, over = parse_scenario(cell.scenario)
+    return name, [f'controller.name={cell.controller}', f'delay.packet.seed={cell.seed}'] \
+        + over + parse_delay(cell.delay) + list(cell.extra)
+
+
+def _load(cell: Cell) -> Any:
+    from .scenario import load_scenario
+    name, over = cell_overrides(cell)
+    return load_scenario(name, over)
+
+
+def run_cell(cell: Cell) -> dict[str, Any]:
+    """Every metric of one cell; a diverged run gives its time and no other numbers."""
+    from .report import result_metrics
+    from .simulation import simulate
+    scn = _load(cell)
+    row: dict[str, Any] = {'controller': cell.controller, 'family': FAMILY.get(cell.controller, ''),
+                           'scenario': cell.scenario, 'delay': cell.delay, 'seed': cell.seed}
+    start = time.perf_counter()
+    try:
+        res = simulate(scn)
+    except SimulationDiverged as exc:
+        row.update({k: None for k in FIELD_METRICS})
+        row.update({'diverged': True, 'diverged_at_s': exc.t})
+        row['run_s'] = time.perf_counter() - start
+        return row
+    m = result_metrics(res)
+    for k in FIELD_METRICS:
+        row[k] = m.get(k)
+    for k in TRACKING:
+        v = m.get(k)
+        row[k] = float(max(v)) if isinstance(v, list) else v
+    row['run_s'] = time.perf_counter() - start
+    return row
+
+
+def _stable(cell: Cell) -> bool:
+    """Bounded: finite, and no joint faster than metrics.divergence_speed_rad_s."""
+    from .simulation import simulate
+    scn = _load(cell)
+    try:
+        res = simulate(scn)
+    except SimulationDiverged:
+        return False
+    bound = scn.metrics.divergence_speed_rad_s
+    return bool(np.max(np.abs(np.hstack([res.qd_m, res.qd_s]))) <= bound)
+
+
+def bisect_delay(controller: str, lo: float = 0.0, hi: float = 2.0, tol: float = 0.005,
+                 scenario: str = 'wall@1000', extra: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The largest constant delay [s] (both ways) at which ``scenario`` stays stable."""
+    def ok(d: float) -> bool:
+        return _stable(Cell(controller, scenario, f'const:{d:.6f}', extra=extra))
+    if not ok(lo):
+        return {'max_stable_delay_s': None, 'note': f'unstable at {lo:g} s'}
+    if ok(hi):
+        return {'max_stable_delay_s': hi, 'note': f'stable up to the search end {hi:g} s'}
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return {'max_stable_delay_s': lo, 'note': f'to {tol * 1e3:g} ms'}
+
+
+def bisect_stiffness(controller: str, lo: float = 1e2, hi: float = 1e6, factor: float = 1.1,
+                     delay: str = 'paper:1', extra: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The largest wall stiffness [N/m] rendered stably (the Z-width's stiffness end)."""
+    def ok(k: float) -> bool:
+        return _stable(Cell(controller, f'wall@{k:.6g}', delay, extra=extra))
+    if not ok(lo):
+        return {'z_width_n_m': None, 'note': f'unstable at {lo:g} N/m'}
+    if ok(hi):
+        return {'z_width_n_m': hi, 'note': f'stable up to the search end {hi:g} N/m'}
+    while hi / lo > factor:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return {'z_width_n_m': lo, 'note': f'to a factor {factor:g}'}
+
+
+def _bisections(job: tuple[str, tuple[str, ...]]) -> dict[str, Any]:
+    controller, extra = job
+    z = bisect_stiffness(controller, extra=extra)
+    return {'controller': controller, **bisect_delay(controller, extra=extra),
+            'z_width_n_m': z['z_width_n_m'], 'z_note': z['note']}
+
+
+def _progress(done: int, total: int, label: str, start: float) -> None:
+    print(f'\r[teleop-benchmark] {label} {done}/{total} ({time.perf_counter() - start:.0f} s)',
+          end='' if done < total else '\n', file=sys.stderr, flush=True)
+
+
+def _map(fn: Any, items: Sequence[Any], jobs: int, label: str) -> list[Any]:
+    start = time.perf_counter()
+    out: list[Any] = []
+    if jobs <= 1:
+        for i, item in enumerate(items):
+            out.append(fn(item))
+            _progress(i + 1, len(items), label, start)
+        return out
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        for i, r in enumerate(pool.map(fn, items)):
+            out.append(r)
+            _progress(i + 1, len(items), label, start)
+    return out
+
+
+def run_suite(controllers: Iterable[str], scenarios: Iterable[str], delays: Iterable[str],
+              seeds: Iterable[int] = (0,), jobs: int = 1, bisect: bool = True,
+              extra: Sequence[str] = ()) -> dict[str, Any]:
+    cells = [Cell(c, s, d, seed, tuple(extra)) for c in controllers for s in scenarios
+             for d in delays for seed in seeds]
+    for cell in cells:  # every cell must be buildable before anything runs
+        _load(cell)
+    rows = _map(run_cell, cells, jobs, 'cells')
+    limits = _map(_bisections, [(c, tuple(extra)) for c in sorted({c.controller for c in cells})],
+                  jobs, 'bisections') if bisect else []
+    return {'rows': rows, 'limits': limits, 'overrides': list(extra)}
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return '-'
+    if isinstance(v, bool):
+        return 'yes' if v else 'no'
+    if isinstance(v, float):
+        return f'{v:.4g}'
+    return str(v)
+
+
+def _score(metric: str, v: float) -> float:
+    better = FIELD_METRICS[metric][1]
+    return v if better == 'low' else (-v if better == 'high' else abs(v - 1.0))
+
+
+RANKED = ('aligned_error_rms_rad', 'force_error_rms_n', 'stiffness_ratio', 'channel_energy_min_j')
+
+
+def leaderboard(rows: list[dict[str, Any]], limits: list[dict[str, Any]]) -> str:
+    """Markdown: per scenario and metric, the controllers ranked by their median over the
+    cells they kept stable; then stability counts, the bisections, and the overall rank (the
+    mean of the per-scenario ranks)."""
+    controllers = sorted({r['controller'] for r in rows})
+    scenarios = list(dict.fromkeys(r['scenario'] for r in rows))
+    lines = ['# Leaderboard', '',
+             'Medians over the delay cells a controller kept stable; rank 1 is best (lower '
+             'error, stiffness ratio nearest 1, least energy generated). A controller with '
+             'no stable cell is unranked. Gains: each law\'s documented defaults.', '']
+    total: dict[str, list[int]] = {c: [] for c in controllers}
+    for scn in scenarios:
+        lines += [f'## {scn}', '']
+        header = ['controller', 'stable cells'] + [f'{m} [{FIELD_METRICS[m][0]}]' for m in RANKED]
+        table = []
+        for c in controllers:
+            mine = [r for r in rows if r['controller'] == c and r['scenario'] == scn]
+            ok = [r for r in mine if not r['diverged']]
+            med = {}
+            for m in RANKED:
+                vals = [r[m] for r in ok if r.get(m) is not None]
+                med[m] = float(np.median(vals)) if vals else None
+            table.append((c, len(ok), len(mine), med))
+        ranks: dict[str, dict[str, int]] = {c: {} for c in controllers}
+        for m in RANKED:
+            have = [(c, med[m]) for c, _, _, med in table if med[m] is not None]
+            for i, (c, _) in enumerate(sorted(have, key=lambda x: _score(m, x[1]))):
+                ranks[c][m] = i + 1
+        rows_md = []
+        for c, ok, n, med in table:
+            cells = [c, f'{ok}/{n}'] + [f'{_fmt(med[m])} ({ranks[c].get(m, "-")})' for m in RANKED]
+            rows_md.append(cells)
+            got = [ranks[c][m] for m in RANKED if m in ranks[c]]
+            if got:
+                total[c].append(float(np.mean(got)))
+        lines += _md_table(header, rows_md) + ['']
+    if limits:
+        lines += ['## Stability limits (bisection)', '']
+        lines += _md_table(['controller', 'largest stable constant delay on wall@1000 [s]', 'note',
+                            'Z-width: largest stable wall stiffness, paper delays [N/m]', 'note'],
+                           [[d['controller'], _fmt(d['max_stable_delay_s']), d['note'],
+                             _fmt(d['z_width_n_m']), d['z_note']] for d in limits]) + ['']
+    lines += ['## Overall', '', 'The mean over scenarios of the mean rank over the metrics above.', '']
+    overall = sorted(((float(np.mean(v)) if v else math.inf, c) for c, v in total.items()))
+    lines += _md_table(['rank', 'controller', 'family', 'mean rank'],
+                       [[str(i + 1), c, FAMILY.get(c, ''), _fmt(s) if math.isfinite(s) else '-']
+                        for i, (s, c) in enumerate(overall)]) + ['']
+    return '\n'.join(lines)
+
+
+def _md_table(header: list[str], rows: list[list[str]]) -> list[str]:
+    out = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
+    out += ['| ' + ' | '.join(r) + ' |' for r in rows]
+    return out
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_clean(x) for x in v]
+    return v
+
+
+def write_results(out: Path, suite: dict[str, Any], figures: bool = True) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    rows = suite['rows']
+    keys = list(rows[0]) if rows else []
+    with (out / 'results.csv').open('w', newline='') as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ('' if r.get(k) is None else r[k]) for k in keys})
+    units = {k: v[0] for k, v in FIELD_METRICS.items()}
+    (out / 'results.json').write_text(json.dumps(_clean({
+        'units': units, 'descriptions': {k: v[2] for k, v in FIELD_METRICS.items()},
+        'overrides': suite.get('overrides', []), 'cells': rows, 'limits': suite['limits']}),
+        indent=1) + '\n')
+    (out / 'leaderboard.md').write_text(leaderboard(rows, suite['limits']))
+    written = [out / 'results.csv', out / 'results.json', out / 'leaderboard.md']
+    if figures:
+        written += _figures(out, rows)
+    return written
+
+
+def _figures(out: Path, rows: list[dict[str, Any]]) -> list[Path]:
+    """Per controller: stability and tracking over constant delay x wall stiffness."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    walls = sorted({r['scenario'] for r in rows if r['scenario'].startswith('wall@')},
+                   key=lambda s: float(s.split('@')[1]))
+    consts = sorted({r['delay'] for r in rows if r['delay'].startswith('const:')},
+                    key=lambda s: float(s.split(':')[1]))
+    paths = []
+    if not walls or not consts:
+        return paths
+    for c in sorted({r['controller'] for r in rows}):
+        grid = np.full((len(walls), len(consts)), np.nan)
+        stab = np.zeros((len(walls), len(consts)))
+        for r in rows:
+            if r['controller'] == c and r['scenario'] in walls and r['delay'] in consts:
+                i, j = walls.index(r['scenario']), consts.index(r['delay'])
+                stab[i, j] = 0.0 if r['diverged'] else 1.0
+                if not r['diverged'] and r.get('aligned_error_rms_rad') is not None:
+                    grid[i, j] = r['aligned_error_rms_rad']
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+        for ax, data, title, cmap in ((axes[0], stab, 'stable (1) / diverged (0)', 'RdYlGn'),
+                                      (axes[1], grid, 'delay-aligned RMS error [rad]', 'viridis')):
+            im = ax.imshow(data, origin='lower', aspect='auto', cmap=cmap)
+            ax.set_xticks(range(len(consts)), [d.split(':')[1] for d in consts])
+            ax.set_yticks(range(len(walls)), [w.split('@')[1] for w in walls])
+            ax.set_xlabel('constant delay, both ways [s]')
+            ax.set_ylabel('wall stiffness [N/m]')
+            ax.set_title(title)
+            fig.colorbar(im, ax=ax)
+        fig.suptitle(f'{c} ({FAMILY.get(c, "")}): the wall scenario')
+        fig.tight_layout()
+        p = out / f'heatmap_{c}.png'
+        fig.savefig(p, dpi=90)
+        plt.close(fig)
+        paths.append(p)
+    return paths
+
+
+def energy_figure(out: Path, cell: Cell) -> Path:
+    """The channel energy and, for TDPA, the observers' energy over one cell's run."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from .metrics import channel_energy
+    from .simulation import simulate
+    res = simulate(_load(cell))
+    n = res.q_m.shape[1]
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.plot(res.t, channel_energy(res.q_m, res.q_s, res.aux_m[:, :n], res.aux_s[:, :n]),
+            label='energy into the channel [J]')
+    if CONTROLLERS[cell.controller].has_observer:
+        ax.plot(res.t, res.aux_m[:, n], label='observer W, master [J]')
+        ax.plot(res.t, res.aux_s[:, n], label='observer W, slave [J]')
+    ax.set_xlabel('t [s]')
+    ax.set_ylabel('J')
+    ax.set_title(cell.name)
+    ax.legend()
+    fig.tight_layout()
+    p = out / ('energy_' + cell.name.replace('/', '_').replace(':', '-') + '.png')
+    fig.savefig(p, dpi=90)
+    plt.close(fig)
+    return p
+
+
+def graph_check(cell: Cell, domain_id: int) -> float:
+    """Run one cell through the in-process ROS graph; the largest joint difference [rad] from
+    the monolithic run."""
+    try:
+        from teleop_bringup.inprocess import run_graph
+    except ImportError:
+        raise ScenarioError('--graph', cell.name, 'the ROS workspace (source install/setup.bash)') from None
+    from .simulation import simulate
+    name, over = cell_overrides(cell)
+    mono = simulate(_load(cell))
+    res = run_graph(name, over, domain_id=domain_id)
+    return float(max(np.abs(res.q_m - mono.q_m).max(), np.abs(res.q_s - mono.q_s).max()))
+
+
+def _cell_arg(text: str) -> Cell:
+    parts = text.split('/')
+    if len(parts) != 3:
+        raise ScenarioError('--graph', text, 'CONTROLLER/SCENARIO/DELAY, e.g. tdpa/wall@1000/loss:0.2')
+    return Cell(*parts)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(
+        prog='teleop-benchmark', description='Run the controller families under the '
+        'benchmark protocol (docs/benchmark.md): results.csv, results.json, leaderboard.md, '
+        'heat maps. Times in s, stiffness in N/m.')
+    ap.add_argument('--quick', action='store_true', help='the reduced grid (under 2 minutes)')
+    ap.add_argument('--controllers', nargs='+', help=f'default: all ({", ".join(FULL["controllers"])})')
+    ap.add_argument('--scenarios', nargs='+', help='free, wall@K (default: ' + ' '.join(FULL['scenarios']) + ')')
+    ap.add_argument('--delays', nargs='+', help='const:D, paper:S, jitter:A, loss:P '
+                    '(default: ' + ' '.join(FULL['delays']) + ')')
+    ap.add_argument('--set', dest='overrides', action='append', default=[], metavar='KEY=VALUE',
+                    help='a scenario override for every cell (recorded in results.json)')
+    ap.add_argument('--seeds', type=int, nargs='+', default=[0], help='loss seeds (default 0)')
+    ap.add_argument('--metrics', nargs='+', help='only these metrics in the printed summary')
+    ap.add_argument('--no-bisect', action='store_true', help='skip the stability bisections')
+    ap.add_argument('--energy', nargs='*', default=None, metavar='CELL',
+                    help='energy plots for these cells (CONTROLLER/SCENARIO/DELAY)')
+    ap.add_argument('--graph', nargs='+', metavar='CELL', help='run these cells through the '
+                    'ROS graph (in one process) and check them equal to the monolithic runs')
+    ap.add_argument('--domain-id', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0')))
+    ap.add_argument('--jobs', type=int, default=os.cpu_count() or 1, help='parallel processes')
+    ap.add_argument('--out', type=Path, default=Path('benchmark'))
+    ap.add_argument('--no-figures', action='store_true')
+    args = ap.parse_args(argv)
+    grid = QUICK if args.quick else FULL
+    try:
+        for m in args.metrics or []:
+            if m not in FIELD_METRICS:
+                raise ScenarioError('--metrics', m, 'one of ' + ', '.join(FIELD_METRICS))
+        if args.graph:
+            worst = 0.0
+            for text in args.graph:
+                cell = _cell_arg(text)
+                diff = graph_check(cell, args.domain_id)
+                worst = max(worst, diff)
+                print(f'{cell.name}: graph - monolithic, largest joint difference {diff:.3g} rad')
+            ok = worst <= 1e-9
+            print('graph = monolithic within 1e-9 rad' if ok else 'graph differs from monolithic')
+            return 0 if ok else 1
+        start = time.perf_counter()
+        suite = run_suite(args.controllers or grid['controllers'],
+                          args.scenarios or grid['scenarios'], args.delays or grid['delays'],
+                          args.seeds, max(1, args.jobs), bisect=not args.no_bisect,
+                          extra=args.overrides)
+        written = write_results(args.out, suite, figures=not args.no_figures)
+        for text in (args.energy or []):
+            written.append(energy_figure(args.out, _cell_arg(text)))
+    except TeleopError as exc:
+        print(f'teleop-benchmark: {exc}', file=sys.stderr)
+        return 2
+    rows = suite['rows']
+    shown = args.metrics or ['aligned_error_rms_rad', 'stiffness_ratio', 'channel_energy_min_j']
+    diverged = sum(1 for r in rows if r['diverged'])
+    print(f'{len(rows)} cells ({diverged} diverged) in {time.perf_counter() - start:.1f} s wall')
+    for scn in dict.fromkeys(r['scenario'] for r in rows):
+        print(f'\n{scn}: median over stable cells')
+        print('  ' + 'controller'.ljust(12) + ''.join(f'{m} [{FIELD_METRICS[m][0]}]'.rjust(30) for m in shown))
+        for c in dict.fromkeys(r['controller'] for r in rows):
+            mine = [r for r in rows if r['controller'] == c and r['scenario'] == scn and not r['diverged']]
+            vals = []
+            for m in shown:
+                v = [r[m] for r in mine if r.get(m) is not None]
+                vals.append(_fmt(float(np.median(v))) if v else '-')
+            print('  ' + c.ljust(12) + ''.join(v.rjust(30) for v in vals))
+    print('\nwrote ' + ', '.join(str(p) for p in written))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
