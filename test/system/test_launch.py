@@ -181,7 +181,8 @@ def test_realtime_panda_runs_and_reports_its_jitter(tmp_path, domain_id):
     assert p.returncode == 0, p.stdout + p.stderr
     data = _series(tmp_path)
     header = (tmp_path / 'timeseries.csv').read_text().splitlines()[0].split(',')
-    assert data.shape[1] == len(header) == 1 + 6 * 7 + 4 + 6 + 4  # 7 joints, 3-D forces
+    # 7 joints, 3-D forces, then the benchmark's series (aligned error, port torques, energies)
+    assert data.shape[1] == len(header) == 1 + 6 * 7 + 4 + 6 + 4 + 3 * 7 + 5
     assert 'f_e_z_n' in header
     assert np.all(np.isfinite(data[:, 1:8]))
     log = (tmp_path / 'logs' / 'plant_sim.log').read_text()
