@@ -13,12 +13,14 @@ from teleop_core.simulation import simulate
 FIELDS = ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s', 'f_h', 'f_e')
 
 
-def _assert_equal_to_monolithic(res, overrides, tol=1e-9):
-    mono = simulate(load_scenario('paper', overrides))
+def _assert_equal_to_monolithic(res, overrides, tol=1e-9, scenario='paper', indices=True):
+    mono = simulate(load_scenario(scenario, overrides))
     for name in FIELDS:
         a, b = getattr(res, name), getattr(mono, name)
         assert np.all(np.isfinite(a)), f'{name} has gaps'
         assert np.abs(a - b).max() <= tol, (name, np.abs(a - b).max())
+    if not indices:
+        return
     np.testing.assert_array_equal(np.maximum(res.idx_f, 0), np.maximum(mono.idx_f, 0))
     np.testing.assert_array_equal(np.maximum(res.idx_b, 0), np.maximum(mono.idx_b, 0))
 
@@ -105,17 +107,17 @@ def test_lockstep_graph_on_mujoco_with_contact_equals_monolithic(domain_id):
         assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())
 
 
+def _assert_wall_run_equals_monolithic(res, over):
+    """In contact by the end (the slave pushes the wall), and equal to the monolithic run."""
+    assert simulate(load_scenario('wall', over)).f_e[-1, 0] > 0.5
+    _assert_equal_to_monolithic(res, over, scenario='wall', indices=False)
+
+
 def test_lockstep_graph_with_the_stiff_wall_equals_monolithic(domain_id):
     """The planar `wall` scenario (the built-in model's unilateral wall), 3.5 s: the slave is
     in contact by the end; the graph equals the monolithic run within 1e-9."""
     over = ['duration_s=3.5']
-    res = run_graph('wall', over, domain_id=domain_id)
-    mono = simulate(load_scenario('wall', over))
-    assert mono.f_e[-1, 0] > 0.5
-    for name in FIELDS:
-        a, b = getattr(res, name), getattr(mono, name)
-        assert np.all(np.isfinite(a)), f'{name} has gaps'
-        assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())
+    _assert_wall_run_equals_monolithic(run_graph('wall', over, domain_id=domain_id), over)
 
 
 @pytest.mark.parametrize('law,extra', [
@@ -129,10 +131,4 @@ def test_lockstep_graph_runs_each_family_as_the_monolithic_run(domain_id, law, e
     wall, the graph equals the monolithic run within 1e-9 (computed payloads one period late,
     TDPA's energies through 20 % loss, the four-channel forces at zero delay)."""
     over = [f'controller.name={law}', 'duration_s=3.2'] + extra
-    res = run_graph('wall', over, domain_id=domain_id)
-    mono = simulate(load_scenario('wall', over))
-    assert mono.f_e[-1, 0] > 0.5
-    for name in FIELDS:
-        a, b = getattr(res, name), getattr(mono, name)
-        assert np.all(np.isfinite(a)), f'{name} has gaps'
-        assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())
+    _assert_wall_run_equals_monolithic(run_graph('wall', over, domain_id=domain_id), over)

@@ -42,7 +42,7 @@ import numpy as np
 
 from .controllers import CONTROLLERS
 from .errors import ScenarioError, SimulationDiverged, TeleopError
-from .metrics import FIELD_METRICS
+from .metrics import FIELD_METRICS, _clean
 
 __all__ = ['Cell', 'parse_delay', 'parse_scenario', 'cell_overrides', 'run_cell', 'run_suite',
            'bisect_delay', 'bisect_stiffness', 'write_results', 'leaderboard', 'main',
@@ -315,16 +315,6 @@ def _md_table(header: list[str], rows: list[list[str]]) -> list[str]:
     out = ['| ' + ' | '.join(header) + ' |', '|' + '---|' * len(header)]
     out += ['| ' + ' | '.join(r) + ' |' for r in rows]
     return out
-
-
-def _clean(v: Any) -> Any:
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, list):
-        return [_clean(x) for x in v]
-    return v
 
 
 def write_results(out: Path, suite: dict[str, Any], figures: bool = True) -> list[Path]:
