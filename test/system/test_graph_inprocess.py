@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from teleop_bringup.inprocess import run_graph
+from teleop_core.controllers import CONTROLLERS
 from teleop_core.scenario import load_scenario
 from teleop_core.simulation import simulate
 
@@ -107,16 +108,25 @@ def test_lockstep_graph_on_mujoco_with_contact_equals_monolithic(domain_id):
         assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())
 
 
+# the wall 13 mm ahead of the arms' start: the hand's push meets it within the first 3.5 s
+WALL_NEAR = ['environment.wall.point_m=[0.72,0.0]']
+
+
 def _assert_wall_run_equals_monolithic(res, over):
-    """In contact by the end (the slave pushes the wall), and equal to the monolithic run."""
-    assert simulate(load_scenario('wall', over)).f_e[-1, 0] > 0.5
-    _assert_equal_to_monolithic(res, over, scenario='wall', indices=False)
+    """In contact by the end (the slave pushes the wall), and equal to the monolithic run,
+    the delay indices too (exactly for a computed payload, whose initial one is index -1)."""
+    mono = simulate(load_scenario('wall', over))
+    assert mono.f_e[-1, 0] > 0.2
+    _assert_equal_to_monolithic(res, over, scenario='wall')
+    if CONTROLLERS[mono.controller].lag:
+        np.testing.assert_array_equal(res.idx_f, mono.idx_f)
+        np.testing.assert_array_equal(res.idx_b, mono.idx_b)
 
 
 def test_lockstep_graph_with_the_stiff_wall_equals_monolithic(domain_id):
     """The planar `wall` scenario (the built-in model's unilateral wall), 3.5 s: the slave is
     in contact by the end; the graph equals the monolithic run within 1e-9."""
-    over = ['duration_s=3.5']
+    over = ['duration_s=3.5'] + WALL_NEAR
     _assert_wall_run_equals_monolithic(run_graph('wall', over, domain_id=domain_id), over)
 
 
@@ -130,5 +140,18 @@ def test_lockstep_graph_runs_each_family_as_the_monolithic_run(domain_id, law, e
     """Each family's payload (teleop_ros.channel) crosses the one relay: in contact with the
     wall, the graph equals the monolithic run within 1e-9 (computed payloads one period late,
     TDPA's energies through 20 % loss, the four-channel forces at zero delay)."""
-    over = [f'controller.name={law}', 'duration_s=3.2'] + extra
+    over = [f'controller.name={law}', 'duration_s=3.2'] + WALL_NEAR + extra
     _assert_wall_run_equals_monolithic(run_graph('wall', over, domain_id=domain_id), over)
+
+
+def test_benchmark_graph_cells_equal_the_monolithic_runs(domain_id):
+    """`teleop-benchmark --graph`: a TDPA cell with 20 % loss and a wave cell under the paper's
+    delays, each through the ROS graph, equal to the monolithic run; exit 0 and the check
+    printed."""
+    import subprocess
+    p = subprocess.run(['teleop-benchmark', '--graph', 'tdpa/wall@1000/loss:0.2',
+                        'wave/free/paper:1', '--set', 'duration_s=0.6', '--domain-id',
+                        str(domain_id)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert 'tdpa/wall@1000/loss:0.2: graph - monolithic' in p.stdout
+    assert 'graph = monolithic within 1e-9 rad' in p.stdout

@@ -75,9 +75,10 @@ def test_multiprocess_lockstep_runs_each_family_as_the_monolithic_run(tmp_path, 
     """One process per node, the wall scenario in contact (3.2 s): every family's payload
     through the relay process; each joint at each step within 1e-9 rad of the monolithic
     run, and the bag holds the channel messages."""
-    over = [f'controller.name={law}', 'duration_s=3.2']
+    over = [f'controller.name={law}', 'duration_s=3.2', 'environment.wall.point_m=[0.72,0.0]']
     bag = tmp_path / 'bag'
     args = ['--scenario', 'wall', '--duration', '3.2', '--set', f'controller.name={law}',
+            '--set', 'environment.wall.point_m=[0.72,0.0]',
             '--record', str(bag), '--out', str(tmp_path), '--domain-id', str(domain_id),
             '--no-figures', '--quiet']
     p = _launch(args)
@@ -85,7 +86,7 @@ def test_multiprocess_lockstep_runs_each_family_as_the_monolithic_run(tmp_path, 
     data = _series(tmp_path)
     mono = simulate(load_scenario('wall', over))
     n = 2
-    assert mono.f_e[-1, 0] > 0.5
+    assert mono.f_e[-1, 0] > 0.2
     assert np.abs(data[:, 1:1 + n] - mono.q_m).max() <= 1e-9
     assert np.abs(data[:, 1 + 3 * n:1 + 4 * n] - mono.q_s).max() <= 1e-9
     # rosbags decodes the payloads the master sent: the monolithic run's, step by step

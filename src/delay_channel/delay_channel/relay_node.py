@@ -5,8 +5,9 @@ Forwards ``master/joint_states`` to ``channel/to_slave/joint_states`` delayed by
 core's :class:`~teleop_core.delay.DelayLine` (the monolithic simulation's rule). A delayed
 message keeps the sender's stamp, so receive time minus stamp is the delay applied. For every
 message it forwards, it publishes ``channel/delays/to_<side>`` (geometry_msgs/Vector3Stamped,
-stamped with the receive time): x = requested delay [s], y = applied delay [s], z = stamp of the
-forwarded sample [s].
+stamped with the receive time, in lock-step the step the sample answers): x = requested delay
+[s], y = applied delay [s], z = stamp of the forwarded sample's state [s] (the initial sample:
+0, or -T for a computed payload, which stands for the step before the first).
 
 Lock-step: each incoming state of step k yields exactly one forwarded message, the one visible
 at t_k (the initial state, stamped 0, until the first sample is old enough). Real time: a
@@ -59,6 +60,10 @@ class Relay(Node):
         self.topic_in = {d: self.resolve_topic_name(input_topic(self.laws[src], src))
                          for d, (src, _) in DIRECTIONS.items()}
         self.last_step = {d: -1 for d in DIRECTIONS}
+        # the run's last step (none for an endless run): a computed payload's answer to the
+        # last state would be for a step that never comes
+        self.final_step = (round(scn.duration_s / self.tc) if math.isfinite(scn.duration_s)
+                           else None)
         rel = scn.graph.realtime_reliability
         q = qos.for_mode(self.mode, rel)
         pk = scn.delay.packet
@@ -117,9 +122,18 @@ class Relay(Node):
             if self._valid(topic, msg, src):
                 self.guard.accept(topic)
                 line.push(t + lag if lag else t, msg)
-            # lag: this message answers step k + 1 at the receiver
-            t_out = (k + self.laws[src].lag) * self.tc
-            self._forward(direction, t_out, msg.header.stamp, *line.visible(t_out))
+            # lag: this message answers step k + 1 at the receiver; the record of step 0
+            # (the receiver's initial payload) comes with the first message
+            lag_steps = self.laws[src].lag
+            if lag_steps and k == 0:
+                self._record(direction, 0.0, to_stamp(0.0), -math.inf)
+            t_out = (k + lag_steps) * self.tc
+            stamp, out = line.visible(t_out)
+            self.pub[direction].publish(out)
+            if lag_steps and self.final_step is not None and k + lag_steps > self.final_step:
+                return
+            self._record(direction, t_out, to_stamp(t_out) if lag_steps else msg.header.stamp,
+                         stamp)
             return
         ns = self.guard.stamp_ok(topic, msg.header.stamp)
         if ns is None or not self._valid(topic, msg, src):
@@ -139,12 +153,20 @@ class Relay(Node):
     def _forward(self, direction: str, t: float, recv_stamp: object, stamp: float,
                  msg: JointState) -> None:
         self.pub[direction].publish(msg)
+        self._record(direction, t, recv_stamp, stamp)
+
+    def _record(self, direction: str, t: float, recv_stamp: object, stamp: float) -> None:
+        """The delay record of the sample in effect at t: ``stamp`` is its DelayLine time
+        (when it counts as sent: a computed payload a period after its state), -inf for the
+        initial one. z is the stamp of its state (the initial one's is 0 for a measured payload,
+        -T for a computed one: it stands for the step before the first)."""
+        lag = self.laws[DIRECTIONS[direction][0]].lag * self.tc
+        sent = 0.0 if stamp == -math.inf else stamp
         d = Vector3Stamped()
         d.header.stamp = recv_stamp
         d.vector.x = float(self.lines[direction].profile(t))
-        sent = 0.0 if stamp == -math.inf else stamp
         d.vector.y = t - sent
-        d.vector.z = sent
+        d.vector.z = sent - lag
         self.pub_delay[direction].publish(d)
 
     def realtime_tick(self) -> None:
