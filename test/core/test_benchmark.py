@@ -8,7 +8,10 @@ import subprocess
 
 import pytest
 
-from teleop_core.benchmark import Cell, bisect_delay, main, parse_delay, run_cell
+import numpy as np
+
+from teleop_core.benchmark import Cell, bisect_delay, main, parse_delay, run_cell, stable
+from teleop_core.metrics import tail_oscillation
 
 BENCH = 'teleop-benchmark'
 
@@ -41,14 +44,39 @@ def test_a_diverging_cell_is_a_result():
 
 
 def test_bisection_finds_the_largest_stable_delay():
-    """P+d with a stiff coupling diverges beyond some delay; the bisection brackets it to
-    5 ms: stable at the answer, unstable 5 ms above it."""
-    extra = ('controller.nuno.stiffness=[3000]', 'duration_s=6')
-    found = bisect_delay('nuno', hi=0.5, scenario='free', extra=extra)
+    """P+d with a stiff coupling diverges beyond some delay; the scan and bisection bracket it
+    to 5 ms: stable at the answer, unstable 5 ms above it."""
+    extra = ('controller.nuno.stiffness=[300]', 'duration_s=6')
+    found = bisect_delay('nuno', grid=(0.0, 0.02, 0.05, 0.1, 0.2), scenario='free', extra=extra)
     d = found['max_stable_delay_s']
     assert d is not None and 0.0 < d < 0.5, found
-    assert not run_cell(Cell('nuno', 'free', f'const:{d:.6f}', extra=extra))['diverged']
-    assert run_cell(Cell('nuno', 'free', f'const:{d + 0.006:.6f}', extra=extra))['diverged']
+    assert 'first unstable' in found['note']
+    assert stable(run_cell(Cell('nuno', 'free', f'const:{d:.6f}', extra=extra)))
+    assert not stable(run_cell(Cell('nuno', 'free', f'const:{d + 0.006:.6f}', extra=extra)))
+
+
+def test_a_limit_cycle_is_unstable_though_bounded():
+    """Four-channel against the wall: settles at zero delay, keeps oscillating at 0.2 s (a
+    bounded limit cycle: not diverged, but not stable either)."""
+    calm = run_cell(Cell('fourchannel', 'wall@1000', 'const:0'))
+    cycle = run_cell(Cell('fourchannel', 'wall@1000', 'const:0.2'))
+    assert stable(calm) and calm['oscillating'] is False
+    assert cycle['diverged'] is False and cycle['oscillating'] is True
+    assert not stable(cycle)
+    assert cycle['tail_reversals'] >= 2 and cycle['tail_sustain'] >= 0.7
+
+
+def test_tail_oscillation_tells_a_limit_cycle_from_a_settling_arm():
+    t = np.arange(0.0, 10.0, 1e-3)
+    sustained = np.column_stack([0.5 * np.sin(2 * np.pi * 2.0 * t), np.zeros_like(t)])
+    decaying = sustained * np.exp(-t)[:, None] * np.exp(7.0)
+    returning = np.column_stack([0.5 * np.exp(-(t - 7.0) ** 2), np.zeros_like(t)])
+    settled = 1e-4 * np.column_stack([np.sin(50 * t), np.cos(50 * t)])
+    check = lambda qd: tail_oscillation(t, qd, 3.0, 0.1, 1)['oscillating']  # noqa: E731
+    assert check(sustained) is True
+    assert check(decaying) is False      # the second half keeps far less than 0.7
+    assert check(returning) is False     # few reversals
+    assert check(settled) is False       # too slow
 
 
 @pytest.mark.parametrize('args,named', [

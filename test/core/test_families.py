@@ -114,16 +114,18 @@ def test_tdpa_observed_energy_never_negative_after_the_controller(seed):
     assert min(off.aux_m[:, n].min(), off.aux_s[:, n].min()) < -1e-3
 
 
-@pytest.mark.parametrize('stiffness', [200.0, 2000.0])
+@pytest.mark.parametrize('stiffness', [200.0, 2000.0, 10000.0])
 def test_four_channel_at_zero_delay_renders_the_wall(stiffness):
     """Zero delay: the stiffness perceived at the master during the unloading is within 10 %
-    of the wall's, and the operator feels the environment's force (ratio within 2 %)."""
+    of the wall's, and the operator feels the environment's force (ratio within 5 %: the
+    master's inertia and local damping take the rest)."""
     r = simulate(load_scenario('wall', ['controller.name=fourchannel',
                                         f'environment.wall.stiffness_n_per_m={stiffness}']
                                + _constant(0.0, 0.0)))
     m = result_metrics(r)
     assert abs(m['stiffness_ratio'] - 1.0) < 0.10, m['perceived_stiffness_n_m']
-    assert abs(m['force_ratio'] - 1.0) < 0.02
+    assert abs(m['force_ratio'] - 1.0) < 0.05, m['force_ratio']
+    assert m['oscillating'] is False
     # the P+d reference renders far less of it
     ref = result_metrics(simulate(load_scenario('wall', [f'environment.wall.stiffness_n_per_m={stiffness}']
                                                 + _constant(0.0, 0.0))))

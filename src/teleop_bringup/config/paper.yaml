@@ -71,6 +71,7 @@
     operator.rest_point_m:
     - 0.707
     - 1.707
+    operator.set_point_travel_m: []
     operator.force.amplitude_n:
     - 1.0
     - 1.0
@@ -199,6 +200,10 @@
     metrics.settling_band_m: 0.01
     metrics.steady_state_window_s: 5.0
     metrics.divergence_speed_rad_s: 20.0
+    metrics.oscillation_window_s: 3.0
+    metrics.oscillation_speed_rad_s: 0.1
+    metrics.oscillation_cycles: 1
+    metrics.oscillation_sustain_ratio: 0.7
     safety.torque_limit_nm: 100.0
     safety.watchdog_timeout_s: 0.2
     safety.safe_damping_nm_s_rad: 2.0

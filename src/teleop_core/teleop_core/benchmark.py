@@ -15,10 +15,12 @@ Delay cells (one name each, both directions unless said):
 
 Per cell: every metric of :data:`teleop_core.metrics.FIELD_METRICS` (and the tracking metrics
 of metrics.json). A cell that diverges is a result (``diverged``, ``diverged_at_s``), never a
-crash of the suite. Per controller, two bisections: the largest stable constant delay on
-``wall@1000`` (in [0, 2] s, to 5 ms) and the largest wall stiffness rendered stably under the
-paper's delays (the Z-width, in [1e2, 1e6] N/m, to a factor 1.1). Bisection assumes stability
-is monotone in the variable; the table says where the search ends.
+crash of the suite, and so is one that oscillates (``oscillating``: a limit cycle in the tail,
+bounded but not settling). Stable means neither. Per controller, two searches: the largest
+stable constant delay on ``wall@1000`` (DELAY_GRID scanned upwards to 2 s, then bisected
+below the first unstable point to 5 ms) and the largest wall stiffness rendered stably under
+the paper's delays (the Z-width: STIFFNESS_GRID, 1e2 to 1e6 N/m, then to a factor 1.1).
+Nothing above the first unstable grid point is claimed; the table says where a search ended.
 
 The cells run in parallel processes (``--jobs``); one cell is the compiled monolithic
 simulation (the fused kernel), so a cell's numbers are those ``teleop-sim`` gives.
@@ -45,7 +47,7 @@ from .errors import ScenarioError, SimulationDiverged, TeleopError
 from .metrics import FIELD_METRICS, _clean
 
 __all__ = ['Cell', 'parse_delay', 'parse_scenario', 'cell_overrides', 'run_cell', 'run_suite',
-           'bisect_delay', 'bisect_stiffness', 'write_results', 'leaderboard', 'main',
+           'bisect_delay', 'bisect_stiffness', 'stable', 'write_results', 'leaderboard', 'main',
            'FULL', 'QUICK']
 
 FAMILY = {'proposed': 'P+d', 'nuno': 'P+d', 'case1': 'P+d', 'case2': 'P+d', 'case3': 'P+d',
@@ -161,46 +163,62 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     return row
 
 
+def stable(row: dict[str, Any]) -> bool:
+    """A cell's row is stable: bounded (finite, no joint faster than
+    metrics.divergence_speed_rad_s) and settling (no sustained oscillation in its tail,
+    metrics.oscillation_*)."""
+    return not row['diverged'] and not row.get('oscillating')
+
+
 def _stable(cell: Cell) -> bool:
-    """Bounded: finite, and no joint faster than metrics.divergence_speed_rad_s."""
-    from .simulation import simulate
-    scn = _load(cell)
-    try:
-        res = simulate(scn)
-    except SimulationDiverged:
-        return False
-    bound = scn.metrics.divergence_speed_rad_s
-    return bool(np.max(np.abs(np.hstack([res.qd_m, res.qd_s]))) <= bound)
+    return stable(run_cell(cell))
 
 
-def bisect_delay(controller: str, lo: float = 0.0, hi: float = 2.0, tol: float = 0.005,
+def _scan_bisect(ok: Any, grid: Sequence[float], close: Any) -> tuple[float | None, str]:
+    """The largest stable value: scan ``grid`` upwards to the first unstable point, then
+    bisect between it and the stable point below until ``close(lo, hi)``. Nothing above the
+    first unstable grid point is claimed (stability need not be monotone)."""
+    if not ok(grid[0]):
+        return None, f'unstable at {grid[0]:g}'
+    lo = grid[0]
+    for hi in grid[1:]:
+        if not ok(hi):
+            break
+        lo = hi
+    else:
+        return lo, f'stable up to the search end {lo:g}'
+    while not close(lo, hi):
+        mid = 0.5 * (lo + hi) if hi - lo < 10 * lo or lo == 0.0 else math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo, f'first unstable at {hi:g}'
+
+
+DELAY_GRID = (0.0, 0.01, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0)
+STIFFNESS_GRID = (1e2, 3e2, 1e3, 3e3, 1e4, 3e4, 1e5, 3e5, 1e6)
+
+
+def bisect_delay(controller: str, grid: Sequence[float] = DELAY_GRID, tol: float = 0.005,
                  scenario: str = 'wall@1000', extra: tuple[str, ...] = ()) -> dict[str, Any]:
-    """The largest constant delay [s] (both ways) at which ``scenario`` stays stable."""
+    """The largest constant delay [s] (both ways) at which ``scenario`` stays stable, to
+    ``tol`` [s]: the grid scanned upwards, then bisected below its first unstable point."""
     def ok(d: float) -> bool:
         return _stable(Cell(controller, scenario, f'const:{d:.6f}', extra=extra))
-    if not ok(lo):
-        return {'max_stable_delay_s': None, 'note': f'unstable at {lo:g} s'}
-    if ok(hi):
-        return {'max_stable_delay_s': hi, 'note': f'stable up to the search end {hi:g} s'}
-    while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-    return {'max_stable_delay_s': lo, 'note': f'to {tol * 1e3:g} ms'}
+    value, note = _scan_bisect(ok, grid, lambda lo, hi: hi - lo <= tol)
+    return {'max_stable_delay_s': value, 'note': f'{note} s' + (
+        f' (to {tol * 1e3:g} ms)' if note.startswith('first') else '')}
 
 
-def bisect_stiffness(controller: str, lo: float = 1e2, hi: float = 1e6, factor: float = 1.1,
-                     delay: str = 'paper:1', extra: tuple[str, ...] = ()) -> dict[str, Any]:
-    """The largest wall stiffness [N/m] rendered stably (the Z-width's stiffness end)."""
+def bisect_stiffness(controller: str, grid: Sequence[float] = STIFFNESS_GRID,
+                     factor: float = 1.1, delay: str = 'paper:1',
+                     extra: tuple[str, ...] = ()) -> dict[str, Any]:
+    """The largest wall stiffness [N/m] rendered stably (the Z-width's stiffness end), to a
+    ``factor``: the grid scanned upwards, then bisected (geometrically) below its first
+    unstable point."""
     def ok(k: float) -> bool:
         return _stable(Cell(controller, f'wall@{k:.6g}', delay, extra=extra))
-    if not ok(lo):
-        return {'z_width_n_m': None, 'note': f'unstable at {lo:g} N/m'}
-    if ok(hi):
-        return {'z_width_n_m': hi, 'note': f'stable up to the search end {hi:g} N/m'}
-    while hi / lo > factor:
-        mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-    return {'z_width_n_m': lo, 'note': f'to a factor {factor:g}'}
+    value, note = _scan_bisect(ok, grid, lambda lo, hi: hi / lo <= factor)
+    return {'z_width_n_m': value, 'note': f'{note} N/m' + (
+        f' (to a factor {factor:g})' if note.startswith('first') else '')}
 
 
 def _bisections(job: tuple[str, tuple[str, ...]]) -> dict[str, Any]:
@@ -211,8 +229,11 @@ def _bisections(job: tuple[str, tuple[str, ...]]) -> dict[str, Any]:
 
 
 def _progress(done: int, total: int, label: str, start: float) -> None:
-    print(f'\r[teleop-benchmark] {label} {done}/{total} ({time.perf_counter() - start:.0f} s)',
-          end='' if done < total else '\n', file=sys.stderr, flush=True)
+    text = f'[teleop-benchmark] {label} {done}/{total} ({time.perf_counter() - start:.0f} s)'
+    if sys.stderr.isatty():
+        print('\r' + text, end='' if done < total else '\n', file=sys.stderr, flush=True)
+    elif done == total or done % max(1, total // 10) == 0:  # a log: a line per tenth
+        print(text, file=sys.stderr, flush=True)
 
 
 def _map(fn: Any, items: Sequence[Any], jobs: int, label: str) -> list[Any]:
@@ -268,9 +289,11 @@ def leaderboard(rows: list[dict[str, Any]], limits: list[dict[str, Any]]) -> str
     controllers = sorted({r['controller'] for r in rows})
     scenarios = list(dict.fromkeys(r['scenario'] for r in rows))
     lines = ['# Leaderboard', '',
-             'Medians over the delay cells a controller kept stable; rank 1 is best (lower '
-             'error, stiffness ratio nearest 1, least energy generated). A controller with '
-             'no stable cell is unranked. Gains: each law\'s documented defaults.', '']
+             'Stable: bounded and settling (no limit cycle in the tail). Medians over the delay '
+             'cells a controller kept stable; rank 1 is best (more stable cells, lower '
+             'error, stiffness ratio nearest 1, least energy generated); ties share a rank. A '
+             'controller with no stable cell ranks last in every metric of that scenario. '
+             'Gains: each law\'s documented defaults.', '']
     total: dict[str, list[int]] = {c: [] for c in controllers}
     for scn in scenarios:
         lines += [f'## {scn}', '']
@@ -278,22 +301,32 @@ def leaderboard(rows: list[dict[str, Any]], limits: list[dict[str, Any]]) -> str
         table = []
         for c in controllers:
             mine = [r for r in rows if r['controller'] == c and r['scenario'] == scn]
-            ok = [r for r in mine if not r['diverged']]
+            ok = [r for r in mine if stable(r)]
             med = {}
             for m in RANKED:
                 vals = [r[m] for r in ok if r.get(m) is not None]
                 med[m] = float(np.median(vals)) if vals else None
             table.append((c, len(ok), len(mine), med))
         ranks: dict[str, dict[str, int]] = {c: {} for c in controllers}
+        # stability first (more stable cells is better); a controller with none is last in
+        # every metric the others are ranked in
+        by_ok = sorted(table, key=lambda x: -x[1] / max(x[2], 1))
+        for c, ok, n, _ in table:
+            ranks[c]['stable'] = 1 + sum(1 for _, o2, n2, _ in by_ok if o2 / max(n2, 1) > ok / max(n, 1))
         for m in RANKED:
             have = [(c, med[m]) for c, _, _, med in table if med[m] is not None]
             for i, (c, _) in enumerate(sorted(have, key=lambda x: _score(m, x[1]))):
                 ranks[c][m] = i + 1
+            if have:
+                for c, ok, _, _ in table:
+                    if ok == 0:
+                        ranks[c][m] = len(controllers)
         rows_md = []
         for c, ok, n, med in table:
-            cells = [c, f'{ok}/{n}'] + [f'{_fmt(med[m])} ({ranks[c].get(m, "-")})' for m in RANKED]
+            cells = [c, f'{ok}/{n} ({ranks[c]["stable"]})'] + [
+                f'{_fmt(med[m])} ({ranks[c].get(m, "-")})' for m in RANKED]
             rows_md.append(cells)
-            got = [ranks[c][m] for m in RANKED if m in ranks[c]]
+            got = [ranks[c][m] for m in ('stable',) + RANKED if m in ranks[c]]
             if got:
                 total[c].append(float(np.mean(got)))
         lines += _md_table(header, rows_md) + ['']
@@ -356,13 +389,15 @@ def _figures(out: Path, rows: list[dict[str, Any]]) -> list[Path]:
         for r in rows:
             if r['controller'] == c and r['scenario'] in walls and r['delay'] in consts:
                 i, j = walls.index(r['scenario']), consts.index(r['delay'])
-                stab[i, j] = 0.0 if r['diverged'] else 1.0
+                stab[i, j] = 0.0 if r['diverged'] else 0.5 if r.get('oscillating') else 1.0
                 if not r['diverged'] and r.get('aligned_error_rms_rad') is not None:
                     grid[i, j] = r['aligned_error_rms_rad']
         fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
-        for ax, data, title, cmap in ((axes[0], stab, 'stable (1) / diverged (0)', 'RdYlGn'),
+        for ax, data, title, cmap in ((axes[0], stab, 'settles (1) / oscillates (0.5) / diverged (0)',
+                                       'RdYlGn'),
                                       (axes[1], grid, 'delay-aligned RMS error [rad]', 'viridis')):
-            im = ax.imshow(data, origin='lower', aspect='auto', cmap=cmap)
+            im = ax.imshow(data, origin='lower', aspect='auto', cmap=cmap,
+                           **({'vmin': 0.0, 'vmax': 1.0} if data is stab else {}))
             ax.set_xticks(range(len(consts)), [d.split(':')[1] for d in consts])
             ax.set_yticks(range(len(walls)), [w.split('@')[1] for w in walls])
             ax.set_xlabel('constant delay, both ways [s]')
@@ -418,11 +453,11 @@ def graph_check(cell: Cell, domain_id: int) -> float:
     return float(max(np.abs(res.q_m - mono.q_m).max(), np.abs(res.q_s - mono.q_s).max()))
 
 
-def _cell_arg(text: str) -> Cell:
+def _cell_arg(text: str, extra: Sequence[str] = ()) -> Cell:
     parts = text.split('/')
     if len(parts) != 3:
         raise ScenarioError('--graph', text, 'CONTROLLER/SCENARIO/DELAY, e.g. tdpa/wall@1000/loss:0.2')
-    return Cell(*parts)
+    return Cell(*parts, extra=tuple(extra))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -457,7 +492,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.graph:
             worst = 0.0
             for text in args.graph:
-                cell = _cell_arg(text)
+                cell = _cell_arg(text, args.overrides)
                 diff = graph_check(cell, args.domain_id)
                 worst = max(worst, diff)
                 print(f'{cell.name}: graph - monolithic, largest joint difference {diff:.3g} rad')
@@ -471,19 +506,20 @@ def main(argv: list[str] | None = None) -> int:
                           extra=args.overrides)
         written = write_results(args.out, suite, figures=not args.no_figures)
         for text in (args.energy or []):
-            written.append(energy_figure(args.out, _cell_arg(text)))
+            written.append(energy_figure(args.out, _cell_arg(text, args.overrides)))
     except TeleopError as exc:
         print(f'teleop-benchmark: {exc}', file=sys.stderr)
         return 2
     rows = suite['rows']
     shown = args.metrics or ['aligned_error_rms_rad', 'stiffness_ratio', 'channel_energy_min_j']
     diverged = sum(1 for r in rows if r['diverged'])
-    print(f'{len(rows)} cells ({diverged} diverged) in {time.perf_counter() - start:.1f} s wall')
+    oscillating = sum(1 for r in rows if r.get('oscillating'))
+    print(f'{len(rows)} cells ({diverged} diverged, {oscillating} oscillating) in {time.perf_counter() - start:.1f} s wall')
     for scn in dict.fromkeys(r['scenario'] for r in rows):
         print(f'\n{scn}: median over stable cells')
         print('  ' + 'controller'.ljust(12) + ''.join(f'{m} [{FIELD_METRICS[m][0]}]'.rjust(30) for m in shown))
         for c in dict.fromkeys(r['controller'] for r in rows):
-            mine = [r for r in rows if r['controller'] == c and r['scenario'] == scn and not r['diverged']]
+            mine = [r for r in rows if r['controller'] == c and r['scenario'] == scn and stable(r)]
             vals = []
             for m in shown:
                 v = [r[m] for r in mine if r.get(m) is not None]

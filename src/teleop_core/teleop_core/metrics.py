@@ -20,7 +20,7 @@ from .models.planar import PlanarArm
 
 __all__ = ['settling_time', 'compute_metrics', 'write_metrics', 'format_table', 'METRIC_UNITS',
            'channel_energy', 'aligned_error', 'perceived_stiffness', 'field_metrics',
-           'FIELD_METRICS']
+           'FIELD_METRICS', 'tail_oscillation']
 
 Arr = npt.NDArray[np.float64]
 
@@ -116,6 +116,15 @@ FIELD_METRICS: dict[str, tuple[str, str, str]] = {
     'po_energy_min_j': ('J', 'high', "the observers' energy W after the controllers acted, "
                         'its minimum (both sides)'),
     'pc_dissipated_j': ('J', 'low', 'energy the passivity controllers dissipated (both sides)'),
+    'tail_speed_rms_rad_s': ('rad/s', 'low', 'RMS joint speed of both arms over the tail '
+                             '(the last metrics.oscillation_window_s)'),
+    'tail_reversals': ('1', 'low', "sign changes of the tail's fastest joint velocity"),
+    'tail_sustain': ('1', 'low', "the RMS speed of the tail's second half over its first's"),
+    'oscillating': ('', 'low', 'a sustained oscillation in the tail: its RMS speed above '
+                    'metrics.oscillation_speed_rad_s and at least 2 '
+                    'metrics.oscillation_cycles reversals, not decaying (the second half keeps '
+                    'metrics.oscillation_sustain_ratio of the first half\'s RMS speed): a limit '
+                    'cycle, bounded but not settling'),
     'diverged': ('', 'low', 'the run left the bounded region (non-finite, or a joint faster '
                  'than metrics.divergence_speed_rad_s)'),
     'diverged_at_s': ('s', 'high', 'when it did'),
@@ -157,8 +166,9 @@ def perceived_stiffness(x_m: Arr, f_h: Arr, normal: Arr, contact: npt.NDArray[np
 
 
 def field_metrics(res: Any, x_m: Arr, x_s: Arr, wall: Arr | None, *, observer: bool = False,
-                  speed_bound: float = 20.0, ramp: npt.NDArray[np.bool_] | None = None
-                  ) -> dict[str, Any]:
+                  speed_bound: float = 20.0, ramp: npt.NDArray[np.bool_] | None = None,
+                  tail_s: float = 3.0, tail_speed: float = 0.1, tail_cycles: int = 1,
+                  tail_sustain: float = 0.7) -> dict[str, Any]:
     """The benchmark's metrics (FIELD_METRICS) of one run: a SimResult-like ``res`` with the
     laws' ``aux`` series, the tips ``x_m``, ``x_s`` [m], and the packed wall (stiffness,
     damping, point, normal) or None. ``ramp`` marks the samples where the operator's force
@@ -206,10 +216,37 @@ def field_metrics(res: Any, x_m: Arr, x_s: Arr, wall: Arr | None, *, observer: b
         out['po_violations'] = int(np.sum(observed))
         out['pc_dissipated_j'] = float(np.sum(aux_m[:, n + 1]) + np.sum(aux_s[:, n + 1]))
         out['po_energy_min_j'] = float(min(np.min(aux_m[:, n]), np.min(aux_s[:, n])))
-    fast = np.nonzero(np.max(np.abs(np.hstack([res.qd_m, res.qd_s])), axis=1) > speed_bound)[0]
+    qd = np.hstack([res.qd_m, res.qd_s])
+    out.update(tail_oscillation(t, qd, tail_s, tail_speed, tail_cycles, tail_sustain))
+    fast = np.nonzero(np.max(np.abs(qd), axis=1) > speed_bound)[0]
     out['diverged'] = bool(fast.size)
     out['diverged_at_s'] = float(t[fast[0]]) if fast.size else None
     return out
+
+
+def tail_oscillation(t: Arr, qd: Arr, window_s: float, speed: float, cycles: int,
+                     sustain: float = 0.7) -> dict[str, Any]:
+    """A sustained oscillation over the last ``window_s`` [s] of joint speeds ``qd`` (K, m)
+    [rad/s]: RMS speed above ``speed``, the fastest joint reversing at least 2 ``cycles``
+    times, and the second half of the window keeping at least ``sustain`` of the first half's
+    RMS speed. A settling arm, a slow return and a decaying swing fail one of the three; a
+    limit cycle (or a growing oscillation) passes all."""
+    tail = t >= t[-1] - window_s
+    q = qd[tail]
+    if q.shape[0] < 4 or not np.all(np.isfinite(q)):
+        return {'tail_speed_rms_rad_s': None, 'tail_reversals': None, 'tail_sustain': None,
+                'oscillating': None}
+    speed_sq = np.sum(q ** 2, axis=1)
+    rms = float(np.sqrt(np.mean(speed_sq)))
+    half = speed_sq.size // 2
+    first, second = float(np.sqrt(np.mean(speed_sq[:half]))), float(np.sqrt(np.mean(speed_sq[half:])))
+    kept = second / first if first > 0.0 else 0.0
+    j = int(np.argmax(np.mean(q ** 2, axis=0)))
+    sign = np.sign(q[:, j])
+    sign = sign[sign != 0.0]
+    reversals = int(np.count_nonzero(np.diff(sign)))
+    return {'tail_speed_rms_rad_s': rms, 'tail_reversals': reversals, 'tail_sustain': kept,
+            'oscillating': bool(rms > speed and reversals >= 2 * cycles and kept >= sustain)}
 
 
 def _clean(obj: Any) -> Any:

@@ -37,7 +37,11 @@ def result_metrics(res: SimResult) -> dict[str, Any]:
     m.update(field_metrics(res, x_m, x_s, wall if wall[0] > 0.0 else None,
                            observer=CONTROLLERS[res.controller].has_observer,
                            speed_bound=scn.metrics.divergence_speed_rad_s,
-                           ramp=operator_ramp(setup.operator, res.t)))
+                           ramp=operator_ramp(setup.operator, res.t),
+                           tail_s=scn.metrics.oscillation_window_s,
+                           tail_speed=scn.metrics.oscillation_speed_rad_s,
+                           tail_cycles=scn.metrics.oscillation_cycles,
+                           tail_sustain=scn.metrics.oscillation_sustain_ratio))
     m['torque_saturations'] = list(res.saturations)
     m['wall_time_s'] = res.wall_time_s
     return m

@@ -124,6 +124,11 @@ class OperatorConfig:
     rest_point_m: tuple[float, ...] = param((0.707, 1.707), 'm', "x_m0 (one value per task "
                                             "axis: 2 for a planar arm, 3 for a URDF arm)",
                                             min_length=2)
+    set_point_travel_m: tuple[float, ...] = param((), 'm', "the hand's set point moves by this "
+                                                  "with the force's envelope s(t) in [0, 1]: "
+                                                  'x_m0(t) = rest_point_m + s(t) travel (a '
+                                                  'stiff hand that drives the master and lets '
+                                                  'go; one value per task axis; empty: fixed)')
     force: TrapezoidConfig = section(TrapezoidConfig, 'external operator force f_h(t)')
 
 
@@ -227,6 +232,20 @@ class MetricsConfig:
     divergence_speed_rad_s: float = param(20.0, 'rad/s', 'a run whose joint speed exceeds '
                                           'this has diverged (the benchmark\'s stability test)',
                                           lo=0.0, lo_open=True)
+    oscillation_window_s: float = param(3.0, 's', 'the tail of the run (after the operator has '
+                                        'let go) in which a sustained oscillation is looked '
+                                        'for', lo=0.0, lo_open=True)
+    oscillation_speed_rad_s: float = param(0.1, 'rad/s', 'a tail whose RMS joint speed (both '
+                                           'arms) exceeds this while its fastest joint '
+                                           'reverses at least 2 oscillation_cycles times is '
+                                           'oscillating (a limit cycle: the benchmark counts '
+                                           'it unstable)', lo=0.0, lo_open=True)
+    oscillation_cycles: int = param(1, '1', 'full cycles the tail must show to count as an '
+                                    'oscillation', lo=1)
+    oscillation_sustain_ratio: float = param(0.7, '1', 'and its second half keeps at least this '
+                                             "fraction of its first half's RMS speed (a "
+                                             'decaying swing settles; a limit cycle does not)',
+                                             lo=0.0)
 
 
 @dataclass(frozen=True)
@@ -501,6 +520,8 @@ def validate(scn: Scenario) -> None:
     dim = 2 if scn.master.model == 'planar' else 3
     for key, value in (('operator.rest_point_m', scn.operator.rest_point_m),
                        ('operator.force.amplitude_n', scn.operator.force.amplitude_n),
+                       *((('operator.set_point_travel_m', scn.operator.set_point_travel_m),)
+                         if scn.operator.set_point_travel_m else ()),
                        ('environment.rest_point_m', scn.environment.rest_point_m)):
         if len(value) != dim:
             raise ScenarioError(key, list(value), f'{dim} numbers (one per task axis of a '
@@ -720,9 +741,14 @@ def build(scn: Scenario) -> Setup:
     validate(scn)
     m_arm, s_arm = make_arm(scn, 'master'), make_arm(scn, 'slave')
     f = scn.operator.force
+    # a moving set point x_m0 + s(t) travel adds -k_h s(t) travel to F_h: it is carried as
+    # part of the trapezoid (same envelope), so every engine and kernel sees it unchanged
+    amp = np.asarray(f.amplitude_n, dtype=np.float64)
+    if scn.operator.set_point_travel_m:
+        amp = amp - scn.operator.stiffness_n_per_m * np.asarray(scn.operator.set_point_travel_m)
     op = SpringDamper(scn.operator.damping_n_s_per_m, scn.operator.stiffness_n_per_m,
                       scn.operator.rest_point_m,
-                      Trapezoid(f.amplitude_n, f.t_rise_start_s, f.t_rise_end_s,
+                      Trapezoid(amp, f.t_rise_start_s, f.t_rise_end_s,
                                 f.t_fall_start_s, f.t_fall_end_s))
     w = scn.environment.wall
     # the builtin and pinocchio engines model the wall as a unilateral spring-damper; MuJoCo
