@@ -342,6 +342,8 @@ class PlantSim(Node):
         self.t_end_wall = time.monotonic()
         # every subscriber must have the last steps before this process may go away
         from rclpy.duration import Duration
+        # (an acknowledgement answers a heartbeat: teleop_ros/fastdds_profile.xml makes that
+        # 50 ms, where Fast DDS's default of 3 s kept every run waiting here)
         for pub in (*self.pub_js.values(), *self.pub_w.values(), self.pub_clock):
             pub.wait_for_all_acked(Duration(seconds=5))
         self.report()

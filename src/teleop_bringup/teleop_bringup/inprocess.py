@@ -28,7 +28,7 @@ from teleop_core.scenario import Scenario, apply_overrides, load_scenario
 from teleop_core.simulation import SimResult
 from teleop_master.master_node import MasterController
 from teleop_ros.params import scenario_params
-from teleop_ros.runner import make_executor
+from teleop_ros.runner import dds_defaults, make_executor
 from teleop_slave.slave_node import SlaveController
 
 from .collector import Collector
@@ -63,6 +63,7 @@ def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (),
               if not (isinstance(v, list) and not v)]
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     ctx = Context()
+    dds_defaults()
     rclpy.init(context=ctx, domain_id=domain_id if domain_id is not None else random.randint(100, 200))
     nodes = []
     try:

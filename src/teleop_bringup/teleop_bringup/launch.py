@@ -280,7 +280,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     from rclpy.context import Context
 
     from teleop_ros.params import write_params_file
-    from teleop_ros.runner import make_executor
+    from teleop_ros.runner import dds_defaults, make_executor
 
     from .collector import Collector
 
@@ -291,6 +291,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     os.environ['ROS_DOMAIN_ID'] = str(domain_id)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     ctx = Context()
+    dds_defaults()
     rclpy.init(context=ctx, domain_id=domain_id)
     collector = Collector(scn, context=ctx)
     executor = make_executor(ctx)

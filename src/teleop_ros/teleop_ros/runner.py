@@ -128,9 +128,23 @@ class StopFlag:
         self.event.set()
 
 
+#: Fast DDS defaults of every node (the file says why): applied unless the user names a file
+DDS_PROFILE = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'fastdds_profile.xml')
+
+
+def dds_defaults() -> None:
+    """Point Fast DDS at the testbed's profile (a 50 ms heartbeat), unless the environment
+    names a profile file already. Call before the first ``rclpy.init`` of the process."""
+    if not (os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE')
+            or os.environ.get('FASTDDS_DEFAULT_PROFILES_FILE')):
+        os.environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = DDS_PROFILE
+
+
 def init_quietly(args: list[str] | None = None, context: Context | None = None,
                  domain_id: int | None = None) -> None:
-    """``rclpy.init`` without rclpy's signal handlers (see the module docstring)."""
+    """``rclpy.init`` without rclpy's signal handlers (see the module docstring), with the
+    testbed's Fast DDS defaults (:func:`dds_defaults`)."""
+    dds_defaults()
     rclpy.init(args=args, context=context, domain_id=domain_id,
                signal_handler_options=SignalHandlerOptions.NO)
 
