@@ -65,10 +65,11 @@ def relay_hop() -> dict[str, float]:
     return out
 
 
-def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0) -> dict[str, float]:
+def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0,
+                over: tuple[str, ...] = ()) -> dict[str, float]:
     """The four node processes and nothing else; figures from plant_sim's own report."""
     scn = load_scenario('paper', [f'duration_s={duration!r}', f'graph.mode={mode}',
-                                  f'graph.realtime_priority={priority}'])
+                                  f'graph.realtime_priority={priority}', *over])
     with tempfile.TemporaryDirectory() as tmp:
         params = Path(tmp) / 'params.yaml'
         write_params_file(scn, str(params))
@@ -108,6 +109,37 @@ def lockstep_with_observer(duration: float) -> float:
         log = (Path(tmp) / 'logs' / 'plant_sim.log').read_text()
     m = re.search(r'real-time factor ([0-9.]+)', log)  # stepping only, as graph_alone
     return float(m.group(1)) if status == 0 and m else float('nan')
+
+
+def lockstep_recorded(duration: float) -> float:
+    """RTF of the lock-step graph with the recorder writing every topic (teleop-launch
+    --record): plant_sim's stepping figure, as graph_alone."""
+    from teleop_bringup.launch import run_recorded
+    scn = load_scenario('paper', [f'duration_s={duration!r}'])
+    with tempfile.TemporaryDirectory() as tmp:
+        status = run_recorded(scn, Path(tmp), Path(tmp) / 'bag', _domain(), quiet=True)
+        log = (Path(tmp) / 'logs' / 'plant_sim.log').read_text()
+    m = re.search(r'real-time factor ([0-9.]+)', log)
+    return float(m.group(1)) if status == 0 and m else float('nan')
+
+
+def launch_phases(duration: float = 0.5) -> dict[str, float]:
+    """teleop-launch as a user runs it: wall time from the command to plant_sim's step 0
+    (process start, imports, discovery), the stepping, and from the last step to the exit."""
+    import time
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.time()
+        p = subprocess.run(['teleop-launch', '--duration', repr(duration), '--out', tmp,
+                            '--domain-id', str(_domain()), '--no-figures', '--quiet'],
+                           capture_output=True, text=True, timeout=300)
+        total = time.time() - t0
+        log = (Path(tmp) / 'logs' / 'plant_sim.log').read_text()
+    stamp = {k: float(re.search(r'\[(\d+\.\d+)\] \[plant_sim\]: ' + pat, log).group(1))
+             for k, pat in (('start', 'graph connected'), ('end', 'done:'))}
+    if p.returncode != 0:
+        return {}
+    return {'to_step0_s': stamp['start'] - t0, 'stepping_s': stamp['end'] - stamp['start'],
+            'after_s': t0 + total - stamp['end'], 'total_s': total}
 
 
 def delay_accuracy(duration: float) -> dict[str, float]:
@@ -175,13 +207,19 @@ def rows(reps: int) -> list[dict[str, str]]:
     ls = [graph_alone(5.0) for _ in range(max(1, reps // 3))]
     rtf = statistics.median(x.get('rtf', float('nan')) for x in ls)
     step = 1e-3 / rtf  # wall per 1 ms step [s]
+    one = [graph_alone(5.0, over=('graph.lookahead=false',)) for _ in range(max(1, reps // 3))]
+    rtf_one = statistics.median(x.get('rtf', float('nan')) for x in one)
     obs = statistics.median(lockstep_with_observer(5.0) for _ in range(max(1, reps // 3)))
+    recd = statistics.median(lockstep_recorded(5.0) for _ in range(max(1, reps // 3)))
+    nan = float('nan')
+    phases = [launch_phases() for _ in range(max(1, reps // 2))]
+    ph = {k: statistics.median(x.get(k, nan) for x in phases) for k in
+          ('to_step0_s', 'stepping_s', 'after_s', 'total_s')}
     rt = graph_alone(10.0, 'realtime')
     rtp = graph_alone(10.0, 'realtime', priority=80)
     hop = relay_hop()
     acc = delay_accuracy(5.0)
     val = validation_cost()
-    nan = float('nan')
     return [
         row('input validation per message (stamp, count, names, finite, limits)',
             f"JointState {val['state'] * 1e6:.1f} us, WrenchStamped {val['wrench'] * 1e6:.1f} us",
@@ -190,11 +228,19 @@ def rows(reps: int) -> list[dict[str, str]]:
         row('bare rclpy: two-process publish/answer round trip (JointState)',
             f'median {rtt * 1e6:.0f} us, p99 {p99 * 1e6:.0f} us, {per_s:,.0f}/s',
             bar='the reference for the rows below'),
-        row('lock-step graph, 4 processes, 1 kHz, paper scenario (5 s)',
+        row('lock-step graph, 4 processes, 1 kHz, paper scenario (5 s), relay lookahead',
             f'RTF {rtf:.2f} ({step * 1e3:.2f} ms per step)', f'bare round trip {rtt * 1e3:.3f} ms',
-            f'{step / rtt:.1f} round trips per step', 'RTF >= 0.5'),
+            f'{step / rtt:.1f} round trips per step', 'RTF >= 1.5'),
+        row('the same, relay one step at a time (graph.lookahead: false)', f'RTF {rtf_one:.2f}',
+            f'lookahead RTF {rtf:.2f}', f'lookahead {rtf / rtf_one:.2f}x faster'),
         row('the same with the collector observing 10 topics (teleop-launch)', f'RTF {obs:.2f}',
             f'graph alone RTF {rtf:.2f}', f'{obs / rtf:.2f}x'),
+        row('teleop-launch --duration 0.5 (lock-step, 4 node processes and the collector)',
+            f"command to step 0: {ph['to_step0_s']:.2f} s; stepping {ph['stepping_s']:.2f} s; "
+            f"last step to exit {ph['after_s']:.2f} s; total {ph['total_s']:.2f} s",
+            bar='step 0 within 2 s'),
+        row('the same with the recorder writing every topic (teleop-launch --record)',
+            f'RTF {recd:.2f}', f'graph alone RTF {rtf:.2f}', f'{recd / rtf:.2f}x', 'RTF >= 1.0'),
         *[row(f'real time, 1 kHz plant timer (10 s), {label}: control period',
               f"jitter p50 {r.get('jit50_ms', nan):.3f} ms, p99 {r.get('jit99_ms', nan):.3f} ms; "
               f"period max {r.get('max_ms', nan):.1f} ms, {r.get('missed', -1)} of {r.get('ticks', -1)} "

@@ -3,6 +3,8 @@ simulation of the same scenario."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -48,9 +50,14 @@ def test_lockstep_graph_repeats_exactly(domain_id):
      'delay.forward.jitter_amplitude_s=0.05'],
     ['duration_s=1.5', 'controller.name=case3'],
     ['duration_s=1.5', 'controller.name=case2', 'master.torque_limit_nm=[12, 4]'],
+    ['duration_s=1.5', 'graph.lookahead=false'],
+    ['duration_s=1.5', 'delay.forward.kind=trace',
+     'delay.forward.trace_file=' + str(Path(__file__).parent.parent / 'data' / 'trace.csv')],
 ])
 def test_graph_equals_monolithic_variants(domain_id, over):
-    """Packet semantics with seeded loss and reordering, the baselines, torque limits."""
+    """Packet semantics with seeded loss and reordering (the lookahead path: the relay
+    answers up to 200 and 100 steps ahead), the baselines, torque limits, the relay one step
+    at a time (no lookahead), a trace's lower bound."""
     res = run_graph('paper', over, domain_id=domain_id)
     _assert_equal_to_monolithic(res, over)
 

@@ -103,8 +103,9 @@ def test_both_readers_decode_every_message(recorded):
 
 
 def test_log_time_is_sim_time_and_stamps_kept(recorded):
-    """log_time runs on the recorder's sim clock; delayed messages keep the sender's stamp, so
-    receive time minus stamp is the delay applied."""
+    """log_time runs on the recorder's sim clock; delayed messages keep the sender's stamp; the
+    relay's record gives each step's applied delay, and with lookahead the samples reach the
+    bag before the step they answer."""
     bag, _ = recorded
     r = BagReader(bag)
     log = [m.log_time_ns for m in r.raw(topics=['/master/joint_states'])]
@@ -112,13 +113,23 @@ def test_log_time_is_sim_time_and_stamps_kept(recorded):
     from teleop_bag.analyze import applied_delays
     d = applied_delays(r)['slave']
     late = d[d[:, 0] > 1.0]
-    # receive time includes the recorder's own lag, so only the lower bound is a property
-    assert np.all(late[:, 2] >= 0.2 - 1e-3)
-    assert np.all(np.diff([m.log_time_ns for m in r.raw()]) >= 0)
-    # the relay's own report: exact to the step
+    # lock-step: the relay's record of each step, the delay given to the step's sample: at
+    # least the requested one, less than a step more
     scn = load_scenario('paper', ['duration_s=2'])
     from teleop_core.scenario import build
     prof = build(scn).forward_delay
+    assert np.all(late[:, 2] >= prof(late[:, 0]) - 1e-9)
+    assert np.all(late[:, 2] < prof(late[:, 0]) + 1e-3 + 1e-9)
+    np.testing.assert_allclose(late[:, 0] - late[:, 1], late[:, 2], atol=1e-9)
+    assert np.all(np.diff([m.log_time_ns for m in r.raw()]) >= 0)
+    # the relay answers ahead of the step (lookahead, d_min 0.2 s): a sample for step k is
+    # recorded before the recorder's clock reaches t_k. Here d_m >= 0.35 s, so one step at a
+    # time no sample would be in the bag less than 0.34 s after its stamp
+    recv = [(m.log_time_ns * 1e-9, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+            for m, msg in r.decoded(topics=['/channel/to_slave/joint_states'])]
+    assert prof(np.linspace(0.5, 2.0, 301)).min() > 0.34
+    assert min(a - b for a, b in recv if b > 0.5) < 0.3
+    # the relay's own report: exact to the step
     for raw, msg in r.decoded(topics=['/channel/delays/to_slave']):
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         if t > 0.5:

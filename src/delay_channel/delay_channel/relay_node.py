@@ -9,8 +9,13 @@ stamped with the receive time, in lock-step the step the sample answers): x = re
 [s], y = applied delay [s], z = stamp of the forwarded sample's state [s] (the initial sample:
 0, or -T for a computed payload, which stands for the step before the first).
 
-Lock-step: each incoming state of step k yields exactly one forwarded message, the one visible
-at t_k (the initial state, stamped 0, until the first sample is old enough). Real time: a
+Lock-step: the relay forwards exactly one message per step, in step order: the one visible at
+t_k (the initial state, stamped 0, until the first sample is old enough). With lookahead
+(``graph.lookahead``, on by default) it answers step k + L as soon as the incoming state of
+step k is in, L = :func:`~teleop_core.delay.lookahead_steps` of the direction's delay (its
+lower bound in control periods): no later sample can be visible by then, so the answer is
+the monolithic run's and the relay is off the critical path (each side's plant-controller
+loop runs without waiting for it). L = 0 (zero delay): one step at a time. Real time: a
 wall-clock timer at twice the control rate forwards each sample when it becomes visible.
 
 A law that sends more than its arm's state (wave variables, TDPA, four-channel) has its
@@ -33,7 +38,7 @@ from geometry_msgs.msg import Vector3Stamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from teleop_core.delay import DelayLine
+from teleop_core.delay import DelayLine, lookahead_steps
 from teleop_core.scenario import build
 from teleop_ros import qos, topics
 from teleop_ros.channel import decode_payload, input_topic, payload_message, sends_state
@@ -60,6 +65,13 @@ class Relay(Node):
         self.topic_in = {d: self.resolve_topic_name(input_topic(self.laws[src], src))
                          for d, (src, _) in DIRECTIONS.items()}
         self.last_step = {d: -1 for d in DIRECTIONS}
+        # lock-step: the last step answered per direction (a computed payload's step 0 is the
+        # receiver's initial one) and how far ahead of the incoming step it may answer
+        self.answered = {d: (0 if self.laws[src].lag else -1)
+                         for d, (src, _) in DIRECTIONS.items()}
+        self.lookahead = {d: lookahead_steps(setup.forward_delay if d == 'forward'
+                                             else setup.backward_delay, self.tc)
+                          if scn.graph.lookahead else 0 for d in DIRECTIONS}
         # the run's last step (none for an endless run): a computed payload's answer to the
         # last state would be for a step that never comes
         self.final_step = (round(scn.duration_s / self.tc) if math.isfinite(scn.duration_s)
@@ -98,9 +110,11 @@ class Relay(Node):
         if self.mode == 'realtime':
             # release due samples at twice the control rate: at most half a period late
             self.create_timer(self.tc / 2.0, self.realtime_tick)
+        ahead = (f', lookahead {self.lookahead["forward"]}/{self.lookahead["backward"]} steps'
+                 if self.mode == 'lockstep' else '')
         self.get_logger().info(f'relay: d_m {setup.forward_delay.describe()}, d_s '
                                f'{setup.backward_delay.describe()}, {scn.delay.semantics} '
-                               f'semantics, {self.mode}')
+                               f'semantics, {self.mode}{ahead}')
 
     @property
     def rejected(self) -> int:
@@ -127,13 +141,17 @@ class Relay(Node):
             lag_steps = self.laws[src].lag
             if lag_steps and k == 0:
                 self._record(direction, 0.0, to_stamp(0.0), -math.inf)
-            t_out = (k + lag_steps) * self.tc
-            stamp, out = line.visible(t_out)
-            self.pub[direction].publish(out)
-            if lag_steps and self.final_step is not None and k + lag_steps > self.final_step:
-                return
-            self._record(direction, t_out, to_stamp(t_out) if lag_steps else msg.header.stamp,
-                         stamp)
+            # lookahead: nothing sent after this message can be visible before step
+            # k + lag + L, so every step up to it is answered now
+            last = k + lag_steps + self.lookahead[direction]
+            if self.final_step is not None:
+                last = min(last, self.final_step)
+            for m in range(self.answered[direction] + 1, last + 1):
+                t_out = m * self.tc
+                stamp, out = line.visible(t_out)
+                self.pub[direction].publish(out)
+                self._record(direction, t_out, to_stamp(t_out), stamp)
+            self.answered[direction] = max(self.answered[direction], last)
             return
         ns = self.guard.stamp_ok(topic, msg.header.stamp)
         if ns is None or not self._valid(topic, msg, src):

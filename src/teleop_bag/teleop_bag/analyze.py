@@ -33,19 +33,29 @@ def bag_scenario(reader: BagReader, fallback: str | None = None) -> Scenario:
     raise BagError(reader.bag, 'no recorded scenario in the bag; pass --scenario')
 
 
-def applied_delays(reader: BagReader) -> dict[str, np.ndarray]:
-    """Per forwarded message on channel/to_<side>: (receive log time, stamp, applied =
-    receive - stamp) [s], receive time on the recorder's clock."""
-    out: dict[str, list[tuple[float, float]]] = {'slave': [], 'master': []}
-    topics = {f'/channel/to_{s}/joint_states': s for s in out}
-    for raw, msg in reader.decoded(topics=list(topics)):
-        side = topics[raw.topic]
-        out[side].append((raw.log_time_ns * 1e-9, stamp_s(msg.header.stamp)))
-    res = {}
-    for side, rows in out.items():
-        arr = np.array(rows) if rows else np.zeros((0, 2))
-        res[side] = np.column_stack([arr, arr[:, 0] - arr[:, 1]]) if arr.size else np.zeros((0, 3))
-    return res
+def applied_delays(reader: BagReader, mode: str | None = None) -> dict[str, np.ndarray]:
+    """Per forwarded message towards each side: (receive time, stamp, applied delay) [s].
+
+    Real time: the receive time is the recorder's log time of channel/to_<side> (so the
+    applied delay includes the recording lag). Lock-step: the relay's own record
+    (channel/delays/to_<side>): the step the sample answers, the stamp of its state and the
+    delay it was given, exact to the step. The log time would not do: with lookahead the
+    relay sends a sample before the step it answers (``graph.lookahead``). ``mode``: the
+    bag's ``graph.mode`` (read from the bag when not given)."""
+    if mode is None:
+        mode = bag_scenario(reader, None).graph.mode
+    out: dict[str, list[tuple[float, float, float]]] = {'slave': [], 'master': []}
+    if mode == 'lockstep':
+        topics = {f'/channel/delays/to_{s}': s for s in out}
+        for raw, msg in reader.decoded(topics=list(topics)):
+            out[topics[raw.topic]].append((stamp_s(msg.header.stamp), msg.vector.z,
+                                           msg.vector.y))
+    else:
+        topics = {f'/channel/to_{s}/joint_states': s for s in out}
+        for raw, msg in reader.decoded(topics=list(topics)):
+            t, st = raw.log_time_ns * 1e-9, stamp_s(msg.header.stamp)
+            out[topics[raw.topic]].append((t, st, t - st))
+    return {side: np.array(rows) if rows else np.zeros((0, 3)) for side, rows in out.items()}
 
 
 def analyze_bag(bag: str | Path, out: str | Path | None = None,
@@ -79,7 +89,8 @@ def _plot_delays(reader: BagReader, res: SimResult, out: Path) -> None:
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    d = applied_delays(reader)
+    mode = res.scenario.graph.mode
+    d = applied_delays(reader, mode)
     relay: dict[str, list[tuple[float, float]]] = {'slave': [], 'master': []}
     for raw, msg in reader.decoded(topics=['/channel/delays/to_slave', '/channel/delays/to_master']):
         relay[raw.topic.rsplit('_', 1)[1]].append((stamp_s(msg.header.stamp), msg.vector.y))
@@ -87,8 +98,8 @@ def _plot_delays(reader: BagReader, res: SimResult, out: Path) -> None:
     for ax, side, req, label in ((axes[0], 'slave', res.d_m, 'd_m (master -> slave)'),
                                  (axes[1], 'master', res.d_s, 'd_s (slave -> master)')):
         rows = d[side]
-        if rows.size:
-            t0 = rows[0, 0] - res.t[0] if res.scenario.graph.mode == 'realtime' else 0.0
+        if rows.size and mode == 'realtime':
+            t0 = rows[0, 0] - res.t[0]
             ax.plot(rows[:, 0] - t0, rows[:, 2], '.', ms=1.5, color='tab:orange',
                     label='receive (recorder clock) - stamp: includes recording lag')
         if relay[side]:
@@ -110,6 +121,7 @@ def _plot_delays(reader: BagReader, res: SimResult, out: Path) -> None:
         for r in d[side]:
             rows.append((side, *r))
     with (out / 'applied_delays.csv').open('w') as fh:
+        # lock-step: receive time = the step the sample answers (the relay's record)
         fh.write('receiver,receive_time_s,stamp_s,applied_delay_s\n')
         for side, a, b, c in rows:
             fh.write(f'{side},{a:.9f},{b:.9f},{c:.9f}\n')

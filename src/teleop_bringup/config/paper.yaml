@@ -225,4 +225,5 @@
     graph.realtime_priority: 0
     graph.realtime_reliability: reliable
     graph.plant_sides: both
+    graph.lookahead: true
     graph.master_from_bag: ''

@@ -33,7 +33,7 @@ import numpy.typing as npt
 from .errors import ScenarioError
 
 __all__ = ['DelayProfile', 'ConstantDelay', 'SinusoidDelay', 'TraceDelay', 'JitterDelay', 'ScaledDelay',
-           'DelayLine', 'visible_indices', 'TOLERANCE_S', 'block_uniform']
+           'DelayLine', 'visible_indices', 'lookahead_steps', 'TOLERANCE_S', 'block_uniform']
 
 Arr = npt.NDArray[np.float64]
 #: Stamps within this of the cut-off count as old enough (guards float rounding on the grid).
@@ -56,9 +56,10 @@ def block_uniform(seed: int, start: int, count: int) -> Arr:
 
 
 class DelayProfile:
-    """A delay d(t) >= 0 [s] with a known bound and maximum rate."""
+    """A delay d(t) >= 0 [s] with a known bound, lower bound and maximum rate."""
 
     bound: float
+    lower: float = 0.0  # a profile that does not know its lower bound claims none
     max_rate: float
 
     def __call__(self, t: npt.ArrayLike) -> Any:
@@ -70,7 +71,8 @@ class DelayProfile:
         raise NotImplementedError
 
     def describe(self) -> str:
-        return f'{type(self).__name__}(bound {self.bound:.4g} s, max rate {self.max_rate:.4g} s/s)'
+        return (f'{type(self).__name__}(lower {self.lower:.4g} s, bound {self.bound:.4g} s, '
+                f'max rate {self.max_rate:.4g} s/s)')
 
 
 class ConstantDelay(DelayProfile):
@@ -80,7 +82,7 @@ class ConstantDelay(DelayProfile):
         if not (math.isfinite(value_s) and value_s >= 0.0):
             raise ScenarioError('delay.offset_s', value_s, 'a finite number >= 0 [s]')
         self.value = float(value_s)
-        self.bound, self.max_rate = self.value, 0.0
+        self.bound, self.lower, self.max_rate = self.value, self.value, 0.0
 
     def _eval(self, t: Arr) -> Arr:
         return np.full(t.shape, self.value)
@@ -102,6 +104,7 @@ class SinusoidDelay(DelayProfile):
                                 f'>= sum of |amplitudes| = {np.sum(np.abs(a)):g} s, so that d >= 0')
         self.offset, self.a, self.w, self.ph = float(offset_s), a, w, ph
         self.bound = self.offset + float(np.sum(np.abs(a)))
+        self.lower = self.offset - float(np.sum(np.abs(a)))
         self.max_rate = float(np.sum(np.abs(a * w)))
 
     def _eval(self, t: Arr) -> Arr:
@@ -114,7 +117,8 @@ class SinusoidDelay(DelayProfile):
 class TraceDelay(DelayProfile):
     """Piecewise-linear d(t) through (t_i, d_i) points, held constant outside them.
 
-    ``from_csv`` reads two columns ``t_s, delay_s`` (a header line is optional).
+    ``from_csv`` reads two columns ``t_s, delay_s`` (a header line is optional; lines starting
+    with ``#`` are comments).
     """
 
     def __init__(self, times_s: Sequence[float], delays_s: Sequence[float],
@@ -132,7 +136,7 @@ class TraceDelay(DelayProfile):
         if np.any(d < 0.0):
             raise ScenarioError(source, float(d.min()), 'delays >= 0 [s]')
         self.t, self.d = t, d
-        self.bound = float(d.max())
+        self.bound, self.lower = float(d.max()), float(d.min())
         self.max_rate = float(np.max(np.abs(np.diff(d) / np.diff(t)))) if t.size > 1 else 0.0
 
     @classmethod
@@ -141,6 +145,7 @@ class TraceDelay(DelayProfile):
         if not p.is_file():
             raise ScenarioError('delay.trace_file', str(path), 'an existing CSV file')
         times, delays = [], []
+        header = False
         with p.open(newline='') as fh:
             for lineno, row in enumerate(csv.reader(fh), start=1):
                 if not row or row[0].strip().startswith('#'):
@@ -148,8 +153,9 @@ class TraceDelay(DelayProfile):
                 try:
                     tv, dv = float(row[0]), float(row[1])
                 except (ValueError, IndexError):
-                    if lineno == 1 and not times:
-                        continue  # header
+                    if not header and not times:
+                        header = True
+                        continue  # one header line before the data (comments may precede it)
                     raise ScenarioError(f'{p.name} line {lineno}', ','.join(row),
                                         'two numbers: t_s, delay_s') from None
                 times.append(tv)
@@ -172,6 +178,7 @@ class JitterDelay(DelayProfile):
             raise ScenarioError('delay.jitter_correlation_s', correlation_s, 'a number > 0 [s]')
         self.base, self.amp, self.corr, self.seed = base, float(amplitude_s), float(correlation_s), int(seed)
         self.bound = base.bound + self.amp
+        self.lower = max(base.lower - self.amp, 0.0)
         self.max_rate = base.max_rate + 2.0 * self.amp / self.corr
 
     def _eval(self, t: Arr) -> Arr:
@@ -192,9 +199,20 @@ class ScaledDelay(DelayProfile):
             raise ScenarioError('delay.scale', factor, 'a finite number >= 0')
         self.base, self.factor = base, float(factor)
         self.bound, self.max_rate = base.bound * self.factor, base.max_rate * self.factor
+        self.lower = base.lower * self.factor
 
     def _eval(self, t: Arr) -> Arr:
         return self.factor * self.base(t)
+
+
+def lookahead_steps(profile: DelayProfile, period_s: float) -> int:
+    """How many control periods ahead a receiver's sample is known: the largest L such that
+    a sample sent after t_k can never be visible at t_k+L (it arrives at or after
+    t_k+1 + d_min > t_k+L + the tolerance), from the profile's lower bound d_min, for both
+    semantics, any loss and either ordering. 0 when d_min is zero (no lookahead). A margin of
+    1 ns covers the rounding of d(t) near its bound."""
+    x = (profile.lower - TOLERANCE_S - 1e-9) / period_s
+    return max(0, int(math.ceil(x))) if math.isfinite(x) else 0
 
 
 class DelayLine:

@@ -310,6 +310,11 @@ class GraphConfig:
     plant_sides: str = param('both', '', 'real time: the arms this plant_sim simulates and '
                              'publishes (one plant per host: master or slave)',
                              choices=('both', 'master', 'slave'))
+    lookahead: bool = param(True, '', 'lock-step: the relay answers a step as soon as the '
+                            "delay's lower bound d_min makes its sample certain, up to "
+                            'd_min / control_period_s steps ahead (conservative lookahead: the '
+                            'relay leaves the critical path; zero delay: none); false: one '
+                            'step behind the other')
     master_from_bag: str = param('', '', 'lock-step: replay the master side (joint states and '
                                  'wrench) from this bag instead of simulating it; no master '
                                  'controller runs')
