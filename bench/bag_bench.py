@@ -125,6 +125,35 @@ def replay_lateness(bag: Path, seconds_topics: list[str]) -> dict[str, float]:
     return stats
 
 
+def replay_at_subscriber(bag: Path, topics: list[str], seconds: float,
+                         player: str = 'ours') -> dict[str, float]:
+    """Replay lateness measured where it matters: at a subscriber in another process
+    (bench/lateness_sub.py), for ``teleop-bag play`` at rate 1 or, as the peer, a bare rclpy
+    publisher sending the same bytes at the same times (bench/bare_replay.py)."""
+    import json
+    import random
+    import subprocess
+    import sys
+
+    from teleop_bringup.launch import ros_env
+    here = Path(__file__).resolve().parent
+    env = ros_env(random.randint(150, 230))
+    sub = subprocess.Popen([sys.executable, str(here / 'lateness_sub.py'), repr(seconds), *topics],
+                           env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        assert sub.stdout.readline().strip() == 'ready'
+        if player == 'ours':
+            cmd = ['teleop-bag', 'play', str(bag), '--topics', *topics, '--wait', '10']
+        else:
+            cmd = [sys.executable, str(here / 'bare_replay.py'), str(bag), *topics]
+        subprocess.run(cmd, env=env, capture_output=True, timeout=seconds + 60)
+        out = sub.communicate(timeout=seconds + 30)[0]
+    finally:
+        if sub.poll() is None:
+            sub.kill()
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def rows(reps: int) -> list[dict[str, str]]:
     msgs, types = _messages(10.0)
     n = len(msgs)
@@ -139,7 +168,11 @@ def rows(reps: int) -> list[dict[str, str]]:
                  sum(f.stat().st_size for f in (Path(tmp) / 'rosbags0').glob('*.mcap')))
         r_rb = [_read_rosbags(Path(tmp) / 'ours0') for _ in range(max(1, reps // 2))]
         r_mc = [_read_mcap(Path(tmp) / 'ours0') for _ in range(max(1, reps // 2))]
-        lat = replay_lateness(Path(tmp) / 'ours0', ['/master/joint_states', '/slave/joint_states'])
+        two = ['/master/joint_states', '/slave/joint_states']
+        lat = replay_lateness(Path(tmp) / 'ours0', two)
+        at_sub = [(replay_at_subscriber(Path(tmp) / 'ours0', two, 10.0, 'ours'),
+                   replay_at_subscriber(Path(tmp) / 'ours0', two, 10.0, 'bare'))
+                  for _ in range(max(1, reps // 3))]
     o, t, p = statistics.median(ours), statistics.median(theirs), statistics.median(plain)
     rb, mc = statistics.median(r_rb), statistics.median(r_mc)
     from bench import row
@@ -153,7 +186,17 @@ def rows(reps: int) -> list[dict[str, str]]:
         row('our bag read back, every message decoded', f'mcap + mcap-ros2 {n / mc:,.0f} msg/s',
             f'rosbags AnyReader {n / rb:,.0f} msg/s', f'mcap-ros2 takes {mc / rb:.2f}x as long',
             'both read every message (tests)'),
-        row('teleop-bag play at rate 1: lateness per message (2 topics at 1 kHz, 10 s)',
+        row('replay at rate 1, lateness at a subscriber in another process (2 topics at 1 kHz, '
+            '10 s)',
+            f"teleop-bag play p50 {statistics.median(a['p50_ms'] for a, _ in at_sub):.3f} ms, "
+            f"p99 {statistics.median(a['p99_ms'] for a, _ in at_sub):.3f} ms, "
+            f"{100 * statistics.median(a['over_5ms'] for a, _ in at_sub):.2f} % over 5 ms",
+            f"bare rclpy publisher p50 {statistics.median(b['p50_ms'] for _, b in at_sub):.3f} ms, "
+            f"p99 {statistics.median(b['p99_ms'] for _, b in at_sub):.3f} ms, "
+            f"{100 * statistics.median(b['over_5ms'] for _, b in at_sub):.2f} % over 5 ms",
+            f"p99 {statistics.median(a['p99_ms'] for a, _ in at_sub) / statistics.median(b['p99_ms'] for _, b in at_sub):.2f}x the bare one",
+            'p99 within 2x of the bare publisher'),
+        row('teleop-bag play at rate 1: lateness per message at the publisher (2 topics at 1 kHz, 10 s)',
             f"p50 {lat.get('p50_ms', nan):.3f} ms, p99 {lat.get('p99_ms', nan):.3f} ms, max "
             f"{lat.get('max_ms', nan):.1f} ms; {lat.get('received', 0)} of {lat.get('messages', 0)} received"),
     ]
