@@ -13,7 +13,7 @@ from .metrics import format_table
 from .scenario import Scenario, load_scenario, scenario_names
 from .schema import describe
 
-__all__ = ['sim_main', 'ProgressBar']
+__all__ = ['sim_main', 'ProgressBar', 'animation_args', 'write_animation']
 
 
 class ProgressBar:
@@ -57,6 +57,41 @@ def common_scenario_args(parser: argparse.ArgumentParser) -> None:
                         '(repeatable; VALUE is YAML)')
 
 
+def animation_args(parser: argparse.ArgumentParser) -> None:
+    """--animate, --fps, --speed (teleop-sim, teleop-bag analyze)."""
+    parser.add_argument('--animate', nargs='?', const='animation.mp4', metavar='FILE',
+                        help='also write an animation: both arms side by side with the delayed '
+                        'ghosts and the error with a time cursor (FILE in the output folder, '
+                        'default animation.mp4; an animated GIF where ffmpeg is missing) and '
+                        'its middle frame as animation_frame.png')
+    parser.add_argument('--fps', type=float, default=20.0,
+                        help='animation frames per second of wall time (default 20; > 0)')
+    parser.add_argument('--speed', type=float, default=1.0,
+                        help='animation: simulated seconds per wall second (default 1; > 0)')
+
+
+def write_animation(res: object, setup: object, out: Path, args: argparse.Namespace,
+                    quiet: bool = False) -> Path:
+    """The --animate file of a run (a bad --fps or --speed: ScenarioError)."""
+    from .animate import animate_run
+    from .errors import ScenarioError
+    for name in ('fps', 'speed'):
+        v = getattr(args, name)
+        if not (v > 0 and v == v and v != float('inf')):
+            raise ScenarioError(f'--{name}', v, 'a finite number > 0')
+    target = Path(args.animate)
+    target = target if target.is_absolute() else out / target
+
+    def show(done: int, total: int) -> None:
+        if not quiet:
+            sys.stderr.write(f'\ranimation: frame {done}/{total}')
+            if done == total:
+                sys.stderr.write('\n')
+            sys.stderr.flush()
+    return animate_run(res, setup, target, fps=args.fps, speed=args.speed,
+                       frame_png=target.parent / 'animation_frame.png', progress=show)
+
+
 def sim_main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog='teleop-sim', description='Simulate the delayed bilateral teleoperator '
@@ -69,6 +104,7 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--quiet', action='store_true', help='no progress bar')
     parser.add_argument('--list-parameters', action='store_true',
                         help='print every scenario key with its default and unit, then exit')
+    animation_args(parser)
     args = parser.parse_args(argv)
     if args.list_parameters:
         print(_parameters_table())
@@ -107,8 +143,17 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
           f'dt = {scn.plant_dt_s * 1e3:g} ms (RK4), control period {scn.control_period_s * 1e3:g} ms; '
           f'simulated in {res.wall_time_s:.3f} s wall')
     print(format_table([(scn.controller.name, metrics)]))
+    animated = ''
+    if args.animate:
+        from .scenario import build
+        try:
+            written = write_animation(res, build(scn), out, args, quiet=args.quiet)
+        except ScenarioError as exc:
+            print(f'teleop-sim: error: {exc}', file=sys.stderr)
+            return 2
+        animated = f', {written.name}, animation_frame.png'
     print(f'wrote {out}/: metrics.json, timeseries.csv, scenario.yaml'
-          + ('' if args.no_figures else ', figures *.png'))
+          + ('' if args.no_figures else ', figures *.png') + animated)
     return 0
 
 
