@@ -151,6 +151,93 @@ def test_analysis_equals_monolithic(recorded, tmp_path):
         assert (tmp_path / f).exists()
 
 
+def test_analyze_animates_the_recorded_run(recorded, tmp_path):
+    """teleop-bag analyze --animate: the bag's run as an animation, one frame per 1/fps s
+    (2 s at 5 frames per second: 11), and its middle frame as a PNG."""
+    bag, _ = recorded
+    p = subprocess.run([BAGCLI, 'analyze', str(bag), '--out', str(tmp_path), '--animate',
+                        'run.gif', '--fps', '5'], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    from PIL import Image
+    with Image.open(tmp_path / 'run.gif') as im:
+        assert im.n_frames == 11
+    assert (tmp_path / 'animation_frame.png').stat().st_size > 10_000
+
+
+def _raw_records(bag, topics=None):
+    return [(m.topic, m.log_time_ns, m.publish_time_ns, bytes(m.data))
+            for m in BagReader(bag).raw(topics=topics)]
+
+
+def test_annotate_adds_the_robots_and_keeps_every_recorded_byte(recorded, tmp_path):
+    """teleop-bag annotate: robot descriptions and /tf (arms and delayed ghosts) decode with
+    rosbags and mcap-ros2, every transform is the forward kinematics of its joint state to
+    1e-9, and the recorded messages are byte for byte what they were."""
+    import shutil
+    bag, _ = recorded
+    copy = tmp_path / 'bag'
+    shutil.copytree(bag, copy)
+    before = _raw_records(copy)
+    p = subprocess.run([BAGCLI, 'annotate', str(copy)], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 0, p.stderr
+    after = BagReader(copy)
+    kept = set(t for t, *_ in before)
+    assert _raw_records(copy, sorted(kept)) == before
+    topics = after.topics()
+    assert topics['/tf'] == 'tf2_msgs/msg/TFMessage'
+    for s in ('master', 'slave'):
+        assert topics[f'/{s}/robot_description'] == 'std_msgs/msg/String'
+        assert topics[f'/{s}/remote/robot_description'] == 'std_msgs/msg/String'
+    # every message decodes with mcap-ros2 and with rosbags
+    assert sum(1 for _ in after.decoded()) == sum(after.topic_counts().values())
+    assert after.undecodable == {}
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+    with AnyReader([copy], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
+        conns = [c for c in r.connections if c.topic == '/tf' or 'robot_description' in c.topic]
+        decoded = [r.deserialize(raw, c.msgtype) for c, _, raw in r.messages(connections=conns)]
+    assert any('<robot' in getattr(m, 'data', '') for m in decoded)
+    # each arm's tip in /tf is its forward kinematics (the slave's base 5 m along y); the
+    # ghosts' tips are the remote arm's at the delivered sample, on the receiving side's base
+    from teleop_core.scenario import build
+    scn = load_scenario('paper', ['duration_s=2'])
+    setup = build(scn)
+    arms = {'master': setup.master_arm, 'slave': setup.slave_arm}
+    base = {'master': np.zeros(2), 'slave': np.array([0.0, 5.0])}
+    states = {}
+    for raw, msg in after.decoded(topics=['/master/joint_states', '/slave/joint_states']):
+        states[(raw.topic.split('/')[1], msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)] = \
+            np.array(msg.position)
+    received = {'master': [], 'slave': []}
+    for raw, msg in after.decoded(topics=['/channel/to_master/joint_states',
+                                          '/channel/to_slave/joint_states']):
+        received[raw.topic.split('/')[2][3:]].append(np.array(msg.position[:2]))
+    checked = {'arm': 0, 'ghost': 0}
+    ghosts = {'master': 0, 'slave': 0}
+    for raw, msg in after.decoded(topics=['/tf']):
+        tips = {tf.child_frame_id: tf for tf in msg.transforms if tf.child_frame_id.endswith('tip')}
+        for frame, tf in tips.items():
+            got = np.array([tf.transform.translation.x, tf.transform.translation.y])
+            stamp = tf.header.stamp.sec * 10**9 + tf.header.stamp.nanosec
+            side = frame.split('/')[0]
+            if '/remote/' in frame:
+                remote = 'slave' if side == 'master' else 'master'
+                q = received[side][ghosts[side]]
+                ghosts[side] += 1
+                want = base[side] + arms[remote].fk(q)
+                checked['ghost'] += 1
+            else:
+                want = base[side] + arms[side].fk(states[(side, stamp)])
+                checked['arm'] += 1
+            np.testing.assert_allclose(got, want, atol=1e-9)
+    assert checked['arm'] == len(states) and checked['ghost'] == sum(map(len, received.values()))
+    # once is enough
+    again = subprocess.run([BAGCLI, 'annotate', str(copy)], capture_output=True, text=True,
+                           timeout=120)
+    assert again.returncode == 2 and 'already annotated' in again.stderr
+
+
 def test_info(recorded):
     bag, _ = recorded
     p = subprocess.run([BAGCLI, 'info', str(bag)], capture_output=True, text=True, timeout=60)

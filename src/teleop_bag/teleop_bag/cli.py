@@ -1,4 +1,4 @@
-"""``teleop-bag info | play | analyze | recover``."""
+"""``teleop-bag info | play | analyze | annotate | recover``."""
 
 from __future__ import annotations
 
@@ -23,6 +23,14 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _annotate(args: argparse.Namespace) -> int:
+    from .annotate import annotate_bag
+    counts = annotate_bag(args.bag, args.out, scenario=args.scenario)
+    where = args.out or args.bag
+    print(f'annotated {where}: ' + ', '.join(f'{t} {c}' for t, c in sorted(counts.items())))
+    return 0
+
+
 def _analyze(args: argparse.Namespace) -> int:
     from teleop_core.metrics import format_table
 
@@ -37,8 +45,14 @@ def _analyze(args: argparse.Namespace) -> int:
         print(f'not used: {sum(bad.values())} undecodable messages '
               f'({", ".join(f"{t} {c}" for t, c in bad.items()) or "none"}), '
               f'{res.extra.get("ignored_messages", 0)} off the step grid, non-finite or repeated')
+    animated = ''
+    if args.animate:
+        from teleop_core.cli import write_animation
+        from teleop_core.scenario import build
+        written = write_animation(res, build(res.scenario), Path(out), args)
+        animated = f', {written.name}, animation_frame.png'
     print(f'wrote {out}/: metrics.json, timeseries.csv, scenario.yaml, figures *.png, '
-          'applied_delays.png, applied_delays.csv')
+          'applied_delays.png, applied_delays.csv' + animated)
     return 0
 
 
@@ -125,7 +139,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument('--out', type=Path, help='output folder (default: BAG/analysis)')
     p.add_argument('--scenario', help='scenario name, scenario YAML or the graph\'s params '
                    'file, for a bag that has no scenario recorded')
+    from teleop_core.cli import animation_args
+    animation_args(p)
     p.set_defaults(fn=_analyze)
+    p = sub.add_parser('annotate', help='add the robots: <side>/robot_description and /tf from '
+                       'the joint states (with the delayed ghosts); recorded messages untouched')
+    p.add_argument('bag', help='bag directory (or its .mcap file)')
+    p.add_argument('--out', type=Path, help='write the annotated bag here (default: the bag '
+                   'itself, rewritten with every recorded message as it was)')
+    p.add_argument('--scenario', help='scenario name or YAML, for a bag that has no scenario '
+                   'recorded')
+    p.set_defaults(fn=_annotate)
     p = sub.add_parser('recover', help='turn a cut-off recording into a valid bag')
     p.add_argument('bag', help='bag directory (or its .mcap file)')
     p.add_argument('--out', type=Path, help='write a new bag here (default: repair in place)')
