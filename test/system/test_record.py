@@ -76,6 +76,12 @@ def _spinning(ctx: Context, *nodes: Node):
         rclpy.try_shutdown(context=ctx)
 
 
+def test_a_layout_lies_beside_the_recording(recorded):
+    bag, _ = recorded
+    layout = json.loads((bag / 'layout.json').read_text())
+    assert 'Plot!q1' in layout['configById'] and 'Plot!delays' in layout['configById']
+
+
 def test_no_message_lost_and_counts_match(recorded):
     """Every per-step topic has exactly K + 1 = 2001 messages (what was published), and
     metadata.yaml says so too."""
@@ -236,6 +242,30 @@ def test_annotate_adds_the_robots_and_keeps_every_recorded_byte(recorded, tmp_pa
     again = subprocess.run([BAGCLI, 'annotate', str(copy)], capture_output=True, text=True,
                            timeout=120)
     assert again.returncode == 2 and 'already annotated' in again.stderr
+    # the Foxglove layout names only topics and fields the bag has
+    p = subprocess.run([BAGCLI, 'layout', str(copy), '-o', str(tmp_path / 'layout.json')],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    layout = json.loads((tmp_path / 'layout.json').read_text())
+    from teleop_bag.layout import plot_paths
+    first = {}
+    for raw, msg in after.decoded():
+        first.setdefault(raw.topic, msg)
+    paths = plot_paths(layout)
+    assert len(paths) >= 10
+    for path in paths:
+        topic, _, fields = path.partition('.')
+        assert topic in first, path
+        value = first[topic]
+        for part in fields.split('.'):
+            name, _, index = part.partition('[')
+            value = getattr(value, name)
+            if index:
+                value = value[int(index.rstrip(']'))]
+        assert isinstance(float(value), float), path
+    urdf = [layer['topic'] for layer in layout['configById']['3D!arms']['layers'].values()]
+    assert sorted(urdf) == sorted(t for t in topics if t.endswith('robot_description'))
+    assert '3D!arms' in json.dumps(layout['layout'])
 
 
 def test_info(recorded):

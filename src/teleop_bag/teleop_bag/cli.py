@@ -1,4 +1,4 @@
-"""``teleop-bag info | play | analyze | annotate | recover``."""
+"""``teleop-bag info | play | analyze | annotate | layout | recover``."""
 
 from __future__ import annotations
 
@@ -20,6 +20,14 @@ def _info(args: argparse.Namespace) -> int:
     from .info import bag_info, format_info
     info = bag_info(args.bag)
     print(json.dumps(info, indent=2) if args.json else format_info(info))
+    return 0
+
+
+def _layout(args: argparse.Namespace) -> int:
+    from .layout import write_layout
+    from .reader import mcap_file
+    out = args.out or (Path(args.bag) if Path(args.bag).is_dir() else mcap_file(args.bag).parent) / 'layout.json'
+    print(f'wrote {write_layout(args.bag, out)}')
     return 0
 
 
@@ -150,6 +158,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument('--scenario', help='scenario name or YAML, for a bag that has no scenario '
                    'recorded')
     p.set_defaults(fn=_annotate)
+    p = sub.add_parser('layout', help='write a Foxglove layout for the bag: a 3D panel of the '
+                       'arms and ghosts, plots of the joints, torques, delays, channel scalars')
+    p.add_argument('bag', help='bag directory (or its .mcap file)')
+    p.add_argument('-o', '--out', type=Path, help='the layout JSON (default: BAG/layout.json)')
+    p.set_defaults(fn=_layout)
     p = sub.add_parser('recover', help='turn a cut-off recording into a valid bag')
     p.add_argument('bag', help='bag directory (or its .mcap file)')
     p.add_argument('--out', type=Path, help='write a new bag here (default: repair in place)')

@@ -269,6 +269,12 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
         graph.stop()  # SIGINT first: a recorder still running finalises its bag
         if flag is not None:
             flag.restore()
+    if status == 0:  # a Foxglove layout beside the recording (teleop-bag layout)
+        from teleop_bag.layout import write_layout
+        try:
+            write_layout(bag, bag / 'layout.json')
+        except Exception as exc:  # noqa: BLE001  the bag is the result; the layout a help
+            print(f'[teleop-launch] no layout.json: {exc}', file=sys.stderr)
     return status
 
 
