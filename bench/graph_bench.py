@@ -101,11 +101,12 @@ def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0,
     return out
 
 
-def lockstep_with_observer(duration: float) -> float:
+def lockstep_with_observer(duration: float, foxglove: bool = False) -> float:
     scn = load_scenario('paper', [f'duration_s={duration!r}'])
     scn = apply_overrides(scn, ['graph.expected_observers=1'])
     with tempfile.TemporaryDirectory() as tmp:
-        status, _ = run(scn, Path(tmp), _domain(), quiet=True)
+        status, _ = run(scn, Path(tmp), _domain(), quiet=True,
+                        foxglove_port=0 if foxglove else None)
         log = (Path(tmp) / 'logs' / 'plant_sim.log').read_text()
     m = re.search(r'real-time factor ([0-9.]+)', log)  # stepping only, as graph_alone
     return float(m.group(1)) if status == 0 and m else float('nan')
@@ -210,6 +211,8 @@ def rows(reps: int) -> list[dict[str, str]]:
     one = [graph_alone(5.0, over=('graph.lookahead=false',)) for _ in range(max(1, reps // 3))]
     rtf_one = statistics.median(x.get('rtf', float('nan')) for x in one)
     obs = statistics.median(lockstep_with_observer(5.0) for _ in range(max(1, reps // 3)))
+    fox = statistics.median(lockstep_with_observer(5.0, foxglove=True)
+                            for _ in range(max(1, reps // 3)))
     recd = statistics.median(lockstep_recorded(5.0) for _ in range(max(1, reps // 3)))
     nan = float('nan')
     phases = [launch_phases() for _ in range(max(1, reps // 2))]
@@ -235,6 +238,9 @@ def rows(reps: int) -> list[dict[str, str]]:
             f'lookahead RTF {rtf:.2f}', f'lookahead {rtf / rtf_one:.2f}x faster'),
         row('the same with the collector observing 10 topics (teleop-launch)', f'RTF {obs:.2f}',
             f'graph alone RTF {rtf:.2f}', f'{obs / rtf:.2f}x'),
+        row('the same with the Foxglove live server on (teleop-launch --foxglove, no client)',
+            f'RTF {fox:.2f}', f'collector alone RTF {obs:.2f}', f'{fox / obs:.2f}x',
+            'within 10 %'),
         row('teleop-launch --duration 0.5 (lock-step, 4 node processes and the collector)',
             f"command to step 0: {ph['to_step0_s']:.2f} s; stepping {ph['stepping_s']:.2f} s; "
             f"last step to exit {ph['after_s']:.2f} s; total {ph['total_s']:.2f} s",

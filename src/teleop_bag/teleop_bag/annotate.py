@@ -41,7 +41,8 @@ import yaml
 from .errors import BagError
 from .reader import BagReader
 
-__all__ = ['annotate_bag', 'planar_urdf', 'prefixed_urdf', 'link_poses', 'SIDE_OFFSET_M']
+__all__ = ['annotate_bag', 'planar_urdf', 'prefixed_urdf', 'link_poses', 'tf_message',
+           'side_bases', 'SIDE_OFFSET_M']
 
 #: how far the slave's base stands from the master's, along the world's y axis [m] (at least
 #: twice an arm's reach apart: planar arms of the paper reach 2 m)
@@ -135,6 +136,33 @@ def link_poses(arm: Any, q: np.ndarray) -> list[tuple[str, np.ndarray, tuple[flo
     return out
 
 
+def tf_message(ts: Any, stamp_ns: int, prefix: str, arm: Any, q: np.ndarray,
+               origin: np.ndarray) -> bytes:
+    """A tf2_msgs/TFMessage (CDR, rosbags' typestore ``ts``): ``world`` -> ``prefix + link``
+    for every link of ``arm`` at ``q``, the arm's base at ``origin`` [m]."""
+    T = ts.types
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+    stamp = T['builtin_interfaces/msg/Time'](sec=sec, nanosec=nsec)
+    transforms = []
+    for name, p, quat in link_poses(arm, q):
+        transforms.append(T['geometry_msgs/msg/TransformStamped'](
+            header=T['std_msgs/msg/Header'](stamp=stamp, frame_id='world'),
+            child_frame_id=prefix + name,
+            transform=T['geometry_msgs/msg/Transform'](
+                translation=T['geometry_msgs/msg/Vector3'](x=float(p[0] + origin[0]),
+                                                           y=float(p[1] + origin[1]),
+                                                           z=float(p[2] + origin[2])),
+                rotation=T['geometry_msgs/msg/Quaternion'](x=quat[0], y=quat[1], z=quat[2],
+                                                           w=quat[3]))))
+    return bytes(ts.serialize_cdr(T['tf2_msgs/msg/TFMessage'](transforms=transforms),
+                                  'tf2_msgs/msg/TFMessage'))
+
+
+def side_bases(side_offset_m: float = SIDE_OFFSET_M) -> dict[str, np.ndarray]:
+    """Where each side's base stands in ``world`` [m]."""
+    return {'master': np.zeros(3), 'slave': np.array([0.0, side_offset_m, 0.0])}
+
+
 def _description(setup: Any, side: str) -> str:
     arm = setup.master_arm if side == 'master' else setup.slave_arm
     cfg = getattr(setup.scenario, side)
@@ -169,26 +197,9 @@ def annotate_bag(bag: str | Path, out: str | Path | None = None, scenario: str |
     setup = build(scn)
     arms = {'master': setup.master_arm, 'slave': setup.slave_arm}
     n = setup.master_arm.n
-    base = {'master': np.zeros(3), 'slave': np.array([0.0, side_offset_m, 0.0])}
+    base = side_bases(side_offset_m)
     ts = get_typestore(Stores.ROS2_JAZZY)
     T = ts.types
-
-    def tf_message(stamp_ns: int, prefix: str, arm: Any, q: np.ndarray, origin: np.ndarray) -> bytes:
-        sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
-        stamp = T['builtin_interfaces/msg/Time'](sec=sec, nanosec=nsec)
-        transforms = []
-        for name, p, quat in link_poses(arm, q):
-            transforms.append(T['geometry_msgs/msg/TransformStamped'](
-                header=T['std_msgs/msg/Header'](stamp=stamp, frame_id='world'),
-                child_frame_id=prefix + name,
-                transform=T['geometry_msgs/msg/Transform'](
-                    translation=T['geometry_msgs/msg/Vector3'](x=float(p[0] + origin[0]),
-                                                               y=float(p[1] + origin[1]),
-                                                               z=float(p[2] + origin[2])),
-                    rotation=T['geometry_msgs/msg/Quaternion'](x=quat[0], y=quat[1], z=quat[2],
-                                                               w=quat[3]))))
-        return bytes(ts.serialize_cdr(T['tf2_msgs/msg/TFMessage'](transforms=transforms),
-                                      'tf2_msgs/msg/TFMessage'))
 
     lockstep = scn.graph.mode == 'lockstep'
     tc = scn.control_period_s
@@ -205,7 +216,7 @@ def annotate_bag(bag: str | Path, out: str | Path | None = None, scenario: str |
         if m:
             side = m.group(1)
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            added.append((raw.log_time_ns, '/tf', tf_message(stamp, f'{side}/', arms[side], q,
+            added.append((raw.log_time_ns, '/tf', tf_message(ts, stamp, f'{side}/', arms[side], q,
                                                              base[side])))
             continue
         side = re.fullmatch(r'/channel/to_(master|slave)/joint_states', raw.topic).group(1)
@@ -213,7 +224,7 @@ def annotate_bag(bag: str | Path, out: str | Path | None = None, scenario: str |
         k = remote_count[side]
         remote_count[side] += 1
         stamp = int(round(k * tc * 1e9)) if lockstep else raw.log_time_ns
-        added.append((raw.log_time_ns, '/tf', tf_message(stamp, f'{side}/remote/', arms[remote],
+        added.append((raw.log_time_ns, '/tf', tf_message(ts, stamp, f'{side}/remote/', arms[remote],
                                                          q, base[side])))
     if first_ns is None:
         raise BagError(bag, 'no joint states to annotate')

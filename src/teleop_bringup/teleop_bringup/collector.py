@@ -24,8 +24,10 @@ __all__ = ['Collector']
 
 
 class Collector(Node):
-    def __init__(self, scenario: Scenario, **kwargs: Any) -> None:
+    def __init__(self, scenario: Scenario, live: Any = None, **kwargs: Any) -> None:
         super().__init__('teleop_collector', **kwargs)
+        #: a teleop_bringup.live.LiveServer: every message is served to Foxglove as it comes
+        self.live = live
         self.run = RunAssembler(scenario)
         self.steps = self.run.steps
         self.raw: list[tuple[Callable[[Any], None], type, bytes]] = []
@@ -51,8 +53,9 @@ class Collector(Node):
 
     def _subscribe(self, mtype: type, topic: str) -> Any:
         handler = self.run.handler(topic)
+        name = self.resolve_topic_name(topic)
         return self.create_subscription(
-            mtype, topic, lambda b, h=handler, t=mtype: self._keep(h, t, b),
+            mtype, topic, lambda b, h=handler, t=mtype, n=name: self._keep(h, t, b, n),
             qos.observer_for(self.mode, self.reliability), raw=True)
 
     def _open_phase2(self) -> None:
@@ -62,13 +65,20 @@ class Collector(Node):
             self._subscribe(JointState, topics.joint_states(s))
             self._subscribe(WrenchStamped, topics.wrench(s))
         # plant_sim counts its observers on /clock too (a recorder records it); nothing to keep
-        self.create_subscription(Clock, topics.CLOCK, lambda b: None,
+        self.create_subscription(Clock, topics.CLOCK, lambda b: self._on_clock(b),
                                  qos.observer_for(self.mode, self.reliability), raw=True)
         self.phase2_done = True
         self.destroy_timer(self.gate)
 
-    def _keep(self, handler: Callable[[Any], None], mtype: type, data: bytes) -> None:
+    def _on_clock(self, data: bytes) -> None:
+        if self.live is not None:
+            self.live.log(topics.CLOCK, Clock, data)
+
+    def _keep(self, handler: Callable[[Any], None], mtype: type, data: bytes,
+              topic: str = '') -> None:
         self.raw.append((handler, mtype, data))
+        if self.live is not None:
+            self.live.log(topic, mtype, data)
         if len(self.raw) >= 200:
             self.decode()  # keeps progress and completion current at a low cost
 

@@ -44,13 +44,17 @@ def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (),
               duration: float | None = None, domain_id: int | None = None,
               timeout_s: float = 600.0,
               extra_nodes: Sequence[Callable[[Context], Node]] = (),
-              inspect: Callable[[dict[str, Node]], None] | None = None) -> SimResult:
+              inspect: Callable[[dict[str, Node]], None] | None = None,
+              foxglove_port: int | None = None,
+              on_live: Callable[[object], None] | None = None) -> SimResult:
     """Start every node in this process, run the scenario, return the collected time series.
 
     ``extra_nodes``: factories ``f(context) -> Node`` for nodes of your own (observers, a
     replacement controller's helpers, fault injectors) spun in the same executor.
     ``inspect``: called with the nodes by name (plant_sim, delay_channel, master_controller,
     slave_controller, and the extra nodes' names) after the run, before they are destroyed.
+    ``foxglove_port``: serve the run live to Foxglove (teleop_bringup.live; 0: any free port);
+    ``on_live(server)`` is called once it listens, before the graph starts.
     """
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario, list(overrides))
     if isinstance(scenario, Scenario) and overrides:
@@ -66,9 +70,15 @@ def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (),
     dds_defaults()
     rclpy.init(context=ctx, domain_id=domain_id if domain_id is not None else random.randint(100, 200))
     nodes = []
+    live = None
     try:
         kw = dict(context=ctx, parameter_overrides=params)
-        collector = Collector(scn, context=ctx)
+        if foxglove_port is not None:
+            from .live import LiveServer
+            live = LiveServer(scn, port=foxglove_port)
+            if on_live is not None:
+                on_live(live)
+        collector = Collector(scn, live=live, context=ctx)
         nodes = [collector, PlantSim(**kw), Relay(**kw), MasterController(**kw),
                  SlaveController(**kw)]
         plant = nodes[1]
@@ -91,3 +101,5 @@ def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (),
         for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown(context=ctx)
+        if live is not None:
+            live.stop()

@@ -280,7 +280,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
 
 def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
         timeout_s: float | None = None, respawn: bool = False,
-        stop: 'StopFlag | None' = None) -> tuple[int, object]:
+        stop: 'StopFlag | None' = None, foxglove_port: int | None = None) -> tuple[int, object]:
     """Launch, collect, stop. Returns (exit status, SimResult or None)."""
     import rclpy
     from rclpy.context import Context
@@ -299,7 +299,13 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     ctx = Context()
     dds_defaults()
     rclpy.init(context=ctx, domain_id=domain_id)
-    collector = Collector(scn, context=ctx)
+    live = None
+    if foxglove_port is not None:
+        from .live import LiveServer
+        live = LiveServer(scn, port=foxglove_port)
+        print(f'[teleop-launch] Foxglove: ws://127.0.0.1:{live.port} (subprotocol '
+              'foxglove.sdk.v1)', file=sys.stderr)
+    collector = Collector(scn, live=live, context=ctx)
     executor = make_executor(ctx)
     executor.add_node(collector)
     graph = Graph(params, env, out / 'logs', skip=_skipped(scn), respawn=respawn)
@@ -358,6 +364,8 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
             flag.restore()
         collector.destroy_node()
         rclpy.try_shutdown(context=ctx)
+        if live is not None:
+            live.stop()
     if result is not None:
         result.wall_time_s = time.monotonic() - start
     return status, result
@@ -380,6 +388,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--record', type=Path, metavar='BAG',
                         help='record every topic to this rosbag2 MCAP bag; the results are then '
                         'analysed from the bag')
+    parser.add_argument('--foxglove', nargs='?', type=int, const=8765, metavar='PORT',
+                        help='serve the graph live to Foxglove: a WebSocket server on '
+                        '127.0.0.1:PORT (default 8765; 0: any free port) with every topic the '
+                        'collector sees, /tf and the robot descriptions (not with --record)')
     parser.add_argument('--respawn', action='store_true',
                         help='real time: start again any node other than plant_sim that dies')
     parser.add_argument('--no-figures', action='store_true')
@@ -399,6 +411,15 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
     if scn.duration_s == float('inf') and args.record is None:
         print('teleop-launch: error: duration_s: .inf (until stopped) needs --record BAG (the '
               'run is kept in the bag, not in memory)', file=sys.stderr)
+        return 2
+    if args.foxglove is not None and args.record is not None:
+        print('teleop-launch: error: --foxglove: serves what the collector observes, and '
+              '--record runs the recorder instead (open the bag in Foxglove afterwards)',
+              file=sys.stderr)
+        return 2
+    if args.foxglove is not None and not 0 <= args.foxglove <= 65535:
+        print(f'teleop-launch: error: --foxglove: got port {args.foxglove}, expected 0..65535',
+              file=sys.stderr)
         return 2
     if args.respawn and scn.graph.mode != 'realtime':
         print('teleop-launch: error: --respawn: needs --real-time (a lock-step run cannot resume '
@@ -439,7 +460,8 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
         print(f'wrote {out}/: params.yaml, scenario.yaml, metrics.json, timeseries.csv'
               + ('' if args.no_figures else ', figures *.png, applied_delays.*') + ', logs/')
         return 0
-    status, res = run(scn, out, domain, quiet=args.quiet, respawn=args.respawn, stop=stop)
+    status, res = run(scn, out, domain, quiet=args.quiet, respawn=args.respawn, stop=stop,
+                      foxglove_port=args.foxglove)
     if status == INTERRUPTED:
         print(f'[teleop-launch] stopped; node logs in {out}/logs')
         return 0
