@@ -65,7 +65,10 @@ async def _client(port: int, ready: threading.Event, done: threading.Event, got:
                     got['js'].append(bytes(frame[13:]))
 
 
-def test_a_client_gets_every_topic_and_the_graphs_values(domain_id):
+@pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
+def test_a_client_gets_every_topic_and_the_graphs_values(domain_id, mode):
+    """Lock-step: each served joint state is the graph's at its step. Real time: each is one
+    of the states the collector recorded (the same samples, served as they came)."""
     got: dict = {}
     ready, done = threading.Event(), threading.Event()
     errors = []
@@ -80,7 +83,7 @@ def test_a_client_gets_every_topic_and_the_graphs_values(domain_id):
         threading.Thread(target=client, daemon=True).start()
         assert ready.wait(10)
 
-    over = ['duration_s=1.5']
+    over = ['duration_s=1.5', f'graph.mode={mode}']
     res = run_graph('paper', over, domain_id=domain_id, foxglove_port=0, on_live=on_live)
     done.set()
     for _ in range(50):
@@ -98,9 +101,13 @@ def test_a_client_gets_every_topic_and_the_graphs_values(domain_id):
     # the joint states as served are the graph's, step by step
     seen = [deserialize_message(b, JointState) for b in got['/master/joint_states']]
     assert len(seen) > 100
-    for msg in seen:
-        k = round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) * 1000)
-        np.testing.assert_array_equal(np.array(msg.position), res.q_m[k])
+    if mode == 'lockstep':
+        for msg in seen:
+            k = round((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9) * 1000)
+            np.testing.assert_array_equal(np.array(msg.position), res.q_m[k])
+    else:
+        recorded = {tuple(row) for row in res.q_m}
+        assert sum(tuple(msg.position) in recorded for msg in seen) >= 0.95 * len(seen)
     assert got.get('/tf') and got.get('/master/robot_description')
     from rosbags.typesys import Stores, get_typestore
     ts = get_typestore(Stores.ROS2_JAZZY)
