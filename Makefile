@@ -35,8 +35,14 @@ $(BUILT): $(INSTALLED) $(SOURCES)
 demo: $(BUILT)
 	$(ENV) python tools/demo.py
 
+# The ROS-free tests (numerics, bags, campaigns) run on both cores (pytest-xdist; the Dask tests
+# share one worker and its cluster); the ROS graphs then run one at a time, as their timing needs.
+# Exit status 5 (nothing selected, e.g. by PYTEST_ARGS=-k) is not a failure of either half.
 test: $(BUILT)
-	$(ENV) python -m pytest test $(PYTEST_ARGS)
+	$(ENV) { python -m pytest test/core test/bag -n 2 --dist loadgroup $(PYTEST_ARGS); s=$$?; \
+	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
+	  python -m pytest test/node test/system test/multihost $(PYTEST_ARGS); s=$$?; \
+	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; }
 
 bench: $(BUILT)
 	$(ENV) python bench/bench.py

@@ -43,3 +43,12 @@ def pytest_sessionfinish(session, exitstatus):
     import reliability_report
     modules = {Path(str(item.fspath)).stem for item in getattr(session, 'items', [])}
     reliability_report.render(modules)
+
+
+@pytest.fixture(scope='session')
+def dask_runner():
+    """One local Dask cluster of 2 worker processes for the campaign tests (opened once)."""
+    from teleop_core.campaign import Runner
+    runner = Runner(workers=2)
+    with runner:
+        yield runner

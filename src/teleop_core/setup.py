@@ -29,6 +29,7 @@ setup(
             'teleop-check-gains = teleop_core.cli:check_gains_main',
             'teleop-sweep = teleop_core.cli:sweep_main',
             'teleop-benchmark = teleop_core.benchmark:main',
+            'teleop-tune = teleop_core.tune:main',
         ],
     },
 )

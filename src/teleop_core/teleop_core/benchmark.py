@@ -22,8 +22,10 @@ below the first unstable point to 5 ms) and the largest wall stiffness rendered 
 the paper's delays (the Z-width: STIFFNESS_GRID, 1e2 to 1e6 N/m, then to a factor 1.1).
 Nothing above the first unstable grid point is claimed; the table says where a search ended.
 
-The cells run in parallel processes (``--jobs``); one cell is the compiled monolithic
-simulation (the fused kernel), so a cell's numbers are those ``teleop-sim`` gives.
+The cells run in parallel processes (``--jobs``) or on a Dask cluster (``--workers``,
+``--scheduler``; docs/campaigns.md), every result stored as it arrives (``--resume``); one cell
+is the compiled monolithic simulation (the fused kernel), so a cell's numbers are those
+``teleop-sim`` gives.
 """
 
 from __future__ import annotations
@@ -35,7 +37,6 @@ import math
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -43,7 +44,8 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from .controllers import CONTROLLERS
-from .errors import ScenarioError, SimulationDiverged, TeleopError
+from .campaign import Progress, ResultStore, Runner, Task, campaign_options, run_campaign
+from .errors import CampaignIncomplete, ScenarioError, SimulationDiverged, TeleopError
 from .metrics import FIELD_METRICS, _clean
 
 __all__ = ['Cell', 'parse_delay', 'parse_scenario', 'cell_overrides', 'run_cell', 'run_suite',
@@ -221,46 +223,65 @@ def bisect_stiffness(controller: str, grid: Sequence[float] = STIFFNESS_GRID,
         f' (to a factor {factor:g})' if note.startswith('first') else '')}
 
 
-def _bisections(job: tuple[str, tuple[str, ...]]) -> dict[str, Any]:
-    controller, extra = job
+def _delay_limit(controller: str, extra: tuple[str, ...]) -> dict[str, Any]:
+    return bisect_delay(controller, extra=extra)
+
+
+def _stiffness_limit(controller: str, extra: tuple[str, ...]) -> dict[str, Any]:
     z = bisect_stiffness(controller, extra=extra)
-    return {'controller': controller, **bisect_delay(controller, extra=extra),
-            'z_width_n_m': z['z_width_n_m'], 'z_note': z['note']}
+    return {'z_width_n_m': z['z_width_n_m'], 'z_note': z['note']}
 
 
-def _progress(done: int, total: int, label: str, start: float) -> None:
-    text = f'[teleop-benchmark] {label} {done}/{total} ({time.perf_counter() - start:.0f} s)'
-    if sys.stderr.isatty():
-        print('\r' + text, end='' if done < total else '\n', file=sys.stderr, flush=True)
-    elif done == total or done % max(1, total // 10) == 0:  # a log: a line per tenth
-        print(text, file=sys.stderr, flush=True)
+def _cells(cells: Sequence[Cell]) -> list[dict[str, Any]]:
+    """A chunk of cells (a campaign task)."""
+    return [run_cell(c) for c in cells]
 
 
-def _map(fn: Any, items: Sequence[Any], jobs: int, label: str) -> list[Any]:
-    start = time.perf_counter()
-    out: list[Any] = []
-    if jobs <= 1:
-        for i, item in enumerate(items):
-            out.append(fn(item))
-            _progress(i + 1, len(items), label, start)
-        return out
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        for i, r in enumerate(pool.map(fn, items)):
-            out.append(r)
-            _progress(i + 1, len(items), label, start)
-    return out
+#: Cells per campaign task.
+CHUNK = 4
+
+
+def suite_definition(controllers: Sequence[str], scenarios: Sequence[str], delays: Sequence[str],
+                     seeds: Sequence[int], bisect: bool, extra: Sequence[str],
+                     chunk: int = CHUNK) -> dict[str, Any]:
+    """What makes two benchmark runs the same campaign (campaign.json)."""
+    return {'kind': 'benchmark', 'controllers': list(controllers), 'scenarios': list(scenarios),
+            'delays': list(delays), 'seeds': list(seeds), 'bisect': bisect,
+            'overrides': list(extra), 'chunk': chunk}
 
 
 def run_suite(controllers: Iterable[str], scenarios: Iterable[str], delays: Iterable[str],
               seeds: Iterable[int] = (0,), jobs: int = 1, bisect: bool = True,
-              extra: Sequence[str] = ()) -> dict[str, Any]:
+              extra: Sequence[str] = (), runner: Runner | None = None,
+              store: ResultStore | None = None, chunk: int = CHUNK,
+              quiet: bool = False) -> dict[str, Any]:
+    """Every cell, then the two stability searches per controller, as campaign tasks (``chunk``
+    cells, or one search, per task). ``runner`` says where they run (default: ``jobs`` local
+    processes); ``store`` keeps every result as it arrives and skips those it holds."""
     cells = [Cell(c, s, d, seed, tuple(extra)) for c in controllers for s in scenarios
              for d in delays for seed in seeds]
     for cell in cells:  # every cell must be buildable before anything runs
         _load(cell)
-    rows = _map(run_cell, cells, jobs, 'cells')
-    limits = _map(_bisections, [(c, tuple(extra)) for c in sorted({c.controller for c in cells})],
-                  jobs, 'bisections') if bisect else []
+    starts = range(0, len(cells), chunk)
+    tasks = [Task(f'cells/{c0}', _cells, (cells[c0:c0 + chunk],), size=len(cells[c0:c0 + chunk]),
+                  params='cells ' + ', '.join(c.name for c in cells[c0:c0 + chunk]))
+             for c0 in starts]
+    names = sorted({c.controller for c in cells})
+    if bisect:
+        for c in names:
+            tasks.append(Task(f'delay/{c}', _delay_limit, (c, tuple(extra)),
+                              params=f'largest stable delay of {c}'))
+            tasks.append(Task(f'z_width/{c}', _stiffness_limit, (c, tuple(extra)),
+                              params=f'Z-width of {c}'))
+    bar = Progress('teleop-benchmark', 'cells and searches', sum(t.size for t in tasks), quiet)
+    with (runner or Runner(jobs=jobs)) as r:
+        results, failed = run_campaign(tasks, r, store, bar)
+    if failed:
+        raise CampaignIncomplete([f'{o.task.params}: {o.error}' for o in failed],
+                                 store.folder if store is not None else None)
+    rows = [row for c0 in starts for row in results[f'cells/{c0}']]
+    limits = [{'controller': c, **results[f'delay/{c}'], **results[f'z_width/{c}']}
+              for c in names] if bisect else []
     return {'rows': rows, 'limits': limits, 'overrides': list(extra)}
 
 
@@ -453,6 +474,17 @@ def graph_check(cell: Cell, domain_id: int) -> float:
     return float(max(np.abs(res.q_m - mono.q_m).max(), np.abs(res.q_s - mono.q_s).max()))
 
 
+def gain_overrides(path: str | Path) -> list[str]:
+    """The gains of the law a scenario file selects (``controller.name``; for example
+    teleop-tune's best.yaml) as overrides ``controller.<law>.<gain>=value``, for the cells of
+    that law; the other laws keep theirs."""
+    from .scenario import load_scenario, scenario_dict
+    ctrl = scenario_dict(load_scenario(path))['controller']
+    law = ctrl['name']
+    return [f'controller.{law}.{k}={json.dumps(list(v) if isinstance(v, tuple) else v)}'
+            for k, v in ctrl[law].items()]
+
+
 def _cell_arg(text: str, extra: Sequence[str] = ()) -> Cell:
     parts = text.split('/')
     if len(parts) != 3:
@@ -472,6 +504,8 @@ def main(argv: list[str] | None = None) -> int:
                     '(default: ' + ' '.join(FULL['delays']) + ')')
     ap.add_argument('--set', dest='overrides', action='append', default=[], metavar='KEY=VALUE',
                     help='a scenario override for every cell (recorded in results.json)')
+    ap.add_argument('--gains', metavar='YAML', help="the gains of the law this scenario file "
+                    "selects (e.g. teleop-tune's best.yaml), before --set")
     ap.add_argument('--seeds', type=int, nargs='+', default=[0], help='loss seeds (default 0)')
     ap.add_argument('--metrics', nargs='+', help='only these metrics in the printed summary')
     ap.add_argument('--no-bisect', action='store_true', help='skip the stability bisections')
@@ -481,11 +515,17 @@ def main(argv: list[str] | None = None) -> int:
                     'ROS graph (in one process) and check them equal to the monolithic runs')
     ap.add_argument('--domain-id', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0')))
     ap.add_argument('--jobs', type=int, default=os.cpu_count() or 1, help='parallel processes')
-    ap.add_argument('--out', type=Path, default=Path('benchmark'))
-    ap.add_argument('--no-figures', action='store_true')
+    ap.add_argument('--out', type=Path, default=Path('benchmark'), help='output folder '
+                    '(default: benchmark)')
+    ap.add_argument('--no-figures', action='store_true', help='no heat maps')
+    ap.add_argument('--quiet', action='store_true', help='no progress lines')
+    campaign_options(ap)
     args = ap.parse_args(argv)
     grid = QUICK if args.quick else FULL
+    store = None
     try:
+        if args.gains:
+            args.overrides = gain_overrides(args.gains) + args.overrides
         for m in args.metrics or []:
             if m not in FIELD_METRICS:
                 raise ScenarioError('--metrics', m, 'one of ' + ', '.join(FIELD_METRICS))
@@ -500,21 +540,44 @@ def main(argv: list[str] | None = None) -> int:
             print('graph = monolithic within 1e-9 rad' if ok else 'graph differs from monolithic')
             return 0 if ok else 1
         start = time.perf_counter()
-        suite = run_suite(args.controllers or grid['controllers'],
-                          args.scenarios or grid['scenarios'], args.delays or grid['delays'],
-                          args.seeds, max(1, args.jobs), bisect=not args.no_bisect,
-                          extra=args.overrides)
+        spec = (args.controllers or grid['controllers'], args.scenarios or grid['scenarios'],
+                args.delays or grid['delays'], args.seeds)
+        for c in spec[0]:
+            if c not in CONTROLLERS:
+                raise ScenarioError('--controllers', c, 'one of ' + ', '.join(sorted(CONTROLLERS)))
+        runner = Runner(args.scheduler, args.workers, jobs=max(1, args.jobs),
+                        timeout_s=args.connect_timeout)
+        store = ResultStore(args.out, suite_definition(*spec, not args.no_bisect, args.overrides),
+                            resume=args.resume)
+        if store.done and not args.quiet:
+            print(f'teleop-benchmark: resuming: {len(store.done)} tasks already in '
+                  f'{args.out}/campaign.jsonl', file=sys.stderr)
+        suite = run_suite(*spec, bisect=not args.no_bisect, extra=args.overrides, runner=runner,
+                          store=store, quiet=args.quiet)
         written = write_results(args.out, suite, figures=not args.no_figures)
         for text in (args.energy or []):
             written.append(energy_figure(args.out, _cell_arg(text, args.overrides)))
+    except CampaignIncomplete as exc:
+        print(f'teleop-benchmark: {exc}', file=sys.stderr)
+        return 1
     except TeleopError as exc:
         print(f'teleop-benchmark: {exc}', file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        n = len(store.done) if store is not None else 0
+        print(f'\nteleop-benchmark: interrupted; {n} finished tasks are in '
+              f'{args.out}/campaign.jsonl (the same command with --resume continues)',
+              file=sys.stderr)
+        return 0
+    finally:
+        if store is not None:
+            store.close()
     rows = suite['rows']
     shown = args.metrics or ['aligned_error_rms_rad', 'stiffness_ratio', 'channel_energy_min_j']
     diverged = sum(1 for r in rows if r['diverged'])
     oscillating = sum(1 for r in rows if r.get('oscillating'))
-    print(f'{len(rows)} cells ({diverged} diverged, {oscillating} oscillating) in {time.perf_counter() - start:.1f} s wall')
+    print(f'{len(rows)} cells ({diverged} diverged, {oscillating} oscillating) in '
+          f'{time.perf_counter() - start:.1f} s wall on {runner.describe()}')
     for scn in dict.fromkeys(r['scenario'] for r in rows):
         print(f'\n{scn}: median over stable cells')
         print('  ' + 'controller'.ljust(12) + ''.join(f'{m} [{FIELD_METRICS[m][0]}]'.rjust(30) for m in shown))
@@ -525,7 +588,7 @@ def main(argv: list[str] | None = None) -> int:
                 v = [r[m] for r in mine if r.get(m) is not None]
                 vals.append(_fmt(float(np.median(v))) if v else '-')
             print('  ' + c.ljust(12) + ''.join(v.rjust(30) for v in vals))
-    print('\nwrote ' + ', '.join(str(p) for p in written))
+    print('\nwrote ' + ', '.join(str(p) for p in written) + f', {args.out}/campaign.json(l)')
     return 0
 
 

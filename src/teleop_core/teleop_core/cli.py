@@ -257,12 +257,16 @@ def check_gains_main(argv: Sequence[str] | None = None) -> int:
 
 
 def sweep_main(argv: Sequence[str] | None = None) -> int:
+    from .campaign import ResultStore, Runner, campaign_options
     from .controllers import CONTROLLERS
-    from .sweep import ALIASES, describe_axes, parse_vary, run_sweep, summary_rows, write_sweep
+    from .errors import CampaignIncomplete
+    from .sweep import (ALIASES, CHUNK, describe_axes, parse_vary, run_sweep, summary_rows,
+                        sweep_definition, write_sweep)
 
     parser = argparse.ArgumentParser(
         prog='teleop-sweep', description='Run a grid (or seeded random samples) of scenarios as '
-        'compiled batches; write sweep.csv and heat maps with the Theorem 1 region on top.')
+        'compiled batches, here or on a Dask cluster; write campaign.jsonl as the cells finish, '
+        'then sweep.csv and heat maps with the Theorem 1 region on top.')
     common_scenario_args(parser)
     parser.add_argument('--vary', action='append', default=[], metavar='NAME=LO:HI:COUNT',
                         help='an axis (repeatable); NAME is a scenario key or one of '
@@ -270,16 +274,14 @@ def sweep_main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--controllers', default='proposed', help='comma-separated (default: proposed)')
     parser.add_argument('--samples', type=int, help='seeded uniform samples instead of a grid')
     parser.add_argument('--seed', type=int, default=0)
+    parser.add_argument('--chunk', type=int, default=CHUNK,
+                        help=f'points per task, one compiled batch (default {CHUNK})')
     parser.add_argument('--out', type=Path, help='output folder (default: runs/sweep-<scenario>)')
-    parser.add_argument('--quiet', action='store_true')
+    parser.add_argument('--quiet', action='store_true', help='no progress lines')
+    campaign_options(parser)
     args = parser.parse_args(argv)
     names = [c.strip() for c in args.controllers.split(',') if c.strip()]
-
-    def progress(label: str, done: int, total: int) -> None:
-        if not args.quiet:
-            sys.stderr.write(f'\r{label}: {done}/{total} scenarios' + ('\n' if done == total else ''))
-            sys.stderr.flush()
-
+    store = None
     try:
         for c in names:
             if c not in CONTROLLERS:
@@ -287,22 +289,50 @@ def sweep_main(argv: Sequence[str] | None = None) -> int:
         axes = [parse_vary(v) for v in args.vary]
         if args.samples is not None and args.samples < 1:
             raise ScenarioError('--samples', args.samples, 'an integer >= 1')
+        if args.chunk < 1:
+            raise ScenarioError('--chunk', args.chunk, 'an integer >= 1')
         scn = load_scenario(args.scenario, args.overrides)
-        res = run_sweep(scn, axes, names, samples=args.samples, seed=args.seed, progress=progress)
+        out = args.out or Path('runs') / f'sweep-{scn.name}'
+        runner = Runner(args.scheduler, args.workers, timeout_s=args.connect_timeout)
+        if not axes:
+            raise ScenarioError('--vary', None, 'at least one axis')
+        store = ResultStore(out, sweep_definition(scn, axes, names, args.samples, args.seed,
+                                                  args.chunk), resume=args.resume)
+        if store.done and not args.quiet:
+            print(f'teleop-sweep: resuming: {len(store.done)} tasks already in {out}/campaign.jsonl',
+                  file=sys.stderr)
+        start = time.perf_counter()
+        res = run_sweep(scn, axes, names, samples=args.samples, seed=args.seed, runner=runner,
+                        store=store, chunk=args.chunk, quiet=args.quiet)
+        wall = time.perf_counter() - start
     except ScenarioError as exc:
         print(f'teleop-sweep: error: {exc}', file=sys.stderr)
         return 2
-    out = args.out or Path('runs') / f'sweep-{scn.name}'
+    except CampaignIncomplete as exc:
+        print(f'teleop-sweep: {exc}', file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        n = len(store.done) if store is not None else 0
+        print(f'\nteleop-sweep: interrupted; {n} finished tasks are in {out}/campaign.jsonl '
+              '(the same command with --resume continues)', file=sys.stderr)
+        return 0
+    finally:
+        if store is not None:
+            store.close()
     files = write_sweep(res, out)
     print(f'sweep of {scn.name}: {describe_axes(axes)}; {len(res.points)} points'
-          + (f' (random, seed {args.seed})' if args.samples else ' (grid)'))
+          + (f' (random, seed {args.seed})' if args.samples else ' (grid)')
+          + f' on {runner.describe()}')
     print(f'Theorem 1 certifies {int(res.certified.sum())} of {len(res.points)} points '
           '(proposed-law gains)')
     for r in summary_rows(res):
         print(f"  {r['controller']:<9} diverged {r['diverged']:>4}/{r['points']}, median final "
-              f"max|e| {r['median_final_error_rad']:.3g} rad, {r['wall_time_s']:.2f} s wall "
-              f"({r['scenario_s_per_wall_s']:.0f} scenario-s per wall-s)")
-    print(f'wrote {out}/: ' + ', '.join(f.name for f in files))
+              f"max|e| {r['median_final_error_rad']:.3g} rad, {r['wall_time_s']:.2f} s in batches "
+              f"({r['scenario_s_per_wall_s']:.0f} scenario-s per batch-s)")
+    total_s = sum(b.simulated_s for b in res.batches.values())
+    print(f'campaign: {total_s:.0f} scenario-s in {wall:.2f} s wall '
+          f'({total_s / wall:.0f} scenario-s per wall-s, Theorem 1 included)')
+    print(f'wrote {out}/: ' + ', '.join(f.name for f in files) + ', campaign.jsonl, campaign.json')
     return 0
 
 

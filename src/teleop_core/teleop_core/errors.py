@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ['TeleopError', 'ScenarioError', 'SimulationDiverged']
+__all__ = ['TeleopError', 'ScenarioError', 'SimulationDiverged', 'CampaignIncomplete']
 
 
 class TeleopError(Exception):
@@ -26,3 +26,13 @@ class SimulationDiverged(TeleopError, FloatingPointError):
         self.t, self.state = t, state
         parts = ', '.join(f'{k}={v}' for k, v in state.items())
         super().__init__(f'simulation diverged at t = {t:.6f} s: {parts}')
+
+
+class CampaignIncomplete(TeleopError):
+    """Tasks of a campaign raised; the others finished and are stored. ``failed`` holds one
+    line per failed task: what it computes and what it raised."""
+
+    def __init__(self, failed: list[str], folder: Any = None) -> None:
+        self.failed, self.folder = failed, folder
+        where = f' (the others are in {folder}; --resume reruns these)' if folder else ''
+        super().__init__(f'{len(failed)} task(s) raised{where}:\n  ' + '\n  '.join(failed))

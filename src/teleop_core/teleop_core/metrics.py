@@ -149,11 +149,26 @@ def aligned_error(t: Arr, q_m: Arr, q_s: Arr, d_m: Arr) -> Arr:
     return shifted - q_s
 
 
+def _dot(a: Arr, b: Arr) -> float:
+    """sum(a * b) by numpy's pairwise summation: the same bits on any machine and thread count
+    (BLAS dot and gemv split long vectors over threads, and the last bits follow the split)."""
+    return float(np.sum(np.multiply(a, b)))
+
+
+def _project(x: Arr, u: Arr) -> Arr:
+    """Rows of ``x`` (K, d) dotted with ``u`` (d,), without BLAS."""
+    out = np.zeros(x.shape[0])
+    for j in range(x.shape[1]):
+        out = out + x[:, j] * u[j]
+    return out
+
+
 def _slope(x: Arr, y: Arr) -> float | None:
+    """The least-squares slope of y on x (with an intercept)."""
     if x.size < 3 or float(np.ptp(x)) <= 0.0:
         return None
-    a = np.vstack([x, np.ones_like(x)]).T
-    return float(np.linalg.lstsq(a, y, rcond=None)[0][0])
+    dx, dy = x - np.mean(x), y - np.mean(y)
+    return _dot(dx, dy) / _dot(dx, dx)
 
 
 def perceived_stiffness(x_m: Arr, f_h: Arr, normal: Arr, contact: npt.NDArray[np.bool_]) -> float | None:
@@ -162,7 +177,7 @@ def perceived_stiffness(x_m: Arr, f_h: Arr, normal: Arr, contact: npt.NDArray[np
     u = -np.asarray(normal, dtype=np.float64)
     if np.count_nonzero(contact) < 3:
         return None
-    return _slope(x_m[contact] @ u, (-f_h[contact]) @ u)
+    return _slope(_project(x_m[contact], u), _project(-f_h[contact], u))
 
 
 def field_metrics(res: Any, x_m: Arr, x_s: Arr, wall: Arr | None, *, observer: bool = False,
@@ -190,8 +205,8 @@ def field_metrics(res: Any, x_m: Arr, x_s: Arr, wall: Arr | None, *, observer: b
         ef = -res.f_h[contact] - f_e_al[contact]
         out['force_error_rms_n'] = float(np.sqrt(np.mean(np.sum(ef ** 2, axis=1))))
         fe = f_e_al[contact].ravel()
-        out['force_ratio'] = (float(np.dot(fe, -res.f_h[contact].ravel()) / np.dot(fe, fe))
-                              if np.dot(fe, fe) > 0.0 else None)
+        out['force_ratio'] = (_dot(fe, -res.f_h[contact].ravel()) / _dot(fe, fe)
+                              if _dot(fe, fe) > 0.0 else None)
     else:
         out['force_error_rms_n'] = None
         out['force_ratio'] = None

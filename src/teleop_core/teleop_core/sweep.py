@@ -6,15 +6,16 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from .batch import BatchResult, simulate_batch
-from .errors import ScenarioError
-from .scenario import Scenario, apply_overrides
+from .errors import CampaignIncomplete, ScenarioError
+from .campaign import Progress, ResultStore, Runner, Task, run_campaign
+from .scenario import Scenario, apply_overrides, scenario_dict
 from .theorem1 import _search, problem_from_scenario, BOUNDARY_TOL
 
 __all__ = ['Axis', 'parse_vary', 'ALIASES', 'build_points', 'run_sweep', 'write_sweep']
@@ -100,31 +101,85 @@ class SweepResult:
     margins: np.ndarray
     batches: dict[str, BatchResult]
     grid: bool
+    failed: list[str] = field(default_factory=list)  # tasks that raised, with their parameters
+
+
+#: Points per task (one compiled batch); results do not depend on it.
+CHUNK = 32
+_BATCH_FIELDS = ('diverged_at_s', 'final_abs_error_rad', 'steady_state_rms_rad',
+                 'max_abs_error_rad', 'iae_rad_s', 'settling_time_s', 'peak_torque_nm')
+
+
+def theorem1_chunk(base: Scenario, axes: Sequence[Axis], points: np.ndarray) -> dict[str, Any]:
+    """Theorem 1 at each point of a chunk (a campaign task)."""
+    cert, margins = [], []
+    for p in points:
+        ok, mg = certified_at(scenario_at(base, axes, p))
+        cert.append(bool(ok))
+        margins.append(float(mg))
+    return {'certified': cert, 'margin': margins}
+
+
+def batch_chunk(base: Scenario, axes: Sequence[Axis], controller: str,
+                points: np.ndarray) -> dict[str, Any]:
+    """One controller at each point of a chunk, as one compiled batch (a campaign task)."""
+    law = apply_overrides(base, [f'controller.name={controller}'])
+    b = simulate_batch([scenario_at(law, axes, p) for p in points], chunk=max(1, len(points)))
+    out: dict[str, Any] = {k: getattr(b, k).tolist() for k in _BATCH_FIELDS}
+    out.update(wall_time_s=b.wall_time_s, simulated_s=b.simulated_s)
+    return out
+
+
+def _join(controller: str, parts: list[dict[str, Any]]) -> BatchResult:
+    arrays = {k: np.concatenate([np.asarray(p[k], dtype=np.float64) for p in parts])
+              for k in _BATCH_FIELDS}
+    return BatchResult(controller, **arrays, wall_time_s=sum(p['wall_time_s'] for p in parts),
+                       simulated_s=sum(p['simulated_s'] for p in parts))
+
+
+def sweep_definition(base: Scenario, axes: Sequence[Axis], controllers: Sequence[str],
+                     samples: int | None, seed: int, chunk: int = CHUNK) -> dict[str, Any]:
+    """What makes two sweeps the same campaign (campaign.json)."""
+    return {'kind': 'sweep', 'scenario': scenario_dict(base),
+            'axes': [[a.name, a.lo, a.hi, a.count, a.log] for a in axes],
+            'controllers': list(controllers), 'samples': samples, 'seed': seed, 'chunk': chunk}
 
 
 def run_sweep(base: Scenario, axes: Sequence[Axis], controllers: Sequence[str],
               samples: int | None = None, seed: int = 0,
-              progress: Callable[[str, int, int], None] | None = None) -> SweepResult:
+              progress: Callable[[str, int, int], None] | None = None,
+              runner: Runner | None = None, store: ResultStore | None = None,
+              chunk: int = CHUNK, quiet: bool = True) -> SweepResult:
+    """The sweep as campaign tasks of ``chunk`` points: Theorem 1 per chunk, and per controller
+    a compiled batch per chunk. ``runner`` says where they run (default: here), ``store``
+    keeps every result as it arrives and skips those it holds. ``progress(label, done, total)``
+    is called as the cells complete."""
     if not axes:
         raise ScenarioError('--vary', None, 'at least one axis')
     for a in axes:  # fail early on a bad key
         scenario_at(base, [a], np.array([a.lo]))
     points = build_points(axes, samples, seed)
-    cert, margins = [], []
-    for i, p in enumerate(points):
-        ok, mg = certified_at(scenario_at(base, axes, p))
-        cert.append(ok)
-        margins.append(mg)
-        if progress is not None and (i + 1) % 16 == 0:
-            progress('Theorem 1', i + 1, len(points))
-    batches = {}
-    for name in controllers:
-        scns = [scenario_at(apply_overrides(base, [f'controller.name={name}']), axes, p)
-                for p in points]
-        batches[name] = simulate_batch(
-            scns, progress=(lambda d, t, name=name: progress(name, d, t)) if progress else None)
-    return SweepResult(list(axes), points, np.array(cert), np.array(margins), batches,
-                       grid=not samples)
+    P = len(points)
+    starts = list(range(0, P, chunk))
+    tasks = [Task(f'theorem1/{c0}', theorem1_chunk, (base, list(axes), points[c0:c0 + chunk]),
+                  size=len(points[c0:c0 + chunk]), params=f'Theorem 1, points {c0}..'
+                  f'{min(P, c0 + chunk) - 1}') for c0 in starts]
+    tasks += [Task(f'{name}/{c0}', batch_chunk, (base, list(axes), name, points[c0:c0 + chunk]),
+                   size=len(points[c0:c0 + chunk]), params=f'controller {name}, points {c0}..'
+                   f'{min(P, c0 + chunk) - 1}') for name in controllers for c0 in starts]
+    bar = Progress('teleop-sweep', 'Theorem 1 and batches:', sum(t.size for t in tasks), quiet,
+                   listener=(lambda d, n: progress('cells', d, n)) if progress else None)
+    with (runner or Runner()) as r:
+        results, failed = run_campaign(tasks, r, store, bar)
+    if failed:
+        raise CampaignIncomplete([f'{o.task.params}: {o.error}' for o in failed],
+                                 store.folder if store is not None else None)
+    cert = [c for c0 in starts for c in results[f'theorem1/{c0}']['certified']]
+    margins = [m for c0 in starts for m in results[f'theorem1/{c0}']['margin']]
+    batches = {name: _join(name, [results[f'{name}/{c0}'] for c0 in starts])
+               for name in controllers}
+    return SweepResult(list(axes), points, np.array(cert, dtype=bool), np.array(margins),
+                       batches, grid=not samples)
 
 
 def write_sweep(res: SweepResult, out: str | Path) -> list[Path]:
