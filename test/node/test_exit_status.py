@@ -19,7 +19,7 @@ NODES = [('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
          ('teleop_bag', 'recorder')]
 COMMANDS = [('teleop_core', 'teleop-sim'), ('teleop_core', 'teleop-compare'),
             ('teleop_core', 'teleop-check-gains'), ('teleop_core', 'teleop-sweep'),
-            ('teleop_core', 'teleop-benchmark'),
+            ('teleop_core', 'teleop-benchmark'), ('teleop_core', 'teleop-tune'),
             ('teleop_bringup', 'teleop-launch'), ('teleop_bringup', 'teleop-params'),
             ('teleop_bag', 'teleop-bag')]
 
@@ -93,6 +93,10 @@ def test_every_command_ends_a_normal_run_with_status_0(tmp_path, domain_id):
     _ok([exe('teleop_core', 'teleop-benchmark'), '--controllers', 'nuno', 'tdpa', '--scenarios',
          'free', '--delays', 'const:0', '--no-bisect', '--no-figures', '--jobs', '2', '--set',
          'duration_s=0.5', '--out', str(tmp_path / 'bench')])
+    _ok([exe('teleop_core', 'teleop-tune'), '--controller', 'nuno', '--trials', '2', '--set',
+         'duration_s=0.5', '--out', str(tmp_path / 'tune')])
+    _ok([exe('teleop_core', 'teleop-sweep'), '--vary', 'kp=2:4:2', '--set', 'duration_s=0.5',
+         '--workers', '1', '--out', str(tmp_path / 'sweep')])
     _ok([exe('teleop_bringup', 'teleop-params'), '-o', str(tmp_path / 'p.yaml')])
 
 

@@ -58,13 +58,16 @@ FILES = {
                                  'operator:\n  rest_point_m: [0, 0, 0]\n  force:\n    amplitude_n: [0, 0, 0]\n'
                                  'environment:\n  rest_point_m: [0, 0, 0]\n'),
     'notabag/metadata.yaml': 'not: a bag\n',
+    'not_a_study/study.db': 'SQLite format 3? no\n',
+    'campaign_b/campaign.json': '{"kind": "benchmark", "controllers": ["tdpa"]}\n',
     'corrupt/metadata.yaml': None,  # copied below: a real metadata.yaml over a garbage .mcap
 }
 
-SIM, LAUNCH, SWEEP, GAINS, PARAMS = (
+SIM, LAUNCH, SWEEP, GAINS, PARAMS, TUNE, BENCH = (
     ('teleop_core', 'teleop-sim'), ('teleop_bringup', 'teleop-launch'),
     ('teleop_core', 'teleop-sweep'), ('teleop_core', 'teleop-check-gains'),
-    ('teleop_bringup', 'teleop-params'))
+    ('teleop_bringup', 'teleop-params'), ('teleop_core', 'teleop-tune'),
+    ('teleop_core', 'teleop-benchmark'))
 PLANT, RELAY, SLAVE = ('plant_sim', 'plant_sim'), ('delay_channel', 'relay'), \
     ('teleop_slave', 'slave_controller')
 BAG = ('teleop_bag', 'teleop-bag')
@@ -97,6 +100,11 @@ CASES = [
     ('launch bad scenario', LAUNCH, ['--scenario', 'out_of_range.yaml', '--duration', '1'], 'duration_s: got -1'),
     ('launch bad override', LAUNCH, ['--set', 'graph.mode=fast', '--duration', '1'], "graph.mode: got 'fast'"),
     ('sweep bad axis', SWEEP, ['--vary', 'kp=1:x:3'], 'kp'),
+    ('sweep unreachable Dask scheduler', SWEEP, ['--vary', 'kp=1:2:2', '--scheduler', 'tcp://127.0.0.1:9', '--connect-timeout', '1'], 'expected a reachable Dask scheduler (no connection within 1 s'),
+    ('benchmark resume of another campaign', BENCH, ['--controllers', 'nuno', '--out', 'campaign_b', '--resume'], 'expected a folder of the same campaign; this one differs in'),
+    ('tune metric that does not exist', TUNE, ['--controller', 'nuno', '--trials', '1', '--out', 'study', '--objective', 'rms_error'], "--objective: got 'rms_error', expected a metric"),
+    ('tune gain that does not exist', TUNE, ['--controller', 'wave', '--trials', '1', '--out', 'study', '--gain', 'stiffness=1:2'], "--gain: got 'stiffness', expected a gain of wave"),
+    ('tune study file of another problem', TUNE, ['--controller', 'nuno', '--trials', '1', '--out', 'not_a_study'], 'expected an Optuna study of teleop-tune'),
     ('check-gains bad scenario', GAINS, ['--scenario', 'malformed.yaml'], 'valid YAML'),
     ('params bad override', PARAMS, ['--set', 'plant_dt_s=0'], 'plant_dt_s: got 0'),
     ('node: params file malformed', PLANT, ['--ros-args', '--params-file', 'params_malformed.yaml'], "Couldn't parse params file"),
