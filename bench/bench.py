@@ -99,6 +99,9 @@ def main(argv: list[str] | None = None) -> int:
     import robot_bench
     print('URDF arms (Panda: pinocchio, MuJoCo) ...', file=sys.stderr)
     rows += robot_bench.rows(args.reps, row)
+    import campaign_bench
+    print('campaigns on Dask ...', file=sys.stderr)
+    rows += campaign_bench.rows(args.reps, row)
     if not args.core_only:
         sys.path.insert(0, str(HERE))
         import bag_bench

@@ -175,3 +175,14 @@ def test_benchmark_cli_on_workers_and_resume(tmp_path):
     assert r.returncode == 0 and 'resuming: 1 tasks' in r.stderr, r.stderr
     again = json.loads((out / 'results.json').read_text())
     assert again == first  # the stored rows, run_s included: nothing ran again
+
+
+def test_sweep_on_a_running_scheduler(dask_runner, tmp_path, capsys):
+    """--scheduler ADDRESS: the workers attached to a running scheduler (here the shared
+    cluster's) run the sweep; sweep.csv equals the one run here."""
+    addr = dask_runner.cluster.scheduler_address
+    argv = ['--set', 'duration_s=1', '--vary', 'kp=2:4:3', '--chunk', '1', '--quiet']
+    assert sweep_main([*argv, '--out', str(tmp_path / 'd'), '--scheduler', addr]) == 0
+    assert f'on Dask scheduler {addr} (2 workers)' in capsys.readouterr().out
+    assert sweep_main([*argv, '--out', str(tmp_path / 'l')]) == 0
+    assert (tmp_path / 'd' / 'sweep.csv').read_text() == (tmp_path / 'l' / 'sweep.csv').read_text()

@@ -78,6 +78,7 @@ class Runner:
         self.client: Any = None
         self.cluster: Any = None
         self._depth = 0  # re-entrant: an open runner stays open for an inner `with`
+        self.seen_workers = 0  # the most workers the scheduler had while tasks ran
 
     @property
     def distributed(self) -> bool:
@@ -85,8 +86,7 @@ class Runner:
 
     def describe(self) -> str:
         if self.scheduler:
-            n = len(self.client.scheduler_info().get('workers', {})) if self.client else 0
-            return f'Dask scheduler {self.scheduler} ({n} workers)'
+            return f'Dask scheduler {self.scheduler} ({self.seen_workers} workers)'
         if self.workers:
             return f'local Dask cluster of {self.workers} worker processes'
         return f'{self.jobs} local processes' if self.jobs > 1 else 'this process'
@@ -154,6 +154,8 @@ class Runner:
 
     def _run_dask(self, tasks: Sequence[Task]) -> Iterator[Outcome]:
         from distributed import as_completed
+        self.seen_workers = max(self.seen_workers,
+                                len(self.client.scheduler_info().get('workers', {})))
         futs = {}
         for t in tasks:
             f = self.client.submit(t.fn, *t.args, key=f'teleop-{t.key}-{os.getpid()}-{id(t)}',
