@@ -105,7 +105,8 @@ def test_resume_after_an_interrupt(tmp_path):
     """teleop-sweep on 2 Dask workers, interrupted (SIGINT) after some tasks: exit 0, the
     finished tasks kept; --resume runs only the rest; sweep.csv equals an uninterrupted run."""
     out = tmp_path / 'sweep'
-    args = ['--set', 'duration_s=3', '--vary', 'kp=2:12:4', '--vary', 'delay_scale=0.5:1.5:3',
+    # 24 points, 72 tasks of about 0.05-0.1 s each: the interrupt comes with most to do
+    args = ['--set', 'duration_s=10', '--vary', 'kp=2:12:6', '--vary', 'delay_scale=0.5:1.5:4',
             '--controllers', 'proposed,nuno', '--chunk', '1', '--out', str(out)]
     p = subprocess.Popen([_exe('teleop-sweep'), *args, '--workers', '2'], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
@@ -121,16 +122,16 @@ def test_resume_after_an_interrupt(tmp_path):
     assert p.returncode == 0, stderr
     assert '--resume' in stderr and 'Traceback' not in stderr, stderr
     kept = [json.loads(x)['key'] for x in lines.read_text().splitlines() if x.strip()]
-    assert 3 <= len(kept) < 36
+    assert 3 <= len(kept) < 72
     with lines.open('a') as fh:  # a record cut short by the interrupt is run again
-        fh.write('{"key": "nuno/11", "val')
+        fh.write('{"key": "nuno/23", "val')
     r = subprocess.run([_exe('teleop-sweep'), *args, '--resume'], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr
     assert f'resuming: {len(kept)} tasks' in r.stderr
     final = [json.loads(x)['key'] for x in lines.read_text().splitlines()
              if x.strip() and x.endswith('}')]
-    assert sorted(final) == sorted(set(final)) and len(final) == 36
+    assert sorted(final) == sorted(set(final)) and len(final) == 72
     assert sweep_main([*args[:-1], str(tmp_path / 'fresh'), '--quiet']) == 0
     assert (out / 'sweep.csv').read_text() == (tmp_path / 'fresh' / 'sweep.csv').read_text()
 

@@ -115,3 +115,62 @@ def test_a_client_gets_every_topic_and_the_graphs_values(domain_id, mode):
     assert any(t.child_frame_id.endswith('tip') for t in tf.transforms)
     urdf = ts.deserialize_cdr(got['/master/robot_description'][0], 'std_msgs/msg/String')
     assert '<robot' in urdf.data and 'master/link1' in urdf.data
+
+
+def test_live_beside_the_recorder(tmp_path, domain_id):
+    """teleop-launch --record BAG --foxglove 0: the run is served live while the recorder
+    records it; every joint state served is one the bag holds, the ghosts' /tf and the four
+    descriptions are served, and the bag is complete (2001 joint states per side)."""
+    import os
+    import re
+    import subprocess
+
+    from ament_index_python.packages import get_package_prefix
+
+    from teleop_bag.reader import BagReader
+    launch = os.path.join(get_package_prefix('teleop_bringup'), 'lib', 'teleop_bringup',
+                          'teleop-launch')
+    bag = tmp_path / 'bag'
+    proc = subprocess.Popen([launch, '--duration', '2', '--record', str(bag), '--foxglove', '0',
+                             '--out', str(tmp_path / 'out'), '--domain-id', str(domain_id),
+                             '--quiet', '--no-figures'], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    port = None
+    for line in proc.stderr:
+        m = re.search(r'Foxglove: ws://127\.0\.0\.1:(\d+)', line)
+        if m:
+            port = int(m.group(1))
+            break
+    assert port, proc.communicate()
+    got: dict = {}
+    ready, done = threading.Event(), threading.Event()
+    errors = []
+
+    def client():
+        try:
+            asyncio.run(_client(port, ready, done, got))
+        except Exception as exc:  # noqa: BLE001  reported by the test
+            errors.append(exc)
+            ready.set()
+    th = threading.Thread(target=client, daemon=True)
+    th.start()
+    assert ready.wait(10)
+    out, err = proc.communicate(timeout=300)
+    done.set()
+    th.join(20)
+    assert proc.returncode == 0, out + err
+    assert not errors, errors
+    reader = BagReader(bag)
+    counts = reader.topic_counts()
+    assert counts['/master/joint_states'] == counts['/slave/joint_states'] == 2001
+    recorded = {tuple(m.position) for _, m in reader.decoded(topics=['/master/joint_states'])}
+    seen = [deserialize_message(b, JointState) for b in got['/master/joint_states']]
+    assert len(seen) > 100 and all(tuple(m.position) in recorded for m in seen)
+    for topic in ('/tf', '/master/remote/robot_description', '/slave/robot_description',
+                  '/channel/to_master/joint_states'):
+        assert topic in got['channels'], (topic, sorted(got['channels']))
+    from rosbags.typesys import Stores, get_typestore
+    ts = get_typestore(Stores.ROS2_JAZZY)
+    frames = {t.child_frame_id for b in got['/tf']
+              for t in ts.deserialize_cdr(b, 'tf2_msgs/msg/TFMessage').transforms}
+    assert {'master/tip', 'master/remote/tip', 'slave/remote/tip'} <= frames, frames

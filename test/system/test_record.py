@@ -175,14 +175,96 @@ def _raw_records(bag, topics=None):
             for m in BagReader(bag).raw(topics=topics)]
 
 
-def test_annotate_adds_the_robots_and_keeps_every_recorded_byte(recorded, tmp_path):
-    """teleop-bag annotate: robot descriptions and /tf (arms and delayed ghosts) decode with
-    rosbags and mcap-ros2, every transform is the forward kinematics of its joint state to
-    1e-9, and the recorded messages are byte for byte what they were."""
-    import shutil
+ANNOTATION = ('/tf', '/master/robot_description', '/slave/robot_description',
+              '/master/remote/robot_description', '/slave/remote/robot_description')
+
+
+def _without_annotation(bag, out):
+    """A copy of ``bag`` without what annotation adds (as a bag recorded with
+    teleop-launch --no-annotate, or by another recorder): every other message's bytes, times,
+    QoS and type hash kept."""
+    import yaml
+
+    from teleop_bag.annotate import _metadata_records
+    from teleop_bag.writer import BagWriter
+    reader = BagReader(bag)
+    summary = reader.summary()
+    writer = BagWriter(out)
+    for rec_name, rec in _metadata_records(reader):
+        if rec_name != 'rosbag2':
+            writer.add_metadata(rec_name, rec)
+    for _, ch in sorted(summary.channels.items()):
+        if ch.topic in ANNOTATION:
+            continue
+        schema = summary.schemas[ch.schema_id]
+        writer.add_topic(ch.topic, schema.name,
+                         yaml.safe_load(ch.metadata.get('offered_qos_profiles', '') or '[]') or None,
+                         msgdef=schema.data.decode(), hash_str=ch.metadata.get('topic_type_hash', ''))
+    for raw in reader.raw():
+        if raw.topic not in ANNOTATION:
+            writer.write(raw.topic, raw.data, raw.log_time_ns, raw.publish_time_ns)
+    writer.close()
+    return out
+
+
+def _check_tf(bag, arms, base, tc=1e-3):
+    """Every /tf transform of ``bag`` is the forward kinematics of its joint state to 1e-9:
+    an arm's at the joint state with its stamp, a ghost's at the sample its side was given for
+    that step (lock-step: the k-th message on channel/to_<side> answers step k). Returns the
+    (arm, ghost) transforms checked."""
+    reader = BagReader(bag)
+    states = {}
+    for raw, msg in reader.decoded(topics=['/master/joint_states', '/slave/joint_states']):
+        states[(raw.topic.split('/')[1], msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)] = \
+            np.array(msg.position)
+    received = {'master': [], 'slave': []}
+    for raw, msg in reader.decoded(topics=['/channel/to_master/joint_states',
+                                           '/channel/to_slave/joint_states']):
+        received[raw.topic.split('/')[2][3:]].append(np.array(msg.position[:2]))
+    checked = {'arm': 0, 'ghost': 0}
+    for raw, msg in reader.decoded(topics=['/tf']):
+        tips = {tf.child_frame_id: tf for tf in msg.transforms if tf.child_frame_id.endswith('tip')}
+        assert tips
+        for frame, tf in tips.items():
+            got = np.array([tf.transform.translation.x, tf.transform.translation.y])
+            stamp = tf.header.stamp.sec * 10**9 + tf.header.stamp.nanosec
+            side = frame.split('/')[0]
+            if '/remote/' in frame:
+                remote = 'slave' if side == 'master' else 'master'
+                want = base[side] + arms[remote].fk(received[side][round(stamp * 1e-9 / tc)])
+                checked['ghost'] += 1
+            else:
+                want = base[side] + arms[side].fk(states[(side, stamp)])
+                checked['arm'] += 1
+            np.testing.assert_allclose(got, want, atol=1e-9)
+    return checked, states, received
+
+
+def test_the_recorder_adds_the_robots_while_recording(recorded):
+    """teleop-launch --record: /tf (arms and ghosts, at most 50 per second of sim time each)
+    and the four descriptions are in the bag as it comes out, each transform the forward
+    kinematics of its joint state."""
+    from teleop_core.scenario import build
     bag, _ = recorded
-    copy = tmp_path / 'bag'
-    shutil.copytree(bag, copy)
+    topics = BagReader(bag).topics()
+    for t in ANNOTATION:
+        assert t in topics, t
+    setup = build(load_scenario('paper', ['duration_s=2']))
+    arms = {'master': setup.master_arm, 'slave': setup.slave_arm}
+    base = {'master': np.zeros(2), 'slave': np.array([0.0, 5.0])}
+    checked, states, received = _check_tf(bag, arms, base)
+    # 2 s at 50 Hz: 101 stamps (0, 0.02, ..., 2.0) per arm and per ghost
+    assert checked == {'arm': 2 * 101, 'ghost': 2 * 101}, checked
+    assert len(states) == 2 * 2001 and sum(map(len, received.values())) == 2 * 2001
+
+
+def test_annotate_adds_the_robots_and_keeps_every_recorded_byte(recorded, tmp_path):
+    """teleop-bag annotate on a bag without them: robot descriptions and /tf (arms and
+    delayed ghosts, one per joint state) decode with rosbags and mcap-ros2, every transform is
+    the forward kinematics of its joint state to 1e-9, the recorded messages are byte for byte
+    what they were, and the recorder's own /tf (decimated) are among the annotation's."""
+    bag, _ = recorded
+    copy = _without_annotation(bag, tmp_path / 'bag')
     before = _raw_records(copy)
     p = subprocess.run([BAGCLI, 'annotate', str(copy)], capture_output=True, text=True,
                        timeout=300)
@@ -207,37 +289,15 @@ def test_annotate_adds_the_robots_and_keeps_every_recorded_byte(recorded, tmp_pa
     # each arm's tip in /tf is its forward kinematics (the slave's base 5 m along y); the
     # ghosts' tips are the remote arm's at the delivered sample, on the receiving side's base
     from teleop_core.scenario import build
-    scn = load_scenario('paper', ['duration_s=2'])
-    setup = build(scn)
+    setup = build(load_scenario('paper', ['duration_s=2']))
     arms = {'master': setup.master_arm, 'slave': setup.slave_arm}
     base = {'master': np.zeros(2), 'slave': np.array([0.0, 5.0])}
-    states = {}
-    for raw, msg in after.decoded(topics=['/master/joint_states', '/slave/joint_states']):
-        states[(raw.topic.split('/')[1], msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec)] = \
-            np.array(msg.position)
-    received = {'master': [], 'slave': []}
-    for raw, msg in after.decoded(topics=['/channel/to_master/joint_states',
-                                          '/channel/to_slave/joint_states']):
-        received[raw.topic.split('/')[2][3:]].append(np.array(msg.position[:2]))
-    checked = {'arm': 0, 'ghost': 0}
-    ghosts = {'master': 0, 'slave': 0}
-    for raw, msg in after.decoded(topics=['/tf']):
-        tips = {tf.child_frame_id: tf for tf in msg.transforms if tf.child_frame_id.endswith('tip')}
-        for frame, tf in tips.items():
-            got = np.array([tf.transform.translation.x, tf.transform.translation.y])
-            stamp = tf.header.stamp.sec * 10**9 + tf.header.stamp.nanosec
-            side = frame.split('/')[0]
-            if '/remote/' in frame:
-                remote = 'slave' if side == 'master' else 'master'
-                q = received[side][ghosts[side]]
-                ghosts[side] += 1
-                want = base[side] + arms[remote].fk(q)
-                checked['ghost'] += 1
-            else:
-                want = base[side] + arms[side].fk(states[(side, stamp)])
-                checked['arm'] += 1
-            np.testing.assert_allclose(got, want, atol=1e-9)
+    checked, states, received = _check_tf(copy, arms, base)
     assert checked['arm'] == len(states) and checked['ghost'] == sum(map(len, received.values()))
+    # the same code while recording: each of the recorder's transforms is one of these
+    ours = {bytes(m.data) for m in BagReader(copy).raw(topics=['/tf'])}
+    theirs = [bytes(m.data) for m in BagReader(bag).raw(topics=['/tf'])]
+    assert theirs and all(t in ours for t in theirs)
     # once is enough
     again = subprocess.run([BAGCLI, 'annotate', str(copy)], capture_output=True, text=True,
                            timeout=120)
@@ -529,12 +589,20 @@ def test_panda_graph_multiprocess_records_its_robots(tmp_path, domain_id):
     reader = BagReader(bag)
     for side in ('master', 'slave'):
         urdf = [m.data for _, m in reader.decoded(topics=[f'/{side}/robot_description'])]
+        # plant_sim's, its links named as the graph's frames; the recorder adds none of its own
         assert len(urdf) == 1 and '<robot name="panda"' in urdf[0]
+        assert f'link name="{side}/panda_link0"' in urdf[0]
+        ghost = [m.data for _, m in reader.decoded(topics=[f'/{side}/remote/robot_description'])]
+        assert len(ghost) == 1 and f'link name="{side}/remote/panda_link0"' in ghost[0]
         _, js = next(iter(reader.decoded(topics=[f'/{side}/joint_states'])))
         assert list(js.name) == [f'panda_joint{i}' for i in range(1, 8)]
         wr = [m for _, m in reader.decoded(topics=[f'/{side}/wrench'])]
         assert len(wr) == 1001 and wr[0].header.frame_id == f'{side}/panda_hand_tcp'
     # the operator's 3-D force reaches the record: the master's wrench has a z component
+    tf = [m for _, m in reader.decoded(topics=['/tf'])]
+    assert len(tf) == 4 * 51  # 1 s at 50 Hz: both arms and both ghosts
+    frames = {t.child_frame_id for m in tf for t in m.transforms}
+    assert {'master/panda_link0', 'slave/remote/panda_hand_tcp'} <= frames
     f_z = np.array([m.wrench.force.z for _, m in reader.decoded(topics=['/master/wrench'])])
     np.testing.assert_allclose(f_z, mono.f_h[:, 2], atol=1e-12)
     res, _ = analyze_bag(bag)

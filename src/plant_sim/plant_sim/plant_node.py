@@ -34,6 +34,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
+from teleop_core.descriptions import prefixed_urdf
 from teleop_core.safety import clip_torque, safe_torque
 from teleop_core.scenario import build, torque_limits
 from teleop_core.simulation import Plant
@@ -82,13 +83,14 @@ class PlantSim(Node):
         self.pub_js = {s: self.create_publisher(JointState, topics.joint_states(s), q) for s in SIDES}
         self.pub_w = {s: self.create_publisher(WrenchStamped, topics.wrench(s), q) for s in SIDES}
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, q)
-        # each URDF arm's description, as robot_state_publisher publishes it (a bag carries it)
+        # each URDF arm's description, as robot_state_publisher publishes it (a bag carries it),
+        # its links named <side>/<link> as the graph's frames are (both arms may be one robot)
         self.pub_description = {}
         for s in self.simulated:
             arm = self.setup.master_arm if s == 'master' else self.setup.slave_arm
             if getattr(arm, 'urdf_text', None):
                 pub = self.create_publisher(String, topics.robot_description(s), qos.LATCHED)
-                pub.publish(String(data=arm.urdf_text))
+                pub.publish(String(data=prefixed_urdf(arm.urdf_text, f'{s}/')))
                 self.pub_description[s] = pub
         self.guard = InputGuard(self, self.scenario, self._status)
         self.topic_cmd = {s: self.resolve_topic_name(topics.effort_command(s)) for s in SIDES}

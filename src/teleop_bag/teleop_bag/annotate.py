@@ -29,14 +29,16 @@ after. ``out``: write the annotated bag there and leave the original as it was.
 from __future__ import annotations
 
 import math
+import os
 import re
 import shutil
-import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
 import yaml
+
+from teleop_core.descriptions import planar_urdf
 
 from .errors import BagError
 from .reader import BagReader
@@ -50,47 +52,14 @@ SIDE_OFFSET_M = 5.0
 SIDES = ('master', 'slave')
 
 
-def planar_urdf(lengths: Iterable[float], name: str = 'planar_arm') -> str:
-    """A URDF of a planar arm: revolute joints about z, link i a box of its length [m]."""
-    lengths = [float(v) for v in lengths]
-    out = [f'<?xml version="1.0"?>', f'<robot name="{name}">', '  <link name="base"/>']
-    parent, offset = 'base', 0.0
-    for i, length in enumerate(lengths, start=1):
-        out += [f'  <link name="link{i}">',
-                '    <visual>',
-                f'      <origin xyz="{length / 2:.9g} 0 0" rpy="0 0 0"/>',
-                f'      <geometry><box size="{length:.9g} 0.05 0.05"/></geometry>',
-                '    </visual>',
-                '  </link>',
-                f'  <joint name="joint{i}" type="revolute">',
-                f'    <parent link="{parent}"/>',
-                f'    <child link="link{i}"/>',
-                f'    <origin xyz="{offset:.9g} 0 0" rpy="0 0 0"/>',
-                '    <axis xyz="0 0 1"/>',
-                '    <limit lower="-6.2832" upper="6.2832" effort="100" velocity="10"/>',
-                '  </joint>']
-        parent, offset = f'link{i}', length
-    out += ['  <link name="tip"/>', '  <joint name="tip_joint" type="fixed">',
-            f'    <parent link="{parent}"/>', '    <child link="tip"/>',
-            f'    <origin xyz="{offset:.9g} 0 0" rpy="0 0 0"/>', '  </joint>', '</robot>']
-    return '\n'.join(out) + '\n'
-
-
 def prefixed_urdf(text: str, prefix: str) -> str:
-    """The URDF with every link (and each joint's parent and child) named ``prefix + name``."""
+    """:func:`teleop_core.descriptions.prefixed_urdf`, a BagError for text that is not a URDF."""
+    from teleop_core.descriptions import prefixed_urdf as _prefixed
+    from teleop_core.errors import ScenarioError
     try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise BagError('robot description', f'not a URDF ({exc})') from None
-    for link in root.iter('link'):
-        link.set('name', prefix + link.get('name', ''))
-    for joint in root.iter('joint'):
-        joint.set('name', prefix + joint.get('name', ''))
-        for tag in ('parent', 'child'):
-            el = joint.find(tag)
-            if el is not None:
-                el.set('link', prefix + el.get('link', ''))
-    return ET.tostring(root, encoding='unicode')
+        return _prefixed(text, prefix)
+    except ScenarioError as exc:
+        raise BagError('robot description', exc.expected) from None
 
 
 def _quat_z(theta: float) -> tuple[float, float, float, float]:
@@ -168,6 +137,8 @@ def _description(setup: Any, side: str) -> str:
     cfg = getattr(setup.scenario, side)
     if cfg.model == 'planar':
         return planar_urdf(arm.lengths, f'{side}_arm')
+    if getattr(arm, 'urdf_text', None):  # the text the model was built from (a robot name too)
+        return arm.urdf_text
     path = Path(cfg.urdf)
     try:
         return path.read_text()
@@ -175,68 +146,147 @@ def _description(setup: Any, side: str) -> str:
         raise BagError(str(path), f'the {side} URDF cannot be read ({exc})') from None
 
 
+LATCHED_QOS = [{'history': 'keep_last', 'depth': 1, 'reliability': 'reliable',
+                'durability': 'transient_local', 'deadline': {'sec': 0, 'nsec': 0},
+                'lifespan': {'sec': 0, 'nsec': 0}, 'liveliness': 'automatic',
+                'liveliness_lease_duration': {'sec': 0, 'nsec': 0},
+                'avoid_ros_namespace_conventions': False}]
+DESCRIPTION_TOPICS = tuple(f'/{s}/robot_description' for s in SIDES) + \
+    tuple(f'/{s}/remote/robot_description' for s in SIDES)
+
+
+def _stamp_ns(data: bytes) -> int | None:
+    """The header stamp of a CDR JointState (bytes 4..12 after the encapsulation header)."""
+    if len(data) < 12:
+        return None
+    sec = int.from_bytes(data[4:8], 'little' if data[1] & 1 else 'big', signed=True)
+    nsec = int.from_bytes(data[8:12], 'little' if data[1] & 1 else 'big')
+    return sec * 1_000_000_000 + nsec
+
+
+class Annotator:
+    """/tf and the robot descriptions from a stream of recorded messages: the code
+    ``teleop-bag annotate`` runs over a bag, the recorder while it records and the live
+    Foxglove server while it serves.
+
+    :meth:`on_message` takes each message of ``/<side>/joint_states`` and
+    ``/channel/to_<side>/joint_states`` (CDR bytes, in the order they came) and returns the
+    ``/tf`` message it gives (stamp [ns], CDR bytes) or None. ``tf_hz`` > 0 keeps at most that
+    many per second of stamps for each side and each ghost (0: one per joint state)."""
+
+    def __init__(self, scenario: Any, tf_hz: float = 0.0,
+                 side_offset_m: float = SIDE_OFFSET_M) -> None:
+        """``descriptions``: (topic, CDR String) of the four descriptions; plant_sim already
+        publishes ``/<side>/robot_description`` of a URDF arm (see :attr:`from_graph`)."""
+        from rosbags.typesys import Stores, get_typestore
+
+        from teleop_core.scenario import build
+        setup = build(scenario)
+        self.ts = get_typestore(Stores.ROS2_JAZZY)
+        self.arms = {'master': setup.master_arm, 'slave': setup.slave_arm}
+        self.n = setup.master_arm.n
+        self.base = side_bases(side_offset_m)
+        self.lockstep = scenario.graph.mode == 'lockstep'
+        self.tc = scenario.control_period_s
+        self.period_ns = int(round(1e9 / tf_hz)) if tf_hz > 0 else 0
+        self.next_ns: dict[str, int] = {}
+        self.remote_count = {s: 0 for s in SIDES}
+        string = self.ts.types['std_msgs/msg/String']
+        self.descriptions: list[tuple[str, bytes]] = []
+        for side in SIDES:
+            remote = 'slave' if side == 'master' else 'master'
+            for topic, text in ((f'/{side}/robot_description',
+                                 prefixed_urdf(_description(setup, side), f'{side}/')),
+                                (f'/{side}/remote/robot_description',
+                                 prefixed_urdf(_description(setup, remote), f'{side}/remote/'))):
+                self.descriptions.append((topic, bytes(self.ts.serialize_cdr(
+                    string(data=text), 'std_msgs/msg/String'))))
+        #: the description topics plant_sim publishes itself (its URDF arms, prefixed alike)
+        self.from_graph = {f'/{side}/robot_description' for side in SIDES
+                           if getattr(self.arms[side], 'urdf_text', None)}
+        self.skipped = 0  # messages that were not joint states of this arm
+
+    @property
+    def tf_definition(self) -> str:
+        return self.ts.generate_msgdef('tf2_msgs/msg/TFMessage', ros_version=2)[0]
+
+    @property
+    def tf_hash(self) -> str:
+        return self.ts.hash_rihs01('tf2_msgs/msg/TFMessage')
+
+    def add_topics(self, writer: Any, skip: Iterable[str] = ()) -> None:
+        """/tf and the descriptions (but those in ``skip``), on a bag writer."""
+        writer.add_topic('/tf', 'tf2_msgs/msg/TFMessage', msgdef=self.tf_definition,
+                         hash_str=self.tf_hash)
+        for topic in DESCRIPTION_TOPICS:
+            if topic not in skip:
+                writer.add_topic(topic, 'std_msgs/msg/String', LATCHED_QOS)
+
+    def _due(self, key: str, stamp: int) -> bool:
+        if not self.period_ns:
+            return True
+        if stamp < self.next_ns.get(key, -1 << 62):
+            return False
+        self.next_ns[key] = stamp + self.period_ns
+        return True
+
+    def on_message(self, topic: str, data: bytes, recv_ns: int) -> tuple[int, bytes] | None:
+        own = re.fullmatch(r'/(master|slave)/joint_states', topic)
+        ghost = None if own else re.fullmatch(r'/channel/to_(master|slave)/joint_states', topic)
+        if own:
+            side = own.group(1)
+            prefix, arm = f'{side}/', self.arms[side]
+            stamp = _stamp_ns(data)  # the joint state's own stamp
+        elif ghost:
+            side = ghost.group(1)
+            prefix, arm = f'{side}/remote/', self.arms['slave' if side == 'master' else 'master']
+            k = self.remote_count[side]
+            self.remote_count[side] += 1
+            # in lock-step the k-th sample answers step k; in real time it is used on arrival
+            stamp = int(round(k * self.tc * 1e9)) if self.lockstep else recv_ns
+        else:
+            return None
+        if stamp is None or not self._due(prefix, stamp):
+            return None
+        try:
+            msg = self.ts.deserialize_cdr(bytes(data), 'sensor_msgs/msg/JointState')
+            q = np.asarray(msg.position[:self.n], dtype=np.float64)
+        except Exception:  # noqa: BLE001  bytes that are not a joint state: no transform
+            self.skipped += 1
+            return None
+        if q.size != self.n or not np.all(np.isfinite(q)):
+            self.skipped += 1
+            return None
+        return stamp, tf_message(self.ts, stamp, prefix, arm, q, self.base[side])
+
+
 def annotate_bag(bag: str | Path, out: str | Path | None = None, scenario: str | None = None,
                  side_offset_m: float = SIDE_OFFSET_M) -> dict[str, int]:
     """Add the robot descriptions and /tf to ``bag`` (or to a copy at ``out``); returns the
     number of messages added per topic."""
-    from rosbags.typesys import Stores, get_typestore
-
-    from teleop_core.scenario import build
-
     from .analyze import bag_scenario
     from .writer import BagWriter
 
     reader = BagReader(bag)
     types = reader.topics()
-    added_topics = ['/tf'] + [f'/{s}/robot_description' for s in SIDES] + \
-        [f'/{s}/remote/robot_description' for s in SIDES]
-    already = [t for t in added_topics if t in types]
+    already = [t for t in ['/tf'] + [f'/{s}/remote/robot_description' for s in SIDES]
+               if t in types]
     if already:
         raise BagError(bag, f'already annotated (it has {", ".join(already)})')
     scn = bag_scenario(reader, scenario)
-    setup = build(scn)
-    arms = {'master': setup.master_arm, 'slave': setup.slave_arm}
-    n = setup.master_arm.n
-    base = side_bases(side_offset_m)
-    ts = get_typestore(Stores.ROS2_JAZZY)
-    T = ts.types
-
-    lockstep = scn.graph.mode == 'lockstep'
-    tc = scn.control_period_s
+    ann = Annotator(scn, side_offset_m=side_offset_m)
     added: list[tuple[int, str, bytes]] = []
-    remote_count = {s: 0 for s in SIDES}
     first_ns = None
-    for raw, msg in reader.decoded(topics=[f'/{s}/joint_states' for s in SIDES]
-                                   + [f'/channel/to_{s}/joint_states' for s in SIDES]):
+    for raw in reader.raw(topics=[f'/{s}/joint_states' for s in SIDES]
+                          + [f'/channel/to_{s}/joint_states' for s in SIDES]):
         first_ns = raw.log_time_ns if first_ns is None else first_ns
-        q = np.asarray(msg.position[:n], dtype=np.float64)
-        if q.size != n or not np.all(np.isfinite(q)):
-            continue
-        m = re.fullmatch(r'/(master|slave)/joint_states', raw.topic)
-        if m:
-            side = m.group(1)
-            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-            added.append((raw.log_time_ns, '/tf', tf_message(ts, stamp, f'{side}/', arms[side], q,
-                                                             base[side])))
-            continue
-        side = re.fullmatch(r'/channel/to_(master|slave)/joint_states', raw.topic).group(1)
-        remote = 'slave' if side == 'master' else 'master'
-        k = remote_count[side]
-        remote_count[side] += 1
-        stamp = int(round(k * tc * 1e9)) if lockstep else raw.log_time_ns
-        added.append((raw.log_time_ns, '/tf', tf_message(ts, stamp, f'{side}/remote/', arms[remote],
-                                                         q, base[side])))
+        tf = ann.on_message(raw.topic, raw.data, raw.log_time_ns)
+        if tf is not None:
+            added.append((raw.log_time_ns, '/tf', tf[1]))
     if first_ns is None:
         raise BagError(bag, 'no joint states to annotate')
-    string = T['std_msgs/msg/String']
-    for side in SIDES:
-        remote = 'slave' if side == 'master' else 'master'
-        for topic, text in ((f'/{side}/robot_description',
-                             prefixed_urdf(_description(setup, side), f'{side}/')),
-                            (f'/{side}/remote/robot_description',
-                             prefixed_urdf(_description(setup, remote), f'{side}/remote/'))):
-            added.append((first_ns, topic, bytes(ts.serialize_cdr(string(data=text),
-                                                                   'std_msgs/msg/String'))))
+    # a description the bag holds already (plant_sim's, of a URDF arm) is not added again
+    added += [(first_ns, topic, data) for topic, data in ann.descriptions if topic not in types]
     added.sort(key=lambda a: a[0])
 
     src = reader.bag if reader.bag.is_dir() else reader.file.parent
@@ -257,16 +307,7 @@ def annotate_bag(bag: str | Path, out: str | Path | None = None, scenario: str |
         qos = yaml.safe_load(ch.metadata.get('offered_qos_profiles', '') or '[]') or None
         writer.add_topic(ch.topic, schema.name, qos, msgdef=schema.data.decode(),
                          hash_str=ch.metadata.get('topic_type_hash', ''))
-    tf_def = ts.generate_msgdef('tf2_msgs/msg/TFMessage', ros_version=2)[0]
-    writer.add_topic('/tf', 'tf2_msgs/msg/TFMessage', msgdef=tf_def,
-                     hash_str=ts.hash_rihs01('tf2_msgs/msg/TFMessage'))
-    latched = [{'history': 'keep_last', 'depth': 1, 'reliability': 'reliable',
-                'durability': 'transient_local', 'deadline': {'sec': 0, 'nsec': 0},
-                'lifespan': {'sec': 0, 'nsec': 0}, 'liveliness': 'automatic',
-                'liveliness_lease_duration': {'sec': 0, 'nsec': 0},
-                'avoid_ros_namespace_conventions': False}]
-    for topic in added_topics[1:]:
-        writer.add_topic(topic, 'std_msgs/msg/String', latched)
+    ann.add_topics(writer, skip=types)
     counts: dict[str, int] = {}
     it = iter(added)
     pending = next(it, None)
@@ -286,9 +327,12 @@ def annotate_bag(bag: str | Path, out: str | Path | None = None, scenario: str |
         for f in old.parent.glob('*.mcap'):
             if f != old:
                 raise BagError(src, f'more than one .mcap file ({f.name})')
-        old.unlink()
-        shutil.move(str(target / writer.file_name), str(src / writer.file_name))
-        shutil.move(str(target / 'metadata.yaml'), str(src / 'metadata.yaml'))
+        # each file replaced in one step (the scratch folder is on the same file system), so
+        # that an interruption leaves the original bag or the annotated one, never neither
+        os.replace(target / writer.file_name, src / writer.file_name)
+        if old.name != writer.file_name:
+            old.unlink()
+        os.replace(target / 'metadata.yaml', src / 'metadata.yaml')
         shutil.rmtree(scratch)
     return counts
 

@@ -115,6 +115,10 @@ PARAMETERS: tuple[tuple[str, Any, str], ...] = (
     ('best_effort', False, 'subscribe best-effort (a real-time graph with '
      'graph.realtime_reliability: best_effort); default: from the scenario parameters'),
     ('command_sides', ['master', 'slave'], 'whose effort commands end a lock-step run'),
+    ('annotate', True, 'add /tf (both arms and the delayed ghosts) and the robot descriptions '
+     'while recording, as teleop-bag annotate does afterwards (needs the scenario)'),
+    ('tf_rate_hz', 50.0, 'with annotate: at most this many /tf messages per second of stamps '
+     'for each arm and each ghost [Hz]; 0: one per joint state'),
 )
 
 
@@ -164,6 +168,10 @@ class Recorder(Node):
         self.writer = BagWriter(bag, compression=compression)
         if scenario_yaml:
             self.writer.add_metadata('teleop', {'scenario_yaml': scenario_yaml})
+        self.annotator, self.described = None, False
+        scn = self._scenario(scenario_yaml) if scenario_yaml else None
+        if p['annotate'] and scn is not None:
+            self._start_annotating(scn, float(p['tf_rate_hz']))
         self.chosen = [t if t.startswith('/') else '/' + t for t in chosen if t]
         self.subscribed: dict[str, Any] = {}
         self.stamped: dict[str, bool] = {}
@@ -177,6 +185,12 @@ class Recorder(Node):
         self.final_pending = {t for t in self.per_step if (not self.chosen or t in self.chosen)
                               and (t.split('/')[1] in self.waiting_for or 'channel' in t
                                    or t.startswith('/slave') or t == '/clock')}
+        # in lock-step the k-th sample on channel/to_<side> answers step k, stamped with the
+        # (earlier) state it carries: those topics are complete at the last step's count
+        self.counted: dict[str, int] = {}
+        if self.lockstep and scn is not None and self.stop_at >= 0:
+            self.last_index = int(round(self.stop_at / scn.control_period_s))
+            self.counted = {t: 0 for t in self.final_pending if t.startswith('/channel/to_')}
         # timers on the steady clock: sim time stops with the run
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self.report, clock=self.wall)
@@ -199,6 +213,49 @@ class Recorder(Node):
                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(0.5, self.discover, clock=self.wall)
         self.get_logger().info(f'recording {len(self.subscribed)} topics to {bag}')
+
+    def _scenario(self, scenario_yaml: str) -> Any:
+        import tempfile
+
+        from teleop_core.errors import TeleopError
+        from teleop_core.scenario import load_scenario
+        try:
+            with tempfile.NamedTemporaryFile('w', suffix='.yaml') as fh:
+                fh.write(scenario_yaml)
+                fh.flush()
+                return load_scenario(fh.name)
+        except (TeleopError, OSError) as exc:
+            self.get_logger().warn(f'the recorded scenario does not load here: {exc}')
+            return None
+
+    def _start_annotating(self, scn: Any, tf_hz: float) -> None:
+        from teleop_core.errors import TeleopError
+
+        from .annotate import Annotator
+        try:
+            self.annotator = Annotator(scn, tf_hz=max(0.0, tf_hz))
+        except (TeleopError, OSError, ValueError) as exc:  # the recording goes on without
+            self.get_logger().warn(f'no /tf while recording: {exc}')
+            return
+        self.annotator.add_topics(self.writer, skip=self.annotator.from_graph)
+        self.tf_written = 0
+
+    def _annotate(self, topic: str, data: bytes, now: int) -> None:
+        ann = self.annotator
+        if not self.described:  # the descriptions, once, at the first recorded message
+            self.described = True
+            for t, payload in ann.descriptions:
+                if t not in ann.from_graph:
+                    self.writer.write(t, payload, now, now)
+        try:
+            tf = ann.on_message(topic, data, now)
+        except Exception as exc:  # noqa: BLE001  a transform never costs a recorded message
+            self.get_logger().warn(f'no /tf from a message on {topic}: {exc}',
+                                   throttle_duration_sec=5.0)
+            return
+        if tf is not None:
+            self.writer.write('/tf', tf[1], now, tf[0])
+            self.tf_written += 1
 
     def _subscribe(self, topic: str, mtype: str) -> None:
         cls = get_message(mtype)
@@ -240,17 +297,23 @@ class Recorder(Node):
         src = _cdr_stamp_ns(data) if self.stamped[topic] else None
         self.writer.write(topic, data, now, now if src is None else src)
         self.received += 1
+        if self.annotator is not None:
+            self._annotate(topic, data, now)
         if topic.endswith('/effort_command'):
             side = topic.strip('/').split('/')[0]
             if side in self.last_command:
                 msg = deserialize_message(data, JointState)
                 self.last_command[side] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        if self.stop_at >= 0 and src is not None and topic in self.final_pending:
+        if self.stop_at >= 0 and topic in self.counted and topic in self.final_pending:
+            self.counted[topic] += 1
+            if self.counted[topic] >= self.last_index + 1:
+                self.final_pending.discard(topic)
+        elif self.stop_at >= 0 and src is not None and topic in self.final_pending:
             if src >= int(round(self.stop_at * 1e9)) - 1000:
                 self.final_pending.discard(topic)
-            if not self.final_pending and self.end_timer is None:
-                # every per-step topic has its last step: take stragglers, then finish
-                self.end_timer = self.create_timer(0.2, self._finish, clock=self.wall)
+        if self.stop_at >= 0 and not self.final_pending and self.end_timer is None:
+            # every per-step topic has its last step: take stragglers, then finish
+            self.end_timer = self.create_timer(0.2, self._finish, clock=self.wall)
         if (self.stop_at >= 0 and self.end_timer is None and self.final_pending
                 and all(v >= self.stop_at - 1e-9 for s, v in self.last_command.items()
                         if s in self.waiting_for)):

@@ -67,6 +67,13 @@ class Collector(Node):
         # plant_sim counts its observers on /clock too (a recorder records it); nothing to keep
         self.create_subscription(Clock, topics.CLOCK, lambda b: self._on_clock(b),
                                  qos.observer_for(self.mode, self.reliability), raw=True)
+        if self.live is not None:  # the samples each side was given: the ghosts in /tf
+            for s in SIDES:
+                name = self.resolve_topic_name(topics.to_side(s))
+                self.create_subscription(
+                    JointState, topics.to_side(s),
+                    lambda b, n=name: self.live.log(n, JointState, b),
+                    qos.observer_for(self.mode, self.reliability), raw=True)
         self.phase2_done = True
         self.destroy_timer(self.gate)
 

@@ -25,7 +25,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
@@ -198,8 +198,9 @@ def _skipped(scn: Scenario) -> tuple[str, ...]:
     return ('master_controller',) if scn.graph.master_from_bag else ()
 
 
-def recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
-    """The recorder's params file for recording ``scn`` to ``bag`` (written to ``path``)."""
+def recorder_params(scn: Scenario, bag: Path, path: Path, annotate: bool = True) -> Path:
+    """The recorder's params file for recording ``scn`` to ``bag`` (written to ``path``);
+    ``annotate``: /tf and the robot descriptions added while recording."""
     import yaml
 
     from teleop_core.scenario import scenario_dict
@@ -208,15 +209,20 @@ def recorder_params(scn: Scenario, bag: Path, path: Path) -> Path:
               'scenario_yaml': yaml.safe_dump(scenario_dict(scn), sort_keys=False),
               'stop_at_s': scn.duration_s if lockstep else -1.0,
               'best_effort': scn.graph.realtime_reliability == 'best_effort',
-              'command_sides': ['slave'] if scn.graph.master_from_bag else ['master', 'slave']}
+              'command_sides': ['slave'] if scn.graph.master_from_bag else ['master', 'slave'],
+              'annotate': annotate}
     path.write_text(yaml.safe_dump({'teleop_recorder': {'ros__parameters': params}}))
     return path
 
 
 def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: bool = False,
                  timeout_s: float | None = None, respawn: bool = False,
-                 stop: 'StopFlag | None' = None) -> int:
-    """Launch the graph with the recorder (no collector); the bag is the record."""
+                 stop: 'StopFlag | None' = None, foxglove_port: int | None = None,
+                 annotate: bool = True) -> int:
+    """Launch the graph with the recorder (no collector); the bag is the record. With
+    ``foxglove_port`` a Foxglove server serves the run live beside it, fed by a best-effort
+    observer (:func:`teleop_bringup.live.live_observer`), which ``scn`` must count in
+    ``graph.expected_observers``."""
     from teleop_ros.params import write_params_file
 
     params = out / 'params.yaml'
@@ -225,7 +231,8 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     if bag.exists() and any(bag.iterdir()):
         raise ScenarioError('--record', str(bag), 'a new or empty directory')
     graph = Graph(params, ros_env(domain_id), out / 'logs',
-                  recorder_params=recorder_params(scn, bag, out / 'recorder_params.yaml'),
+                  recorder_params=recorder_params(scn, bag, out / 'recorder_params.yaml',
+                                                  annotate),
                   skip=_skipped(scn), respawn=respawn)
     from teleop_ros.runner import StopFlag
     flag = StopFlag().install() if stop is None else None
@@ -234,9 +241,15 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     limit = timeout_s if timeout_s is not None else scn.graph.startup_timeout_s + 50 * scn.duration_s + 60
     rec = graph.child('recorder')
     status, last_print = 1, 0.0
+    live = viewer = None
+    if foxglove_port is not None:
+        live, viewer = _live_beside(scn, domain_id, foxglove_port)
     try:
         while True:
-            time.sleep(0.1)
+            if viewer is None:
+                time.sleep(0.1)
+            else:
+                viewer[1].spin_once(timeout_sec=0.1)
             now = time.monotonic()
             if not quiet and now - last_print > 1.0:
                 lines = [ln for ln in rec.log.read_text().splitlines() if 'progress t =' in ln]
@@ -269,6 +282,13 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
         graph.stop()  # SIGINT first: a recorder still running finalises its bag
         if flag is not None:
             flag.restore()
+        if viewer is not None:
+            import rclpy
+            node, executor, ctx = viewer
+            executor.shutdown()
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)
+            live.stop()
     if status == 0:  # a Foxglove layout beside the recording (teleop-bag layout)
         from teleop_bag.layout import write_layout
         try:
@@ -276,6 +296,28 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
         except Exception as exc:  # noqa: BLE001  the bag is the result; the layout a help
             print(f'[teleop-launch] no layout.json: {exc}', file=sys.stderr)
     return status
+
+
+def _live_beside(scn: Scenario, domain_id: int, port: int) -> tuple[Any, tuple[Any, Any, Any]]:
+    """A Foxglove server and the observer node that feeds it, in this process."""
+    import rclpy
+    from rclpy.context import Context
+
+    from teleop_ros.runner import dds_defaults, make_executor
+
+    from .live import LiveServer, live_observer
+    os.environ['ROS_DOMAIN_ID'] = str(domain_id)
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    ctx = Context()
+    dds_defaults()
+    rclpy.init(context=ctx, domain_id=domain_id)
+    live = LiveServer(scn, port=port)
+    print(f'[teleop-launch] Foxglove: ws://127.0.0.1:{live.port} (subprotocol foxglove.sdk.v1), '
+          'beside the recorder', file=sys.stderr)
+    node = live_observer(scn, live, ctx)
+    executor = make_executor(ctx)
+    executor.add_node(node)
+    return live, (node, executor, ctx)
 
 
 def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
@@ -388,10 +430,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument('--record', type=Path, metavar='BAG',
                         help='record every topic to this rosbag2 MCAP bag; the results are then '
                         'analysed from the bag')
+    parser.add_argument('--no-annotate', action='store_true',
+                        help='with --record: no /tf and robot descriptions in the bag (the '
+                        'recorder adds them while recording, at most 50 per second of sim time '
+                        'per arm and ghost; teleop-bag annotate adds them afterwards, one per '
+                        'joint state)')
     parser.add_argument('--foxglove', nargs='?', type=int, const=8765, metavar='PORT',
                         help='serve the graph live to Foxglove: a WebSocket server on '
                         '127.0.0.1:PORT (default 8765; 0: any free port) with every topic the '
-                        'collector sees, /tf and the robot descriptions (not with --record)')
+                        'collector (or, with --record, an observer beside the recorder) sees, '
+                        '/tf and the robot descriptions')
     parser.add_argument('--respawn', action='store_true',
                         help='real time: start again any node other than plant_sim that dies')
     parser.add_argument('--no-figures', action='store_true')
@@ -412,11 +460,6 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
         print('teleop-launch: error: duration_s: .inf (until stopped) needs --record BAG (the '
               'run is kept in the bag, not in memory)', file=sys.stderr)
         return 2
-    if args.foxglove is not None and args.record is not None:
-        print('teleop-launch: error: --foxglove: serves what the collector observes, and '
-              '--record runs the recorder instead (open the bag in Foxglove afterwards)',
-              file=sys.stderr)
-        return 2
     if args.foxglove is not None and not 0 <= args.foxglove <= 65535:
         print(f'teleop-launch: error: --foxglove: got port {args.foxglove}, expected 0..65535',
               file=sys.stderr)
@@ -433,8 +476,12 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
           f'{scn.graph.mode}, ROS_DOMAIN_ID={domain}; logs in {out}/logs')
     if args.record is not None:
         try:
+            if args.foxglove is not None:  # its observer, beside the recorder
+                scn = apply_overrides(scn, [f'graph.expected_observers='
+                                            f'{scn.graph.expected_observers + 1}'])
             status = run_recorded(scn, out, args.record, domain, quiet=args.quiet,
-                                  respawn=args.respawn, stop=stop)
+                                  respawn=args.respawn, stop=stop, foxglove_port=args.foxglove,
+                                  annotate=not args.no_annotate)
         except ScenarioError as exc:
             print(f'teleop-launch: error: {exc}', file=sys.stderr)
             return 2

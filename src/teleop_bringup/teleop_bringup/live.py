@@ -7,8 +7,12 @@ Every topic the collector subscribes to is a Foxglove channel with the ROS 2 sch
 bytes that came off the wire, at its receive time (wall clock, ns). So the server adds no DDS
 reader to the graph. Besides: ``/tf`` (tf2_msgs/TFMessage, the same transforms as
 ``teleop-bag annotate``: world -> ``<side>/<link>``) from the joint states, at most
-``tf_hz`` times a second per side, and the robot descriptions (``/<side>/robot_description``,
-std_msgs/String) once a client subscribes. Clients must ask for the WebSocket subprotocol
+``tf_hz`` times a second (of stamps) per arm, with the delayed ghosts
+(``<side>/remote/<link>``, from the samples the channel delivered), and the four robot
+descriptions (``/<side>/robot_description``, ``/<side>/remote/robot_description``,
+std_msgs/String), again every second so that a client that connects late gets them. With
+``teleop-launch --record`` the same server runs beside the recorder, fed by an observer that
+takes nothing from the graph's pace (best effort, keep last). Clients must ask for the WebSocket subprotocol
 ``foxglove.sdk.v1`` (foxglove-sdk 0.30 refuses the older ``foxglove.websocket.v1``).
 """
 
@@ -16,8 +20,6 @@ from __future__ import annotations
 
 import time
 from typing import Any
-
-import numpy as np
 
 __all__ = ['LiveServer', 'ros_type_name']
 
@@ -33,34 +35,25 @@ class LiveServer:
     def __init__(self, scenario: Any, port: int = 8765, host: str = '127.0.0.1',
                  tf_hz: float = 50.0) -> None:
         import foxglove
-        from rosbags.typesys import Stores, get_typestore
 
-        from teleop_bag.annotate import _description, prefixed_urdf, side_bases
-        from teleop_core.scenario import build
+        from teleop_bag.annotate import Annotator
         self.foxglove = foxglove
         self.server = foxglove.start_server(host=host, port=port, name='teleop testbed')
         self.port = self.server.port
         self.channels: dict[str, Any] = {}
-        self.ts = get_typestore(Stores.ROS2_JAZZY)
-        setup = build(scenario)
-        self.arms = {'master': setup.master_arm, 'slave': setup.slave_arm}
-        self.n = setup.master_arm.n
-        self.bases = side_bases()
-        self.tf_period_ns = int(1e9 / tf_hz) if tf_hz > 0 else 0
-        self.last_tf = {s: -1 << 62 for s in self.arms}
+        # the transforms and descriptions of teleop-bag annotate and of the recorder: the same
+        # code, at most tf_hz per second of stamps for each arm and each ghost
+        self.annotator = Annotator(scenario, tf_hz=tf_hz)
         self.tf = foxglove.Channel('/tf', message_encoding='cdr', schema=foxglove.Schema(
             name='tf2_msgs/msg/TFMessage', encoding='ros2msg',
-            data=self.ts.generate_msgdef('tf2_msgs/msg/TFMessage', ros_version=2)[0].encode()))
-        self.descriptions = {}
+            data=self.annotator.tf_definition.encode()))
         string_def = self._definition('std_msgs/msg/String')
-        for side in self.arms:
-            ch = foxglove.Channel(f'/{side}/robot_description', message_encoding='cdr',
-                                  schema=foxglove.Schema(name='std_msgs/msg/String',
-                                                         encoding='ros2msg', data=string_def))
-            text = prefixed_urdf(_description(setup, side), f'{side}/')
-            self.descriptions[side] = (ch, bytes(self.ts.serialize_cdr(
-                self.ts.types['std_msgs/msg/String'](data=text), 'std_msgs/msg/String')))
+        self.descriptions = [
+            (foxglove.Channel(topic, message_encoding='cdr', schema=foxglove.Schema(
+                name='std_msgs/msg/String', encoding='ros2msg', data=string_def)), payload)
+            for topic, payload in self.annotator.descriptions]
         self.logged = 0
+        self.last_description = -1 << 62
 
     @staticmethod
     def _definition(msgtype: str) -> bytes:
@@ -80,31 +73,46 @@ class LiveServer:
         now = time.time_ns()
         self.channel(topic, mtype).log(bytes(data), log_time=now)
         self.logged += 1
-        side = topic.strip('/').split('/')[0]
-        if topic.endswith('/joint_states') and side in self.arms and not topic.startswith('/channel'):
-            if now - self.last_tf[side] >= self.tf_period_ns:
-                self.last_tf[side] = now
-                self._tf(side, mtype, data, now)
-
-    def _tf(self, side: str, mtype: type, data: bytes, now: int) -> None:
-        from rclpy.serialization import deserialize_message
-
-        from teleop_bag.annotate import tf_message
-        try:
-            msg = deserialize_message(bytes(data), mtype)
-            q = np.asarray(msg.position[:self.n], dtype=np.float64)
-        except Exception:  # noqa: BLE001  bytes that are not a joint state: no transform
-            return
-        if q.size != self.n or not np.all(np.isfinite(q)):
-            return
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        self.tf.log(tf_message(self.ts, stamp, f'{side}/', self.arms[side], q, self.bases[side]),
-                    log_time=now)
-        ch, payload = self.descriptions[side]
-        ch.log(payload, log_time=now)  # latched in spirit: a late client gets it soon
+        if topic.endswith('/joint_states'):
+            tf = self.annotator.on_message(topic, bytes(data), now)
+            if tf is not None:
+                self.tf.log(tf[1], log_time=now)
+                if now - self.last_description > 1_000_000_000:  # a late client gets them soon
+                    self.last_description = now
+                    for ch, payload in self.descriptions:
+                        ch.log(payload, log_time=now)
 
     def stop(self) -> None:
         try:
             self.server.stop()
         except Exception:  # noqa: BLE001  already stopped
             pass
+
+
+def live_observer(scenario: Any, live: LiveServer, context: Any) -> Any:
+    """A node that feeds ``live`` from the graph when the recorder, not the collector, is its
+    observer (``teleop-launch --record BAG --foxglove``). Best effort, keep last 100: it never
+    holds the graph back, and a sample it misses is only missing from the view (the bag has
+    it). plant_sim counts it as one of ``graph.expected_observers``."""
+    from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+    from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+
+    from teleop_ros import topics
+
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                     reliability=ReliabilityPolicy.BEST_EFFORT,
+                     durability=DurabilityPolicy.VOLATILE)
+    node = Node('teleop_live_observer', context=context)
+    entries = [(Clock, topics.CLOCK)]
+    for s in ('master', 'slave'):
+        entries += [(JointState, topics.joint_states(s)), (WrenchStamped, topics.wrench(s)),
+                    (JointState, topics.effort_command(s)), (JointState, topics.to_side(s)),
+                    (Vector3Stamped, topics.delays_to(s))]
+    for mtype, topic in entries:
+        name = node.resolve_topic_name(topic)
+        node.create_subscription(mtype, topic, lambda b, n=name, t=mtype: live.log(n, t, b), qos,
+                                 raw=True)
+    return node

@@ -109,7 +109,7 @@ class Runner:
                                     f'{self.timeout_s:g} s: {_describe(exc)})') from None
         else:
             self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1,
-                                        processes=True, dashboard_address=None,
+                                        processes=True, dashboard_address=':0',
                                         silence_logs=logging.ERROR)
             self.client = Client(self.cluster, timeout=self.timeout_s)
         return self
