@@ -72,6 +72,13 @@ def test_cli_continues_the_study_and_writes_a_usable_scenario(tmp_path):
                           '--out', str(tmp_path / 'sim'), '--no-figures'], capture_output=True,
                          text=True, timeout=300)
     assert sim.returncode == 0, sim.stderr
+    # teleop-launch loads its --scenario as teleop-params does
+    launch_exe = Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup'
+    params = subprocess.run([str(launch_exe / 'teleop-params'), '--scenario', str(out / 'best.yaml'),
+                             '-o', str(tmp_path / 'params.yaml')], capture_output=True, text=True,
+                            timeout=120)
+    assert params.returncode == 0, params.stderr
+    assert str(best[1])[:6] in (tmp_path / 'params.yaml').read_text()
     bench = subprocess.run([str(exe / 'teleop-benchmark'), '--gains', str(out / 'best.yaml'),
                             '--controllers', 'nuno', '--scenarios', 'free', '--delays', 'paper:1',
                             '--no-bisect', '--no-figures', '--out', str(tmp_path / 'bench')],
