@@ -105,3 +105,39 @@ def test_recover_cut_off_recording(tmp_path):
         total = sum(1 for _ in r.messages())
     assert total == kept
     assert w.message_count == 4500  # written so far; only the unfinished chunk is missing
+
+
+def test_the_fast_message_path_writes_what_mcaps_writer_writes(tmp_path, monkeypatch):
+    """BagWriter packs each message record itself (the speed of `make bench`); the MCAP file
+    is byte for byte the one mcap's own Writer.add_message writes for the same calls, chunk
+    boundaries, indexes and statistics included (zstd and uncompressed)."""
+    import teleop_bag.writer as bw
+
+    monkeypatch.setattr(bw.time, 'strftime', lambda *a: '2026-01-01T00:00:00Z')  # recorded_at
+
+    class Plain(BagWriter):  # every message through mcap's Writer.add_message
+        def write(self, topic, data, log_time_ns, publish_time_ns):
+            t = self.topics[topic]
+            self._mcap.add_message(channel_id=t.channel_id, log_time=int(log_time_ns),
+                                   publish_time=int(publish_time_ns), data=bytes(data),
+                                   sequence=t.count)
+            t.count += 1
+            t.first_ns = log_time_ns if t.first_ns is None else min(t.first_ns, log_time_ns)
+            t.last_ns = log_time_ns if t.last_ns is None else max(t.last_ns, log_time_ns)
+
+    for compression in ('zstd', 'none'):
+        files = []
+        for cls, name in ((BagWriter, 'fast'), (Plain, 'plain')):
+            d = tmp_path / f'{name}-{compression}' / 'bag'
+            w = cls(d, chunk_size=1 << 14, compression=compression)
+            w.add_topic('/js', 'sensor_msgs/msg/JointState')
+            w.add_topic('/w', 'geometry_msgs/msg/WrenchStamped')
+            for i in range(3000):  # log times not in order across topics, as a recorder's
+                w.write('/js', bytes([0, 1, 0, 0]) + i.to_bytes(8, 'little') * 3, i * 1000, i * 999)
+                if i % 3 == 0:
+                    w.write('/w', bytes([0, 1, 0, 0]) + bytes(i % 251 for _ in range(40)),
+                            5000 + i * 1000 + (1700 if i % 2 else -1700), i * 1000)
+            w.close()
+            files.append((d / 'bag_0.mcap').read_bytes())
+        assert files[0] == files[1], compression
+        assert len(files[0]) > 10_000

@@ -11,12 +11,15 @@ recover`` rebuilds the rest of the layout).
 
 from __future__ import annotations
 
+import struct
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import yaml
+from mcap._chunk_builder import ChunkBuilder
+from mcap.records import MessageIndex
 from mcap.writer import CompressionType, Writer
 
 from .errors import BagError
@@ -77,6 +80,31 @@ class _FlushingFile:
         self._fh.close()
 
 
+_MESSAGE = struct.Struct('<BQHIQQ')  # opcode 0x05, record length, channel, sequence, times
+
+
+class _FastChunkBuilder(ChunkBuilder):
+    """mcap's ChunkBuilder with the message record packed in one call: the same bytes as
+    ``Message.write`` (opcode, u64 length, u16 channel, u32 sequence, u64 log and publish
+    time, data), without a record object and five small writes per message."""
+
+    def add_fields(self, channel_id: int, sequence: int, log_time: int, publish_time: int,
+                   data: bytes) -> None:
+        if self.num_messages == 0 or log_time < self.message_start_time:
+            self.message_start_time = log_time
+        if log_time > self.message_end_time:
+            self.message_end_time = log_time
+        index = self.message_indices.get(channel_id)
+        if index is None:
+            index = self.message_indices[channel_id] = MessageIndex(channel_id=channel_id,
+                                                                    records=[])
+        buf = self.record_writer._buffer
+        index.records.append((log_time, buf.tell()))
+        self.num_messages += 1
+        buf.write(_MESSAGE.pack(5, 22 + len(data), channel_id, sequence, log_time, publish_time))
+        buf.write(data)
+
+
 @dataclass
 class BagWriter:
     """``BagWriter(dir)``; ``add_topic``; ``write(topic, data, log_ns, publish_ns)``; ``close()``."""
@@ -98,6 +126,12 @@ class BagWriter:
         comp = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
                 'none': CompressionType.NONE}[self.compression]
         self._mcap = Writer(self._file, chunk_size=self.chunk_size, compression=comp)
+        # the per-message path of mcap 1.6's Writer.add_message, without its per-record
+        # objects (pinned version; test_writer checks the file equals mcap's own, byte for byte)
+        self._chunks = _FastChunkBuilder()
+        self._mcap._Writer__chunk_builder = self._chunks
+        self._stats = self._mcap._Writer__statistics
+        self._finalize = self._mcap._Writer__finalize_chunk
         self._mcap.start(profile='ros2', library='teleop_bag')
         self._schemas: dict[str, int] = {}
         self.closed = False
@@ -125,12 +159,22 @@ class BagWriter:
 
     def write(self, topic: str, data: bytes, log_time_ns: int, publish_time_ns: int) -> None:
         t = self.topics[topic]
-        self._mcap.add_message(channel_id=t.channel_id, log_time=int(log_time_ns),
-                               publish_time=int(publish_time_ns), data=bytes(data),
-                               sequence=t.count)
+        log, pub = int(log_time_ns), int(publish_time_ns)
+        st = self._stats  # what Writer.add_message keeps, kept alike
+        if st.message_count == 0 or log < st.message_start_time:
+            st.message_start_time = log
+        if log > st.message_end_time:
+            st.message_end_time = log
+        st.channel_message_counts[t.channel_id] += 1
+        st.message_count += 1
+        self._chunks.add_fields(t.channel_id, t.count, log, pub, bytes(data))
+        if self._chunks.record_writer._buffer.tell() > self.chunk_size:
+            self._finalize()
         t.count += 1
-        t.first_ns = log_time_ns if t.first_ns is None else min(t.first_ns, log_time_ns)
-        t.last_ns = log_time_ns if t.last_ns is None else max(t.last_ns, log_time_ns)
+        if t.first_ns is None or log < t.first_ns:
+            t.first_ns = log
+        if t.last_ns is None or log > t.last_ns:
+            t.last_ns = log
 
     @property
     def message_count(self) -> int:
