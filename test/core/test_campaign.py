@@ -108,8 +108,11 @@ def test_resume_after_an_interrupt(tmp_path):
     # 24 points, 72 tasks of about 0.05-0.1 s each: the interrupt comes with most to do
     args = ['--set', 'duration_s=10', '--vary', 'kp=2:12:6', '--vary', 'delay_scale=0.5:1.5:4',
             '--controllers', 'proposed,nuno', '--chunk', '1', '--out', str(out)]
+    # SIGINT as a terminal sends it (a pytest-xdist worker ignores SIGINT, and a child that
+    # starts with it ignored would never see Ctrl-C)
     p = subprocess.Popen([_exe('teleop-sweep'), *args, '--workers', '2'], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     lines = out / 'campaign.jsonl'
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and p.poll() is None:
