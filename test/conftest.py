@@ -23,7 +23,10 @@ def paper():
     return load_scenario('paper')
 
 
-_DOMAINS = iter(range(100 + (__import__('os').getpid() % 50), 233))
+#: the domains tests take in turn (100..232, from a per-process start; after 232, 100 again:
+#: tests run one at a time, so a domain comes round again long after its last test ended)
+_START = 100 + __import__('os').getpid() % 50
+_DOMAINS = __import__('itertools').cycle([*range(_START, 233), *range(100, _START)])
 
 
 @pytest.fixture

@@ -625,3 +625,18 @@ def test_mujoco_graph_multiprocess_records_the_contact_force(tmp_path, domain_id
                     for _, m in BagReader(bag).decoded(topics=['/slave/wrench'])])
     assert f_e.shape == mono.f_e.shape and f_e[-1, 0] > 1.0
     np.testing.assert_allclose(f_e, mono.f_e, atol=1e-9)
+
+
+def test_play_skips_a_type_that_is_not_installed(recorded):
+    """The bag's /tf is tf2_msgs, which the PyPI wheels lack: teleop-bag play skips it with a
+    warning and plays the rest (as ros2 bag play does); asked for by name it is an error."""
+    bag, _ = recorded
+    p = subprocess.run([BAGCLI, 'play', str(bag), '--topics', '/master/joint_states', '/tf',
+                        '--min-subscribers', '0', '--wait', '0'], capture_output=True, text=True,
+                       timeout=120)
+    assert p.returncode == 2 and '/tf has type tf2_msgs/msg/TFMessage, which is not installed' \
+        in p.stderr, p.stderr
+    p = subprocess.run([BAGCLI, 'play', str(bag), '--rate', '8', '--min-subscribers', '0',
+                        '--wait', '0'], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert 'not playing /tf (tf2_msgs/msg/TFMessage: not installed)' in p.stderr, p.stderr

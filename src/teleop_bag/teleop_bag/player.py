@@ -77,12 +77,27 @@ class Player(Node):
             if t not in types:
                 raise BagError(bag, f'topic {t} is not in the bag (it has: {", ".join(sorted(types))})')
         keep = [t for t in types if (not chosen or t in chosen) and t not in excluded]
+        # a topic whose type this install lacks (tf2_msgs: not among the PyPI wheels) cannot be
+        # published: skipped with a warning, as ros2 bag play does; asked for by name, an error
+        classes, self.skipped = {}, []
+        for t in keep:
+            try:
+                classes[t] = get_message(types[t])
+            except ValueError:
+                if t in chosen:
+                    raise BagError(bag, f'topic {t} has type {types[t]}, which is not installed '
+                                   'here, so it cannot be played') from None
+                self.skipped.append(t)
+        if self.skipped:
+            self.get_logger().warn('not playing ' + ', '.join(
+                f'{t} ({types[t]}: not installed)' for t in self.skipped))
+        keep = [t for t in keep if t in classes]
         self.messages = [(m.log_time_ns, m.topic, m.data) for m in reader.raw(topics=keep)]
         if not self.messages:
             raise BagError(bag, 'no messages to play')
         self.t_first = self.messages[0][0] + int(opts.start_offset_s * 1e9)
         self.messages = [m for m in self.messages if m[0] >= self.t_first]
-        self.pubs = {t: self.create_publisher(get_message(types[t]), opts.remap.get(t, t), PLAY_QOS)
+        self.pubs = {t: self.create_publisher(classes[t], opts.remap.get(t, t), PLAY_QOS)
                      for t in keep}
         self.clock_pub = self.create_publisher(Clock, '/clock', 10) if opts.clock_hz else None
         self.resumed = threading.Event()

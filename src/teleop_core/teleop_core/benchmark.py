@@ -44,7 +44,8 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 
 from .controllers import CONTROLLERS
-from .campaign import Progress, ResultStore, Runner, Task, campaign_options, run_campaign
+from .campaign import (Progress, ResultStore, Runner, Task, campaign_options, interrupted,
+                       run_campaign)
 from .errors import CampaignIncomplete, ScenarioError, SimulationDiverged, TeleopError
 from .metrics import FIELD_METRICS, _clean
 
@@ -564,11 +565,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f'teleop-benchmark: {exc}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        n = len(store.done) if store is not None else 0
-        print(f'\nteleop-benchmark: interrupted; {n} finished tasks are in '
-              f'{args.out}/campaign.jsonl (the same command with --resume continues)',
-              file=sys.stderr)
-        return 0
+        return interrupted('teleop-benchmark', store)
     finally:
         if store is not None:
             store.close()

@@ -32,7 +32,7 @@ import numpy as np
 from .errors import ScenarioError
 
 __all__ = ['Task', 'Outcome', 'Runner', 'ResultStore', 'Progress', 'CONNECT_TIMEOUT_S',
-           'to_json', 'campaign_options']
+           'to_json', 'campaign_options', 'interrupted', 'run_campaign']
 
 #: How long a client waits for a scheduler before giving up [s].
 CONNECT_TIMEOUT_S = 10.0
@@ -299,6 +299,17 @@ def run_campaign(tasks: Sequence[Task], runner: Runner, store: ResultStore | Non
         if progress is not None:
             progress.add(out.task.size)
     return results, failed
+
+
+def interrupted(prog: str, store: ResultStore | None) -> int:
+    """Ctrl-C in a campaign command: say what is kept and how to go on; status 0."""
+    if store is None:
+        print(f'\n{prog}: interrupted before any task ran', file=sys.stderr)
+    else:
+        print(f'\n{prog}: interrupted; {len(store.done)} finished tasks are in '
+              f'{store.folder}/campaign.jsonl (the same command with --resume continues)',
+              file=sys.stderr)
+    return 0
 
 
 def campaign_options(parser: Any, resume: bool = True) -> None:

@@ -257,7 +257,7 @@ def check_gains_main(argv: Sequence[str] | None = None) -> int:
 
 
 def sweep_main(argv: Sequence[str] | None = None) -> int:
-    from .campaign import ResultStore, Runner, campaign_options
+    from .campaign import ResultStore, Runner, campaign_options, interrupted
     from .controllers import CONTROLLERS
     from .errors import CampaignIncomplete
     from .sweep import (ALIASES, CHUNK, describe_axes, parse_vary, run_sweep, summary_rows,
@@ -312,10 +312,7 @@ def sweep_main(argv: Sequence[str] | None = None) -> int:
         print(f'teleop-sweep: {exc}', file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        n = len(store.done) if store is not None else 0
-        print(f'\nteleop-sweep: interrupted; {n} finished tasks are in {out}/campaign.jsonl '
-              '(the same command with --resume continues)', file=sys.stderr)
-        return 0
+        return interrupted('teleop-sweep', store)
     finally:
         if store is not None:
             store.close()
