@@ -167,12 +167,15 @@ def test_bad_campaign_options(tmp_path, capsys, argv, expected):
 
 
 def test_benchmark_cli_on_workers_and_resume(tmp_path):
-    """teleop-benchmark --workers 2 writes campaign.json(l); --resume reruns nothing."""
+    """teleop-benchmark --workers 2 ends with status 0 and a clean stderr (the local cluster
+    stopped with it), writes campaign.json(l); --resume reruns nothing."""
     out = tmp_path / 'b'
     args = [_exe('teleop-benchmark'), '--controllers', 'tdpa', '--scenarios', 'free',
             '--delays', 'const:0', 'paper:1', '--no-bisect', '--no-figures', '--out', str(out)]
     p = subprocess.run([*args, '--workers', '2'], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
+    for word in ('terminate called', 'Fatal Python error', 'Traceback'):  # the cluster's end
+        assert word not in p.stderr, p.stderr
     assert 'local Dask cluster of 2 worker processes' in p.stdout
     first = json.loads((out / 'results.json').read_text())
     r = subprocess.run([*args, '--resume'], capture_output=True, text=True, timeout=300)

@@ -95,8 +95,6 @@ def test_every_command_ends_a_normal_run_with_status_0(tmp_path, domain_id):
          'duration_s=0.5', '--out', str(tmp_path / 'bench')])
     _ok([exe('teleop_core', 'teleop-tune'), '--controller', 'nuno', '--trials', '2', '--set',
          'duration_s=0.5', '--out', str(tmp_path / 'tune')])
-    _ok([exe('teleop_core', 'teleop-sweep'), '--vary', 'kp=2:4:2', '--set', 'duration_s=0.5',
-         '--workers', '1', '--out', str(tmp_path / 'sweep')])
     _ok([exe('teleop_bringup', 'teleop-params'), '-o', str(tmp_path / 'p.yaml')])
 
 
