@@ -1,6 +1,7 @@
 """The Fast DDS defaults every node applies (teleop_ros/fastdds_profile.xml): a reliable
 writer's heartbeat of 50 ms, so that waiting for a run's last samples to be acknowledged
-takes a heartbeat, not Fast DDS's default 3 s; a profile file the user names wins."""
+takes a heartbeat, not Fast DDS's default 3 s; participant announcements every 250 ms; a
+profile file the user names wins."""
 
 from __future__ import annotations
 
@@ -20,6 +21,18 @@ def test_the_profile_sets_a_50_ms_heartbeat_and_no_qos():
     hb = pubs[0].find(f'{NS}times/{NS}heartbeatPeriod')
     assert (int(hb.find(f'{NS}sec').text), int(hb.find(f'{NS}nanosec').text)) == (0, 50_000_000)
     assert pubs[0].find(f'{NS}qos') is None  # every QoS policy stays the node's
+
+
+def test_the_profile_announces_participants_every_250_ms():
+    """SPDP every 250 ms, not every 3 s: processes of one launch that missed each other's
+    first announcements meet within 250 ms (the launch-phases row of make bench)."""
+    root = ET.parse(runner.DDS_PROFILE).getroot()
+    parts = root.findall(f'{NS}participant')
+    assert len(parts) == 1 and parts[0].get('is_default_profile') == 'true'
+    lease = parts[0].find(f'{NS}rtps/{NS}builtin/{NS}discovery_config/{NS}leaseAnnouncement')
+    assert (int(lease.find(f'{NS}sec').text), int(lease.find(f'{NS}nanosec').text)) == \
+        (0, 250_000_000)
+    assert parts[0].find(f'{NS}rtps/{NS}builtin/{NS}discovery_config/{NS}leaseDuration') is None
 
 
 def _env_after_defaults(env):

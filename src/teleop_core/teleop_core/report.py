@@ -10,7 +10,6 @@ import numpy as np
 from .controllers import CONTROLLERS
 from .metrics import (aligned_error, channel_energy, compute_metrics, field_metrics,
                       task_positions, write_metrics)
-from .plots import plot_run
 from .scenario import build, dump_scenario
 from .simulation import SimResult
 
@@ -111,6 +110,7 @@ def write_run(res: SimResult, out: str | Path, title: str | None = None) -> dict
     links_m = (setup.master_arm.link_points(res.q_m[0]), setup.master_arm.link_points(res.q_m[-1]))
     links_s = (setup.slave_arm.link_points(res.q_s[0]), setup.slave_arm.link_points(res.q_s[-1]))
     f_ext = setup.operator.external_force(res.t)
+    from .plots import plot_run  # matplotlib only where figures are drawn (0.5 s to import)
     plot_run(out, title or f'{res.scenario.name} / {res.controller}', res.t, res.q_m, res.q_s,
              x_m, x_s, links_m, links_s, res.d_m, res.d_s, res.applied_forward,
              res.applied_backward, f_ext, res.f_h, res.norms, res.estimate_labels)

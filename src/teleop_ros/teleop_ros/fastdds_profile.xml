@@ -5,9 +5,23 @@
      acknowledgement, which answers the writer's heartbeat; Fast DDS's default heartbeat period
      is 3 s, so a node that waits for its last samples to be acknowledged before it exits
      (plant_sim at the end of a run, the bag player) waited up to 3 s. 50 ms instead: about
-     20 small messages a second per writer and reader pair. Every QoS policy still comes from
-     the node (RMW_FASTRTPS_USE_QOS_FROM_XML is not set). -->
+     20 small messages a second per writer and reader pair.
+     A participant announces itself (SPDP) a few times at its start, then every 3 s by
+     default. Two of a graph's processes that start within a few hundred ms of each other can
+     miss each other's first announcements, and then meet only at the next periodic one:
+     teleop-launch waited 1.2-2.0 s for that between its last node being ready and step 0.
+     Every 250 ms instead (a few hundred bytes a second per participant): 0.00-0.03 s.
+     Every QoS policy still comes from the node (RMW_FASTRTPS_USE_QOS_FROM_XML is not set). -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <participant profile_name="teleop_participant" is_default_profile="true">
+    <rtps>
+      <builtin>
+        <discovery_config>
+          <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+        </discovery_config>
+      </builtin>
+    </rtps>
+  </participant>
   <publisher profile_name="teleop_publisher" is_default_profile="true">
     <times>
       <heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod>
