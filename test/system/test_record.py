@@ -334,6 +334,9 @@ def test_info(recorded):
     assert p.returncode == 0
     assert '/master/joint_states' in p.stdout and 'sensor_msgs/msg/JointState' in p.stdout
     assert 'duration:  2.000 s' in p.stdout
+    lines = {ln.split()[0]: ln for ln in p.stdout.splitlines() if ln.startswith('  /')}
+    assert lines['/master/joint_states'].split()[-4:] == ['2001', 'msgs', '1000.0', 'Hz']
+    assert lines['/master/robot_description'].split()[-4:] == ['1', 'msgs', '-', 'Hz']
     bad = subprocess.run([BAGCLI, 'info', '/nonexistent'], capture_output=True, text=True)
     assert bad.returncode == 2 and 'no such bag' in bad.stderr
 

@@ -21,8 +21,10 @@ def bag_info(bag: str | Path) -> dict[str, Any]:
     topics = []
     for cid, ch in sorted(s.channels.items(), key=lambda kv: kv[1].topic):
         count = st.channel_message_counts.get(cid, 0)
+        # messages per second over the bag: count - 1 intervals (2001 samples of 2 s: 1000 Hz);
+        # none for a topic of one message (a latched description)
         topics.append({'topic': ch.topic, 'type': s.schemas[ch.schema_id].name, 'count': count,
-                       'rate_hz': count / duration if duration > 0 else 0.0})
+                       'rate_hz': (count - 1) / duration if duration > 0 and count > 1 else None})
     return {'path': str(r.bag), 'file': str(r.file), 'bytes': r.file.stat().st_size,
             'start_s': st.message_start_time * 1e-9, 'end_s': st.message_end_time * 1e-9,
             'duration_s': duration, 'messages': st.message_count, 'topics': topics,
@@ -41,6 +43,6 @@ def format_info(info: dict[str, Any]) -> str:
     w = max((len(t['topic']) for t in info['topics']), default=5)
     wt = max((len(t['type']) for t in info['topics']), default=4)
     for t in info['topics']:
-        lines.append(f"  {t['topic']:<{w}}  {t['type']:<{wt}}  {t['count']:>8} msgs  "
-                     f"{t['rate_hz']:9.1f} Hz")
+        rate = '-'.rjust(9) if t['rate_hz'] is None else f"{t['rate_hz']:9.1f}"
+        lines.append(f"  {t['topic']:<{w}}  {t['type']:<{wt}}  {t['count']:>8} msgs  {rate} Hz")
     return '\n'.join(lines)
