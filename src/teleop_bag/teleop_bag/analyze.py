@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from teleop_core.report import write_run
-from teleop_core.scenario import Scenario, load_scenario
+from teleop_core.scenario import Scenario, load_scenario, scenario_from_yaml
 from teleop_core.simulation import SimResult
 
 from .assemble import RunAssembler, stamp_s
@@ -24,10 +24,7 @@ def bag_scenario(reader: BagReader, fallback: str | None = None) -> Scenario:
     meta = reader.teleop_metadata()
     text = meta.get('scenario_yaml')
     if text:
-        import tempfile
-        with tempfile.NamedTemporaryFile('w', suffix='.yaml', delete=False) as fh:
-            fh.write(text)
-        return load_scenario(fh.name)
+        return scenario_from_yaml(text)
     if fallback:
         return load_scenario(fallback)
     raise BagError(reader.bag, 'no recorded scenario in the bag; pass --scenario')

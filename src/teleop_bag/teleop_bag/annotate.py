@@ -41,7 +41,8 @@ import yaml
 from teleop_core.descriptions import planar_urdf
 
 from .errors import BagError
-from .reader import BagReader
+from .reader import BagReader, cdr_stamp_ns
+from .writer import qos_dict
 
 __all__ = ['annotate_bag', 'planar_urdf', 'prefixed_urdf', 'link_poses', 'tf_message',
            'side_bases', 'SIDE_OFFSET_M']
@@ -146,22 +147,9 @@ def _description(setup: Any, side: str) -> str:
         raise BagError(str(path), f'the {side} URDF cannot be read ({exc})') from None
 
 
-LATCHED_QOS = [{'history': 'keep_last', 'depth': 1, 'reliability': 'reliable',
-                'durability': 'transient_local', 'deadline': {'sec': 0, 'nsec': 0},
-                'lifespan': {'sec': 0, 'nsec': 0}, 'liveliness': 'automatic',
-                'liveliness_lease_duration': {'sec': 0, 'nsec': 0},
-                'avoid_ros_namespace_conventions': False}]
+LATCHED_QOS = [qos_dict(depth=1, durability='transient_local')]
 DESCRIPTION_TOPICS = tuple(f'/{s}/robot_description' for s in SIDES) + \
     tuple(f'/{s}/remote/robot_description' for s in SIDES)
-
-
-def _stamp_ns(data: bytes) -> int | None:
-    """The header stamp of a CDR JointState (bytes 4..12 after the encapsulation header)."""
-    if len(data) < 12:
-        return None
-    sec = int.from_bytes(data[4:8], 'little' if data[1] & 1 else 'big', signed=True)
-    nsec = int.from_bytes(data[8:12], 'little' if data[1] & 1 else 'big')
-    return sec * 1_000_000_000 + nsec
 
 
 class Annotator:
@@ -204,7 +192,6 @@ class Annotator:
         #: the description topics plant_sim publishes itself (its URDF arms, prefixed alike)
         self.from_graph = {f'/{side}/robot_description' for side in SIDES
                            if getattr(self.arms[side], 'urdf_text', None)}
-        self.skipped = 0  # messages that were not joint states of this arm
 
     @property
     def tf_definition(self) -> str:
@@ -236,7 +223,7 @@ class Annotator:
         if own:
             side = own.group(1)
             prefix, arm = f'{side}/', self.arms[side]
-            stamp = _stamp_ns(data)  # the joint state's own stamp
+            stamp = cdr_stamp_ns(data)  # the joint state's own stamp
         elif ghost:
             side = ghost.group(1)
             prefix, arm = f'{side}/remote/', self.arms['slave' if side == 'master' else 'master']
@@ -252,10 +239,8 @@ class Annotator:
             msg = self.ts.deserialize_cdr(bytes(data), 'sensor_msgs/msg/JointState')
             q = np.asarray(msg.position[:self.n], dtype=np.float64)
         except Exception:  # noqa: BLE001  bytes that are not a joint state: no transform
-            self.skipped += 1
             return None
         if q.size != self.n or not np.all(np.isfinite(q)):
-            self.skipped += 1
             return None
         return stamp, tf_message(self.ts, stamp, prefix, arm, q, self.base[side])
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterator, Sequence
@@ -13,8 +14,17 @@ from mcap_ros2.decoder import DecoderFactory
 
 from .errors import BagError
 
-__all__ = ['BagReader', 'RawMessage', 'mcap_file']
+__all__ = ['BagReader', 'RawMessage', 'mcap_file', 'cdr_stamp_ns']
 
+
+
+def cdr_stamp_ns(data: bytes) -> int | None:
+    """The stamp [ns] a CDR message starts with (a Header's or a Time's: bytes 4..12, after the
+    encapsulation header, whose second byte says the byte order); None for fewer bytes."""
+    if len(data) < 12:
+        return None
+    sec, nsec = struct.unpack_from('<iI' if data[1] & 1 else '>iI', data, 4)
+    return sec * 1_000_000_000 + nsec
 
 @dataclass
 class RawMessage:

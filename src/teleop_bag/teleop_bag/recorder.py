@@ -10,7 +10,6 @@ SIGINT or SIGTERM finalises the bag.
 
 from __future__ import annotations
 
-import struct
 import sys
 import time
 from typing import Any
@@ -26,6 +25,7 @@ from sensor_msgs.msg import JointState
 from teleop_ros.qos import best_effort
 from teleop_ros.runner import run_node
 
+from .reader import cdr_stamp_ns
 from .writer import BagWriter, qos_dict
 
 __all__ = ['Recorder', 'GRAPH_TOPICS']
@@ -89,14 +89,6 @@ def _qos_of(profile: Any) -> dict[str, Any]:
 def _starts_with_stamp(cls: type) -> bool:
     fields = list(getattr(cls, '_fields_and_field_types', {}).values())
     return bool(fields) and fields[0] in ('std_msgs/Header', 'builtin_interfaces/Time')
-
-
-def _cdr_stamp_ns(data: bytes) -> int | None:
-    if len(data) < 12:
-        return None
-    fmt = '<iI' if data[1] == 1 else '>iI'  # encapsulation: CDR_LE (0x0001) or CDR_BE
-    sec, nsec = struct.unpack_from(fmt, data, 4)
-    return sec * 1_000_000_000 + nsec
 
 
 #: The recorder's own parameters: (name, default, description [unit]).
@@ -215,15 +207,10 @@ class Recorder(Node):
         self.get_logger().info(f'recording {len(self.subscribed)} topics to {bag}')
 
     def _scenario(self, scenario_yaml: str) -> Any:
-        import tempfile
-
         from teleop_core.errors import TeleopError
-        from teleop_core.scenario import load_scenario
+        from teleop_core.scenario import scenario_from_yaml
         try:
-            with tempfile.NamedTemporaryFile('w', suffix='.yaml') as fh:
-                fh.write(scenario_yaml)
-                fh.flush()
-                return load_scenario(fh.name)
+            return scenario_from_yaml(scenario_yaml)
         except (TeleopError, OSError) as exc:
             self.get_logger().warn(f'the recorded scenario does not load here: {exc}')
             return None
@@ -238,7 +225,6 @@ class Recorder(Node):
             self.get_logger().warn(f'no /tf while recording: {exc}')
             return
         self.annotator.add_topics(self.writer, skip=self.annotator.from_graph)
-        self.tf_written = 0
 
     def _annotate(self, topic: str, data: bytes, now: int) -> None:
         ann = self.annotator
@@ -255,7 +241,6 @@ class Recorder(Node):
             return
         if tf is not None:
             self.writer.write('/tf', tf[1], now, tf[0])
-            self.tf_written += 1
 
     def _subscribe(self, topic: str, mtype: str) -> None:
         cls = get_message(mtype)
@@ -294,7 +279,7 @@ class Recorder(Node):
         now = self.get_clock().now().nanoseconds
         # publish_time: the source time, i.e. the message's own stamp where it starts with one
         # (Header or Time: CDR bytes 4..12 after the encapsulation header); else receive time
-        src = _cdr_stamp_ns(data) if self.stamped[topic] else None
+        src = cdr_stamp_ns(data) if self.stamped[topic] else None
         self.writer.write(topic, data, now, now if src is None else src)
         self.received += 1
         if self.annotator is not None:

@@ -298,23 +298,37 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     return status
 
 
-def _live_beside(scn: Scenario, domain_id: int, port: int) -> tuple[Any, tuple[Any, Any, Any]]:
-    """A Foxglove server and the observer node that feeds it, in this process."""
+def _ros_context(domain_id: int) -> Any:
+    """This process's rclpy context on the graph's domain (discovery on localhost unless the
+    environment says otherwise), with the nodes' Fast DDS defaults."""
     import rclpy
     from rclpy.context import Context
 
-    from teleop_ros.runner import dds_defaults, make_executor
-
-    from .live import LiveServer, live_observer
+    from teleop_ros.runner import dds_defaults
     os.environ['ROS_DOMAIN_ID'] = str(domain_id)
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     ctx = Context()
     dds_defaults()
     rclpy.init(context=ctx, domain_id=domain_id)
+    return ctx
+
+
+def _live_server(scn: Scenario, port: int, where: str = '') -> Any:
+    from .live import LiveServer
     live = LiveServer(scn, port=port)
-    print(f'[teleop-launch] Foxglove: ws://127.0.0.1:{live.port} (subprotocol foxglove.sdk.v1), '
-          'beside the recorder', file=sys.stderr)
-    node = live_observer(scn, live, ctx)
+    print(f'[teleop-launch] Foxglove: ws://127.0.0.1:{live.port} (subprotocol '
+          f'foxglove.sdk.v1){where}', file=sys.stderr)
+    return live
+
+
+def _live_beside(scn: Scenario, domain_id: int, port: int) -> tuple[Any, tuple[Any, Any, Any]]:
+    """A Foxglove server and the observer node that feeds it, in this process."""
+    from teleop_ros.runner import make_executor
+
+    from .live import live_observer
+    ctx = _ros_context(domain_id)
+    live = _live_server(scn, port, ', beside the recorder')
+    node = live_observer(live, ctx)
     executor = make_executor(ctx)
     executor.add_node(node)
     return live, (node, executor, ctx)
@@ -325,10 +339,9 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
         stop: 'StopFlag | None' = None, foxglove_port: int | None = None) -> tuple[int, object]:
     """Launch, collect, stop. Returns (exit status, SimResult or None)."""
     import rclpy
-    from rclpy.context import Context
 
     from teleop_ros.params import write_params_file
-    from teleop_ros.runner import dds_defaults, make_executor
+    from teleop_ros.runner import make_executor
 
     from .collector import Collector
 
@@ -336,17 +349,8 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     write_params_file(scn, str(params))
     dump_scenario(scn, out / 'scenario.yaml')
     env = ros_env(domain_id)
-    os.environ['ROS_DOMAIN_ID'] = str(domain_id)
-    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    ctx = Context()
-    dds_defaults()
-    rclpy.init(context=ctx, domain_id=domain_id)
-    live = None
-    if foxglove_port is not None:
-        from .live import LiveServer
-        live = LiveServer(scn, port=foxglove_port)
-        print(f'[teleop-launch] Foxglove: ws://127.0.0.1:{live.port} (subprotocol '
-              'foxglove.sdk.v1)', file=sys.stderr)
+    ctx = _ros_context(domain_id)
+    live = _live_server(scn, foxglove_port) if foxglove_port is not None else None
     collector = Collector(scn, live=live, context=ctx)
     executor = make_executor(ctx)
     executor.add_node(collector)

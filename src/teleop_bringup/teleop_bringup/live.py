@@ -71,10 +71,11 @@ class LiveServer:
 
     def log(self, topic: str, mtype: type, data: bytes) -> None:
         now = time.time_ns()
-        self.channel(topic, mtype).log(bytes(data), log_time=now)
+        data = bytes(data)
+        self.channel(topic, mtype).log(data, log_time=now)
         self.logged += 1
         if topic.endswith('/joint_states'):
-            tf = self.annotator.on_message(topic, bytes(data), now)
+            tf = self.annotator.on_message(topic, data, now)
             if tf is not None:
                 self.tf.log(tf[1], log_time=now)
                 if now - self.last_description > 1_000_000_000:  # a late client gets them soon
@@ -89,7 +90,7 @@ class LiveServer:
             pass
 
 
-def live_observer(scenario: Any, live: LiveServer, context: Any) -> Any:
+def live_observer(live: LiveServer, context: Any) -> Any:
     """A node that feeds ``live`` from the graph when the recorder, not the collector, is its
     observer (``teleop-launch --record BAG --foxglove``). Best effort, keep last 100: it never
     holds the graph back, and a sample it misses is only missing from the view (the bag has

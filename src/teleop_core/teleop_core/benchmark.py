@@ -45,7 +45,7 @@ import numpy as np
 
 from .controllers import CONTROLLERS
 from .campaign import (Progress, ResultStore, Runner, Task, campaign_options, interrupted,
-                       run_campaign)
+                       run_all)
 from .errors import CampaignIncomplete, ScenarioError, SimulationDiverged, TeleopError
 from .metrics import FIELD_METRICS, _clean
 
@@ -275,11 +275,7 @@ def run_suite(controllers: Iterable[str], scenarios: Iterable[str], delays: Iter
             tasks.append(Task(f'z_width/{c}', _stiffness_limit, (c, tuple(extra)),
                               params=f'Z-width of {c}'))
     bar = Progress('teleop-benchmark', 'cells and searches', sum(t.size for t in tasks), quiet)
-    with (runner or Runner(jobs=jobs)) as r:
-        results, failed = run_campaign(tasks, r, store, bar)
-    if failed:
-        raise CampaignIncomplete([f'{o.task.params}: {o.error}' for o in failed],
-                                 store.folder if store is not None else None)
+    results = run_all(tasks, runner or Runner(jobs=jobs), store, bar)
     rows = [row for c0 in starts for row in results[f'cells/{c0}']]
     limits = [{'controller': c, **results[f'delay/{c}'], **results[f'z_width/{c}']}
               for c in names] if bisect else []

@@ -29,10 +29,10 @@ from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
-from .errors import ScenarioError
+from .errors import CampaignIncomplete, ScenarioError
 
 __all__ = ['Task', 'Outcome', 'Runner', 'ResultStore', 'Progress', 'CONNECT_TIMEOUT_S',
-           'to_json', 'campaign_options', 'interrupted', 'run_campaign']
+           'to_json', 'campaign_options', 'interrupted', 'run_campaign', 'run_all']
 
 #: How long a client waits for a scheduler before giving up [s].
 CONNECT_TIMEOUT_S = 10.0
@@ -238,12 +238,6 @@ class ResultStore:
     def close(self) -> None:
         self._fh.close()
 
-    def __enter__(self) -> 'ResultStore':
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self.close()
-
 
 class Progress:
     """'[prog] label done/total cells (elapsed s)': a live line on a terminal, a line per tenth
@@ -299,6 +293,18 @@ def run_campaign(tasks: Sequence[Task], runner: Runner, store: ResultStore | Non
         if progress is not None:
             progress.add(out.task.size)
     return results, failed
+
+
+def run_all(tasks: Sequence[Task], runner: Runner | None, store: ResultStore | None,
+            progress: Progress | None = None) -> dict[str, Any]:
+    """:func:`run_campaign` on ``runner`` (default: this process); key -> value of every task,
+    or :class:`CampaignIncomplete` naming those that raised (the others are stored)."""
+    with (runner or Runner()) as r:
+        results, failed = run_campaign(tasks, r, store, progress)
+    if failed:
+        raise CampaignIncomplete([f'{o.task.params}: {o.error}' for o in failed],
+                                 store.folder if store is not None else None)
+    return results
 
 
 def interrupted(prog: str, store: ResultStore | None) -> int:

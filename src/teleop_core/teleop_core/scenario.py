@@ -407,6 +407,16 @@ def load_scenario(name_or_path: str | Path = 'paper', overrides: list[str] | Non
 _ROS_ONLY_PARAMS = ('use_sim_time',)
 
 
+def scenario_from_yaml(text: str) -> Scenario:
+    """A scenario from YAML text (one a bag or a node recorded: :func:`scenario_dict` dumped),
+    read as :func:`load_scenario` reads a file."""
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / 'scenario.yaml'
+        path.write_text(text)
+        return load_scenario(path)
+
+
 def _from_params_file(data: dict[str, Any], path: Path) -> dict[str, Any]:
     """A ROS 2 params file (``{node: {ros__parameters: {dotted.key: value}}}``, as
     teleop-params writes) read as the scenario mapping it configures; any other mapping as it

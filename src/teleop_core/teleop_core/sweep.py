@@ -6,15 +6,15 @@ from __future__ import annotations
 import csv
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from .batch import BatchResult, simulate_batch
-from .errors import CampaignIncomplete, ScenarioError
-from .campaign import Progress, ResultStore, Runner, Task, run_campaign
+from .errors import ScenarioError
+from .campaign import Progress, ResultStore, Runner, Task, run_all
 from .scenario import Scenario, apply_overrides, scenario_dict
 from .theorem1 import _search, problem_from_scenario, BOUNDARY_TOL
 
@@ -101,7 +101,6 @@ class SweepResult:
     margins: np.ndarray
     batches: dict[str, BatchResult]
     grid: bool
-    failed: list[str] = field(default_factory=list)  # tasks that raised, with their parameters
 
 
 #: Points per task (one compiled batch); results do not depend on it.
@@ -169,11 +168,7 @@ def run_sweep(base: Scenario, axes: Sequence[Axis], controllers: Sequence[str],
                    f'{min(P, c0 + chunk) - 1}') for name in controllers for c0 in starts]
     bar = Progress('teleop-sweep', 'Theorem 1 and batches:', sum(t.size for t in tasks), quiet,
                    listener=(lambda d, n: progress('cells', d, n)) if progress else None)
-    with (runner or Runner()) as r:
-        results, failed = run_campaign(tasks, r, store, bar)
-    if failed:
-        raise CampaignIncomplete([f'{o.task.params}: {o.error}' for o in failed],
-                                 store.folder if store is not None else None)
+    results = run_all(tasks, runner, store, bar)
     cert = [c for c0 in starts for c in results[f'theorem1/{c0}']['certified']]
     margins = [m for c0 in starts for m in results[f'theorem1/{c0}']['margin']]
     batches = {name: _join(name, [results[f'{name}/{c0}'] for c0 in starts])
