@@ -8,6 +8,7 @@ metadata validates scenario files, documents them, and (in the ROS packages) bec
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import typing
 from typing import Any
@@ -117,7 +118,9 @@ def _convert(key: str, value: Any, ftype: Any, info: ParamInfo) -> Any:
     raise TypeError(f'unsupported parameter type {ftype!r} for {key}')
 
 
+@functools.lru_cache(maxsize=None)
 def _hints(cls: type) -> dict[str, Any]:
+    # once per class: evaluating the string annotations was most of a scenario's load time
     return typing.get_type_hints(cls)
 
 
