@@ -199,6 +199,28 @@ def validation_cost(n: int = 20000) -> dict[str, float]:
         rclpy.try_shutdown(context=ctx)
 
 
+def codec_cost(n: int = 20000) -> dict[str, float]:
+    """Per-message cost [s] of building and serializing a JointState and of decoding one:
+    teleop_ros.wire (what the nodes do) against rclpy's message objects."""
+    import timeit
+
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
+
+    from teleop_ros import wire
+    from teleop_ros.conversions import joint_names, joint_state_bytes, make_joint_state
+    names = joint_names('master', 2)
+    q, qd = np.array([0.1, 0.2]), np.array([0.0, 0.1])
+    data = joint_state_bytes(names, 0.5, q, qd, q)
+    return {
+        'wire_encode': timeit.timeit(lambda: joint_state_bytes(names, 0.5, q, qd, q), number=n) / n,
+        'wire_decode': timeit.timeit(lambda: wire.decode_joint_state(data), number=n) / n,
+        'rclpy_encode': timeit.timeit(lambda: serialize_message(make_joint_state(names, 0.5, q, qd, q)),
+                                      number=n) / n,
+        'rclpy_decode': timeit.timeit(lambda: deserialize_message(data, JointState), number=n) / n,
+    }
+
+
 def rows(reps: int) -> list[dict[str, str]]:
     from bench import row
     bare = [bare_round_trip() for _ in range(max(1, reps // 3))]
@@ -223,7 +245,14 @@ def rows(reps: int) -> list[dict[str, str]]:
     hop = relay_hop()
     acc = delay_accuracy(5.0)
     val = validation_cost()
+    cod = codec_cost()
+    us = {k: v * 1e6 for k, v in cod.items()}
     return [
+        row('wire codec per JointState (2 joints): build + serialize, decode (teleop_ros.wire)',
+            f"{us['wire_encode']:.1f} us, {us['wire_decode']:.1f} us",
+            f"rclpy message objects {us['rclpy_encode']:.1f} us, {us['rclpy_decode']:.1f} us",
+            f"{(us['rclpy_encode'] + us['rclpy_decode']) / (us['wire_encode'] + us['wire_decode']):.1f}x "
+            'cheaper'),
         row('input validation per message (stamp, count, names, finite, limits)',
             f"JointState {val['state'] * 1e6:.1f} us, WrenchStamped {val['wrench'] * 1e6:.1f} us",
             f"one step of the proposed law {val['law'] * 1e6:.1f} us",

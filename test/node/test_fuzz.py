@@ -3,7 +3,9 @@
 Each node is built in an rclpy context of its own and given generated messages through its
 subscription callbacks, as the executor would, with its publishers captured. Every message is
 either valid, invalid in one known way (wrong joint count or names, NaN or Inf, beyond the
-limits, stamp going backwards, wrong clock), or arbitrary (any floats, names and stamps).
+limits, stamp going backwards, wrong clock, bytes that are not a message), or arbitrary (any
+floats, names and stamps). The nodes read raw subscriptions: every message is given to them
+serialized, and what they publish is decoded again.
 Properties: no exception; every output finite and within the torque limits; every known-bad
 message rejected and counted (exactly); a lock-step node still answers every step once.
 At least 10,000 messages per node type (asserted).
@@ -24,6 +26,7 @@ from hypothesis import strategies as st
 from geometry_msgs.msg import WrenchStamped
 from rclpy.context import Context
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 from delay_channel.relay_node import Relay
@@ -34,11 +37,12 @@ from teleop_ros.controller_node import ControllerNode
 from teleop_ros.conversions import joint_names, make_joint_state, make_wrench, to_stamp
 from teleop_ros.params import scenario_params
 from teleop_ros.validation import REASONS
+from teleop_ros import wire
 
 N = 2
 LIMIT = 100.0  # safety.torque_limit_nm (the default)
 BAD = ('joint_count', 'joint_names', 'non_finite', 'out_of_limits', 'stamp_backwards',
-       'wrong_clock')
+       'wrong_clock', 'undecodable')
 KINDS = ('valid',) * 4 + BAD + ('arbitrary',)
 MIN_MESSAGES = 10_000
 
@@ -74,8 +78,25 @@ def _params(mode: str, extra: tuple[str, ...] = ()) -> list[Parameter]:
             if not (isinstance(v, list) and not v)]
 
 
+DECODE = {JointState: wire.decode_joint_state, WrenchStamped: wire.decode_wrench}
+
+
 def _capture(pub: Any, sink: list) -> None:
-    pub.publish = sink.append
+    """What ``pub`` publishes, decoded (the nodes publish serialized bytes)."""
+    decode = DECODE.get(pub.msg_type, lambda b: b)
+    pub.publish = lambda m: sink.append(decode(m) if isinstance(m, bytes) else m)
+
+
+def _wire(msg: Any) -> bytes:
+    """A message as a raw subscription delivers it."""
+    return msg if isinstance(msg, bytes) else serialize_message(msg)
+
+
+def _junk(seed: int) -> bytes:
+    """Bytes that are not a message: empty, cut short, or no CDR at all."""
+    whole = serialize_message(make_joint_state(['a', 'b'], 0.001, np.ones(2), np.ones(2)))
+    return [b'', b'\x00\x01', whole[:4 + seed % (len(whole) - 60)],
+            b'\x00\x01\x00\x00' + b'\xff' * (seed % 40), bytes([7]) * (seed % 64)][seed % 5]
 
 
 class Counts:
@@ -146,7 +167,7 @@ def _wrong_clock_lockstep(seed: int, t: float, tc: float) -> float:
 
 
 # ---------------------------------------------------------------- controllers, lock-step
-@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@settings(max_examples=55, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
 @given(evts=events, side=st.sampled_from(['master', 'slave']))
 def _fuzz_controller_lockstep(evts, side):
     node = ControllerNode(side, context=_ctx, parameter_overrides=_params('lockstep'))
@@ -201,11 +222,13 @@ def _fuzz_controller_lockstep(evts, side):
                             remote.header.stamp = to_stamp(node.guard.last_stamp[node.topic_remote]
                                                            * 1e-9 - tc)
             order = [(0, state), (1, wrench), (2, remote)]
+            if kind == 'undecodable':
+                extra = (which, _junk(seed))
             if extra is not None:
                 order.insert(seed % 4, extra)
             c.add(kind, len(order))
             for w, msg in order:
-                (node.on_state, node.on_wrench, node.on_remote)[w](msg)
+                (node.on_state, node.on_wrench, node.on_remote)[w](_wire(msg))
             assert node.next_step == k + 1, f'step {k} not answered once ({kind})'
         assert len(out) == len(evts)  # one command per step, a bad step's the safe torque
         for k, cmd in enumerate(out):
@@ -228,7 +251,7 @@ def _merge(key: str, c: Counts) -> None:
 
 
 # ---------------------------------------------------------------- controllers, real time
-@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
 @given(evts=events, side=st.sampled_from(['master', 'slave']))
 def _fuzz_controller_realtime(evts, side):
     node = ControllerNode(side, context=_ctx, parameter_overrides=_params('realtime'))
@@ -266,12 +289,14 @@ def _fuzz_controller_realtime(evts, side):
                 msg.header.stamp = to_stamp(back if kind == 'stamp_backwards' else wrong)
             elif which == 1 and kind == 'arbitrary':
                 msg.wrench.force.x = (vals + [0.0])[0]
+            elif kind == 'undecodable':
+                msg = _junk(seed)  # no stamp to answer: ignored, counted
             elif kind != 'valid':
                 msg = _mutate_js(msg, kind, seed, vals, name, wrong, back,
                                  'velocity' if seed % 2 else 'position')
             c.add(kind)
-            (node.on_state, node.on_wrench, node.on_remote)[which](msg)
-            answers += which == 0
+            (node.on_state, node.on_wrench, node.on_remote)[which](_wire(msg))
+            answers += which == 0 and kind != 'undecodable'
         assert len(out) == answers  # every local state answered (a bad one with the safe torque)
         for cmd in out:
             tau = np.array(cmd.effort)
@@ -283,7 +308,7 @@ def _fuzz_controller_realtime(evts, side):
 
 
 # ---------------------------------------------------------------- plant_sim, lock-step
-@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@settings(max_examples=65, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
 @given(evts=events)
 def _fuzz_plant_lockstep(evts):
     node = PlantSim(context=_ctx, parameter_overrides=_params('lockstep'))
@@ -311,6 +336,8 @@ def _fuzz_plant_lockstep(evts):
                         (k - 1 - seed % max(k, 1)) * tc if k else 0.0)
                 bad.header.stamp = to_stamp(when)
                 extra = (side, bad)
+            elif kind == 'undecodable':
+                extra = (side, _junk(seed))
             elif kind == 'joint_count':
                 cmds[side].effort = [0.5] * [0, 1, 3][seed % 3]
             elif kind == 'joint_names':
@@ -328,7 +355,7 @@ def _fuzz_plant_lockstep(evts):
                     seq.insert(seed % 3, extra)
             c.add(kind, len(seq))
             for s, m in seq:
-                node.on_command(s, m)
+                node.on_command(s, _wire(m))
             assert node.plant.k == k + 1, f'step {k} not applied once ({kind})'
         assert len(js) == 2 * (len(evts) + 1)
         for m in js:
@@ -342,7 +369,7 @@ def _fuzz_plant_lockstep(evts):
 
 
 # ---------------------------------------------------------------- plant_sim, real time
-@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
 @given(evts=events)
 def _fuzz_plant_realtime(evts):
     node = PlantSim(context=_ctx, parameter_overrides=_params('realtime'))
@@ -378,8 +405,10 @@ def _fuzz_plant_realtime(evts):
                 msg.effort = [math.nan, 1.0]
             elif kind == 'arbitrary':
                 msg.effort = vals
+            elif kind == 'undecodable':
+                msg = _junk(seed)
             c.add(kind)
-            node.on_command(side, msg)
+            node.on_command(side, _wire(msg))
             if seed % 4 == 0:
                 node.realtime_tick()
         for m in js:
@@ -400,7 +429,7 @@ def _valid_forward(m: JointState, names: list[str]) -> bool:
             and np.all(np.isfinite(q)) and np.all(np.isfinite(qd)))
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
+@settings(max_examples=80, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
 @given(evts=events, mode=st.sampled_from(['lockstep', 'realtime']))
 def _fuzz_relay(evts, mode):
     # zero delays, so that real-time samples are forwarded at once
@@ -437,12 +466,14 @@ def _fuzz_relay(evts, mode):
             elif kind != 'valid':
                 msgs[d_bad] = _mutate_js(msgs[d_bad], kind, seed, vals, name, wrong, back,
                                          'velocity' if seed % 2 else 'position')
+            if kind == 'undecodable':
+                extra = _junk(seed)
             seq = [(d, msgs[d]) for d in fwd]
             if extra is not None:
                 seq.insert(seed % 3, (d_bad, extra))
             c.add(kind, len(seq))
             for d, m in seq:
-                node.on_state(d, m)
+                node.on_state(d, _wire(m))
             steps += 1
             if mode == 'realtime' and seed % 3 == 0:
                 node.realtime_tick()

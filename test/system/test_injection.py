@@ -3,7 +3,8 @@
 An injector node publishes, on the graph's own topics while it runs, messages that are not
 on the run's step grid (wall-clock stamps, stamps between steps, stamps past the run, steps
 already done) with bad contents, and raw bytes that are not valid CDR at all. Every node must
-keep running, reject and count exactly the injected messages that reach it, and the run must
+keep running, reject and count exactly the injected messages that reach it (the bytes that are
+not CDR as ``undecodable``), and the run must
 still equal the monolithic simulation at every step: junk off the step grid cannot change a
 lock-step run.
 """
@@ -98,12 +99,16 @@ def test_junk_on_the_wire_changes_nothing(domain_id):
     for f in ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s'):
         np.testing.assert_array_equal(getattr(res, f), getattr(mono, f))
     expected = {n: 0 for n in seen}
+    raw = {n: 0 for n in seen}
     for t, (_, readers) in TARGETS.items():
         for r in readers:
-            expected[r] += inj.sent[t]
+            expected[r] += inj.sent[t] + RAW_PER_TOPIC
+            raw[r] += RAW_PER_TOPIC
     for name, info in seen.items():
         assert info['total'] == expected[name], (name, info)
-        assert {reason for _, reason in info['rejected']} <= {'wrong_clock'}
+        assert {reason for _, reason in info['rejected']} <= {'wrong_clock', 'undecodable'}
+        # the nodes read raw and decode themselves (teleop_ros.wire): junk bytes are counted
+        assert sum(c for (_, r), c in info['rejected'].items() if r == 'undecodable') == raw[name]
     for name, info in seen.items():
         record('bad_input', 'test_junk_on_the_wire_changes_nothing', {
             'node': f'{name} (running lock-step graph)',
@@ -113,8 +118,9 @@ def test_junk_on_the_wire_changes_nothing(domain_id):
             'outputs non-finite or over the limits': 0})
     record('bad_input', 'test_junk_on_the_wire_changes_nothing', {
         'node': 'all nodes and the collector: bytes that are not CDR', 'messages': inj.raw,
-        'known bad: rejected and counted, all': f'typed subscriptions: never delivered; the '
-                                                f'collector (raw): {undecodable} skipped, counted',
+        'known bad: rejected and counted, all': f'every node rejects and counts them '
+                                                f'(undecodable); the collector: {undecodable} '
+                                                'skipped, counted',
         'known bad by kind': 'undecodable', 'arbitrary content': 0,
         'saturating (clipped, counted)': 0, 'crashes': 0,
         'outputs non-finite or over the limits': 0})

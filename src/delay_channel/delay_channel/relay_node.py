@@ -41,11 +41,12 @@ from sensor_msgs.msg import JointState
 from teleop_core.delay import DelayLine, lookahead_steps
 from teleop_core.scenario import build
 from teleop_ros import qos, topics
-from teleop_ros.channel import decode_payload, input_topic, payload_message, sends_state
-from teleop_ros.conversions import make_joint_state, side_joint_names, to_stamp
+from teleop_ros.channel import decode_payload, input_topic, payload_bytes, sends_state
+from teleop_ros.conversions import joint_state_bytes, side_joint_names, to_stamp
 from teleop_ros.params import declare_scenario
 from teleop_ros.runner import realtime_priority, run_node
 from teleop_ros.validation import InputGuard
+from teleop_ros.wire import decode_joint_state, encode_vector3_stamped
 
 # direction: (sender side, receiver side)
 DIRECTIONS = {'forward': ('master', 'slave'), 'backward': ('slave', 'master')}
@@ -88,12 +89,14 @@ class Relay(Node):
             profile = setup.forward_delay if direction == 'forward' else setup.backward_delay
             arm = getattr(scn, src)
             law = self.laws[src]
+            # the line holds the bytes as they came (and the initial sample serialized): the
+            # relay forwards what it was sent
             if sends_state(law):
-                initial = make_joint_state(self.names[src], 0.0, arm.q0_rad, arm.qd0_rad_s,
-                                           [0.0] * n)
+                initial = joint_state_bytes(self.names[src], 0.0, arm.q0_rad, arm.qd0_rad_s,
+                                            [0.0] * n)
             else:
-                initial = payload_message(law, self.names[src], 0.0,
-                                          law.initial_payload(arm.q0_rad, arm.qd0_rad_s))
+                initial = payload_bytes(law, self.names[src], 0.0,
+                                        law.initial_payload(arm.q0_rad, arm.qd0_rad_s))
             self.lines[direction] = DelayLine(
                 profile, initial, semantics=scn.delay.semantics, period_s=self.tc,
                 loss_probability=pk.loss_probability, ordering=pk.ordering, seed=pk.seed + i)
@@ -104,7 +107,7 @@ class Relay(Node):
             self.create_subscription(JointState, input_topic(law, src),
                                      lambda m, d=direction: self.on_state(d, m),
                                      qos.reader_for_mode(self.mode, reliability=rel,
-                                                         fresh=True))
+                                                         fresh=True), raw=True)
         if self.scenario.graph.mode == 'realtime':
             realtime_priority(self, self.scenario.graph.realtime_priority)
         if self.mode == 'realtime':
@@ -120,9 +123,12 @@ class Relay(Node):
     def rejected(self) -> int:
         return self.guard.total_rejected
 
-    def on_state(self, direction: str, msg: JointState) -> None:
+    def on_state(self, direction: str, data: bytes) -> None:
         line, topic = self.lines[direction], self.topic_in[direction]
         src = DIRECTIONS[direction][0]
+        msg = self.guard.decode(topic, decode_joint_state, data)
+        if msg is None:
+            return
         if self.mode == 'lockstep':
             k = self.guard.step(topic, msg.header.stamp)
             if k is None:
@@ -135,7 +141,7 @@ class Relay(Node):
             lag = self.laws[src].lag * self.tc  # a computed payload leaves a period later
             if self._valid(topic, msg, src):
                 self.guard.accept(topic)
-                line.push(t + lag if lag else t, msg)
+                line.push(t + lag if lag else t, data)
             # lag: this message answers step k + 1 at the receiver; the record of step 0
             # (the receiver's initial payload) comes with the first message
             lag_steps = self.laws[src].lag
@@ -160,7 +166,7 @@ class Relay(Node):
         stamp = ns * 1e-9
         if self.t0 is None:
             self.t0 = stamp
-        line.push(stamp - self.t0 + self.laws[src].lag * self.tc, msg)
+        line.push(stamp - self.t0 + self.laws[src].lag * self.tc, data)
 
     def _valid(self, topic: str, msg: JointState, src: str) -> bool:
         law = self.laws[src]
@@ -169,7 +175,7 @@ class Relay(Node):
         return decode_payload(self.guard, topic, msg, law, self.names[src], src) is not None
 
     def _forward(self, direction: str, t: float, recv_stamp: object, stamp: float,
-                 msg: JointState) -> None:
+                 msg: bytes) -> None:
         self.pub[direction].publish(msg)
         self._record(direction, t, recv_stamp, stamp)
 
@@ -180,12 +186,9 @@ class Relay(Node):
         -T for a computed one: it stands for the step before the first)."""
         lag = self.laws[DIRECTIONS[direction][0]].lag * self.tc
         sent = 0.0 if stamp == -math.inf else stamp
-        d = Vector3Stamped()
-        d.header.stamp = recv_stamp
-        d.vector.x = float(self.lines[direction].profile(t))
-        d.vector.y = t - sent
-        d.vector.z = sent - lag
-        self.pub_delay[direction].publish(d)
+        self.pub_delay[direction].publish(encode_vector3_stamped(
+            '', recv_stamp.sec, recv_stamp.nanosec, float(self.lines[direction].profile(t)),
+            t - sent, sent - lag))
 
     def realtime_tick(self) -> None:
         if self.t0 is None:

@@ -40,11 +40,12 @@ from teleop_core.scenario import build, torque_limits
 from teleop_core.simulation import Plant
 from teleop_ros import qos, topics
 from teleop_ros.channel import sends_state
-from teleop_ros.conversions import (make_joint_state, make_wrench, side_joint_names, stamp_ns,
-                                    step_of, tip_frame_id, to_stamp)
+from teleop_ros.conversions import (joint_state_bytes, side_joint_names, stamp_parts, step_of,
+                                    tip_frame_id, wrench_bytes)
 from teleop_ros.params import ParameterError, declare_scenario
 from teleop_ros.runner import realtime_priority, run_node
 from teleop_ros.validation import InputGuard
+from teleop_ros.wire import decode_joint_state, encode_clock
 
 SIDES = ('master', 'slave')
 #: real time: the most control periods one late tick may advance (the rest is dropped)
@@ -96,7 +97,7 @@ class PlantSim(Node):
         self.topic_cmd = {s: self.resolve_topic_name(topics.effort_command(s)) for s in SIDES}
         self.subs = {s: self.create_subscription(
             JointState, topics.effort_command(s), lambda m, s=s: self.on_command(s, m),
-            qos.reader_for_mode(self.mode, reliability=rel))
+            qos.reader_for_mode(self.mode, reliability=rel), raw=True)
             for s in SIDES}
         self.done, self.exit_code = False, 0
         self.started = False
@@ -210,22 +211,23 @@ class PlantSim(Node):
         p = self.plant
         t = p.t if stamp_t is None else stamp_t
         f_h, f_e = p.forces()
+        # serialized here (teleop_ros.wire): a third of the cost of rclpy's message objects
         if self.mode == 'lockstep':
-            self.pub_clock.publish(Clock(clock=to_stamp(t)))
+            self.pub_clock.publish(encode_clock(*stamp_parts(t)))
         if self.replay is not None:
             self.pub_js['master'].publish(self.replay['js'][p.k])
         elif 'master' in self.simulated:
-            self.pub_js['master'].publish(make_joint_state(self.names['master'], t, p.qm, p.qdm,
-                                                           self.applied['master']))
+            self.pub_js['master'].publish(joint_state_bytes(self.names['master'], t, p.qm, p.qdm,
+                                                            self.applied['master']))
         if 'slave' in self.simulated:
-            self.pub_js['slave'].publish(make_joint_state(self.names['slave'], t, p.qs, p.qds,
-                                                          self.applied['slave']))
+            self.pub_js['slave'].publish(joint_state_bytes(self.names['slave'], t, p.qs, p.qds,
+                                                           self.applied['slave']))
         if self.replay is not None:
             self.pub_w['master'].publish(self.replay['w'][p.k])
         elif 'master' in self.simulated:
-            self.pub_w['master'].publish(make_wrench(self.frames['master'], t, f_h))
+            self.pub_w['master'].publish(wrench_bytes(self.frames['master'], t, f_h))
         if 'slave' in self.simulated:
-            self.pub_w['slave'].publish(make_wrench(self.frames['slave'], t, f_e))
+            self.pub_w['slave'].publish(wrench_bytes(self.frames['slave'], t, f_e))
         self.t_wait = time.monotonic()
 
     def _velocity(self, side: str) -> np.ndarray:
@@ -236,10 +238,13 @@ class PlantSim(Node):
         return safe_torque(self._velocity(side), self.safety.safe_damping_nm_s_rad,
                            self.limits[side], self.n)
 
-    def on_command(self, side: str, msg: JointState) -> None:
+    def on_command(self, side: str, data: bytes) -> None:
         topic = self.topic_cmd[side]
         if side not in self.sides:
             return  # not simulated here
+        msg = self.guard.decode(topic, decode_joint_state, data)
+        if msg is None:
+            return
         if self.mode == 'realtime':
             ns = self.guard.stamp_ok(topic, msg.header.stamp)
             tau = None if ns is None else self.guard.effort(topic, msg, self.names[side])

@@ -17,8 +17,13 @@ from teleop_bag.assemble import RunAssembler
 from teleop_core.scenario import Scenario
 from teleop_core.simulation import SimResult
 from teleop_ros import qos, topics
+from teleop_ros.wire import WireError, decode_joint_state, decode_vector3_stamped, decode_wrench
 
 SIDES = ('master', 'slave')
+#: the per-step types, decoded by teleop_ros.wire (rclpy's deserialization costs 3x as much)
+DECODERS: dict[type, Callable[[bytes], Any]] = {
+    JointState: decode_joint_state, WrenchStamped: decode_wrench,
+    Vector3Stamped: decode_vector3_stamped}
 
 __all__ = ['Collector']
 
@@ -92,8 +97,12 @@ class Collector(Node):
     def decode(self) -> None:
         pending, self.raw = self.raw, []
         for handler, mtype, data in pending:
+            decoder = DECODERS.get(mtype)
             try:
-                msg = deserialize_message(data, mtype)
+                msg = decoder(data) if decoder else deserialize_message(data, mtype)
+            except WireError:
+                self.undecodable += 1
+                continue
             except Exception:  # noqa: BLE001  bytes on the wire that are not valid CDR
                 self.undecodable += 1
                 continue

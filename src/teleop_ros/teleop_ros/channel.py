@@ -45,7 +45,8 @@ from teleop_core.controllers.base import Controller
 from . import topics
 from .conversions import to_stamp
 
-__all__ = ['sends_state', 'input_topic', 'payload_names', 'payload_message', 'decode_payload']
+__all__ = ['sends_state', 'input_topic', 'payload_names', 'payload_message', 'payload_bytes',
+           'decode_payload']
 
 
 def sends_state(ctrl: Controller | type[Controller]) -> bool:
@@ -77,6 +78,20 @@ def payload_message(ctrl: Controller | type[Controller], joint_names: list[str],
     if ctrl.channel_signal:
         msg.effort = vals[2 * n:3 * n] + [0.0] * m
     return msg
+
+
+def payload_bytes(ctrl: Controller | type[Controller], joint_names: list[str], t: float,
+                  payload: np.ndarray) -> bytes:
+    """:func:`payload_message` serialized (:mod:`teleop_ros.wire`): what a controller publishes."""
+    from .conversions import stamp_parts
+    from .wire import encode_joint_state
+    n = len(joint_names)
+    m = len(ctrl.channel_scalars)
+    vals = [float(v) for v in payload]
+    scalars = vals[len(vals) - m:] if m else []
+    effort = vals[2 * n:3 * n] + [0.0] * m if ctrl.channel_signal else ()
+    return encode_joint_state(payload_names(ctrl, joint_names), *stamp_parts(t),
+                              vals[:n] + scalars, vals[n:2 * n] + [0.0] * m, effort)
 
 
 def decode_payload(guard: Any, topic: str, msg: JointState, ctrl: Controller,

@@ -42,11 +42,11 @@ from teleop_core.safety import Watchdog, clip_torque
 from teleop_core.scenario import build, torque_limits
 
 from . import qos, topics
-from .channel import decode_payload, payload_message, sends_state
-from .conversions import (from_stamp, make_joint_state, side_joint_names, stamp_ns, step_of,
-                          wrench_force)
+from .channel import decode_payload, payload_bytes, sends_state
+from .conversions import from_stamp, side_joint_names, stamp_ns, step_of, wrench_force
 from .params import declare_scenario
 from .validation import MAX_STEPS_AHEAD, InputGuard
+from .wire import decode_joint_state, decode_wrench, encode_joint_state
 
 __all__ = ['ControllerNode']
 
@@ -115,9 +115,12 @@ class ControllerNode(Node):
         self.remotes: deque[JointState] = deque()
         self.next_step = 0
         qn = qos.reader_for_mode(self.mode, newest=True, reliability=rel, fresh=True)
-        self.create_subscription(JointState, topics.joint_states(side), self.on_state, qn)
-        self.create_subscription(WrenchStamped, topics.wrench(side), self.on_wrench, qn)
-        self.create_subscription(JointState, topics.to_side(side), self.on_remote, qn)
+        # raw: the bytes are decoded by teleop_ros.wire (a third of rclpy's cost per message)
+        self.create_subscription(JointState, topics.joint_states(side), self.on_state, qn,
+                                 raw=True)
+        self.create_subscription(WrenchStamped, topics.wrench(side), self.on_wrench, qn,
+                                 raw=True)
+        self.create_subscription(JointState, topics.to_side(side), self.on_remote, qn, raw=True)
         self.get_logger().info(f'{side} controller {self.controller.name} ready ({self.mode}); '
                                f'torque limits {list(self.limit)} N m, watchdog '
                                f'{self.safety.watchdog_timeout_s:g} s')
@@ -151,7 +154,10 @@ class ControllerNode(Node):
             return None
         return k
 
-    def on_state(self, msg: JointState) -> None:
+    def on_state(self, data: bytes) -> None:
+        msg = self.guard.decode(self.topic_state, decode_joint_state, data)
+        if msg is None:
+            return
         if self.mode == 'lockstep':
             k = self._lockstep_key(self.topic_state, msg, self.states)
             if k is not None:
@@ -164,7 +170,10 @@ class ControllerNode(Node):
             return
         self._answer(msg, self._now())
 
-    def on_wrench(self, msg: WrenchStamped) -> None:
+    def on_wrench(self, data: bytes) -> None:
+        msg = self.guard.decode(self.topic_wrench, decode_wrench, data)
+        if msg is None:
+            return
         if self.mode == 'lockstep':
             k = self._lockstep_key(self.topic_wrench, msg, self.wrenches)
             if k is not None:
@@ -179,7 +188,10 @@ class ControllerNode(Node):
             self.guard.accept(self.topic_wrench, ns)
             self.force = f
 
-    def on_remote(self, msg: JointState) -> None:
+    def on_remote(self, data: bytes) -> None:
+        msg = self.guard.decode(self.topic_remote, decode_joint_state, data)
+        if msg is None:
+            return
         if self.mode == 'lockstep':
             self.remotes.append(msg)
             self._lockstep()
@@ -252,8 +264,8 @@ class ControllerNode(Node):
             return
         self.last_payload = payload
         self.sent_step = step_of(stamp, self.tc)
-        self.pub_channel.publish(payload_message(self.controller, self.names,
-                                                 from_stamp(stamp), payload))
+        self.pub_channel.publish(payload_bytes(self.controller, self.names,
+                                               from_stamp(stamp), payload))
 
     def _send_computed(self, stamp: object, payload: np.ndarray | None = None) -> None:
         """After a step: a computed payload (lag 1), or the last one again when the law did
@@ -288,9 +300,8 @@ class ControllerNode(Node):
             self.get_logger().info('channel data is back: normal mode')
 
     def _publish(self, stamp: object, tau: np.ndarray) -> None:
-        cmd = make_joint_state(self.names, 0.0, effort=tau)
-        cmd.header.stamp = stamp  # the step it answers
-        self.pub.publish(cmd)
+        # stamped with the step it answers
+        self.pub.publish(encode_joint_state(self.names, stamp.sec, stamp.nanosec, effort=tau))
         if self.pub_ros2c is not None:
             self.pub_ros2c.publish(Float64MultiArray(data=[float(v) for v in tau]))
 

@@ -10,13 +10,20 @@ from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
 __all__ = ['to_stamp', 'from_stamp', 'stamp_ns', 'joint_names', 'make_joint_state',
-           'make_wrench', 'wrench_force', 'step_of', 'side_joint_names', 'tip_frame_id']
+           'make_wrench', 'wrench_force', 'step_of', 'side_joint_names', 'tip_frame_id',
+           'stamp_parts', 'joint_state_bytes', 'wrench_bytes']
 
 
 def to_stamp(t: float) -> Time:
     """Seconds -> builtin_interfaces/Time (rounded to the nanosecond)."""
     ns = int(round(t * 1e9))
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def stamp_parts(t: float) -> tuple[int, int]:
+    """Seconds -> (sec, nanosec), rounded to the nanosecond as :func:`to_stamp`."""
+    ns = int(round(t * 1e9))
+    return ns // 1_000_000_000, ns % 1_000_000_000
 
 
 def stamp_ns(stamp: Time) -> int:
@@ -86,3 +93,16 @@ def wrench_force(msg: WrenchStamped, dim: int = 2) -> np.ndarray:
     frame (dim 3)."""
     f = msg.wrench.force
     return np.array([f.x, f.y, f.z][:dim])
+
+
+def joint_state_bytes(names: list[str], t: float, q: Any = (), qd: Any = (),
+                      effort: Any = ()) -> bytes:
+    """:func:`make_joint_state` as the serialized message (what the nodes publish)."""
+    from .wire import encode_joint_state
+    return encode_joint_state(names, *stamp_parts(t), q, qd, effort)
+
+
+def wrench_bytes(frame: str, t: float, force: Any) -> bytes:
+    """:func:`make_wrench` as the serialized message (what plant_sim publishes)."""
+    from .wire import encode_wrench
+    return encode_wrench(frame, *stamp_parts(t), force)

@@ -13,6 +13,8 @@ and never reaches the core; the node keeps running. Reasons:
                    already received or answered)
 ``wrong_clock``    not on this graph's clock: in lock-step outside [0, duration + tolerance]
                    or off the step grid; in real time further than the tolerance from now
+``undecodable``    bytes that are not a complete message of the topic's type (the nodes read
+                   raw subscriptions and decode with :mod:`teleop_ros.wire`)
 =================  ==========================================================================
 
 Counts are published as ``diagnostic_msgs/DiagnosticArray`` on ``/diagnostics`` (the ROS
@@ -37,11 +39,12 @@ from teleop_core.scenario import Scenario
 
 from . import qos
 from .conversions import stamp_ns
+from .wire import WireError
 
 __all__ = ['InputGuard', 'REASONS', 'DIAGNOSTICS']
 
 REASONS = ('joint_count', 'joint_names', 'non_finite', 'out_of_limits', 'stamp_backwards',
-           'wrong_clock')
+           'wrong_clock', 'undecodable')
 DIAGNOSTICS = '/diagnostics'
 #: lock-step: how far ahead of the step being computed a message may be
 MAX_STEPS_AHEAD = 10_000
@@ -94,6 +97,15 @@ class InputGuard:
         self.accepted[topic] += 1
         if stamp is not None:
             self.last_stamp[topic] = max(stamp, self.last_stamp.get(topic, stamp))
+
+    def decode(self, topic: str, decoder: Callable[[bytes], Any], data: bytes) -> Any:
+        """The message ``decoder`` (:mod:`teleop_ros.wire`) makes of ``data``, or None
+        (rejected as undecodable)."""
+        try:
+            return decoder(data)
+        except WireError as exc:
+            self.reject(topic, 'undecodable', str(exc))
+            return None
 
     # ---- stamps
     def stamp_ok(self, topic: str, stamp: Any, *, extra_age_s: float = 0.0,

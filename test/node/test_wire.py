@@ -1,0 +1,116 @@
+"""teleop_ros.wire against rclpy: every encoded message deserializes to what was encoded, and
+every serialized message decodes to its fields, for random messages of every shape; bytes
+that are not a complete message raise WireError."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from teleop_ros import wire
+
+RNG = random.Random(7)
+
+
+def _name() -> str:
+    return ''.join(RNG.choice('abcdeé/_1') for _ in range(RNG.randrange(0, 9)))
+
+
+def _values(n: int) -> list[float]:
+    return [RNG.choice([RNG.uniform(-1e3, 1e3), 0.0, -0.0, 1e-310, float('inf')]) for _ in range(n)]
+
+
+def _random_joint_state() -> JointState:
+    m = JointState()
+    m.header.stamp.sec, m.header.stamp.nanosec = RNG.randrange(-2**31, 2**31), RNG.randrange(2**32)
+    m.header.frame_id = _name()
+    m.name = [_name() for _ in range(RNG.randrange(0, 8))]
+    m.position, m.velocity, m.effort = (_values(RNG.randrange(0, 8)) for _ in range(3))
+    return m
+
+
+def test_joint_state_both_ways():
+    for _ in range(300):
+        _joint_state_both_ways(_random_joint_state())
+
+
+def _joint_state_both_ways(m: JointState) -> None:
+    v = wire.decode_joint_state(serialize_message(m))
+    assert (v.header.stamp.sec, v.header.stamp.nanosec, v.header.frame_id) == \
+        (m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id)
+    assert list(v.name) == list(m.name)
+    for f in ('position', 'velocity', 'effort'):
+        assert [x.hex() for x in getattr(v, f)] == [float(x).hex() for x in getattr(m, f)]
+    data = wire.encode_joint_state(m.name, m.header.stamp.sec, m.header.stamp.nanosec,
+                                   m.position, m.velocity, m.effort, m.header.frame_id)
+    back = deserialize_message(data, JointState)
+    assert back == m
+    assert wire.decode_joint_state(data).name == tuple(m.name)
+
+
+def test_stamped_vectors_and_clock():
+    for _ in range(100):
+        _stamped_vectors_and_clock()
+
+
+def _stamped_vectors_and_clock() -> None:
+    w = WrenchStamped()
+    w.header.stamp.sec, w.header.stamp.nanosec = RNG.randrange(2**31), RNG.randrange(10**9)
+    w.header.frame_id = _name()
+    f, t = _values(3), _values(3)
+    w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = f
+    w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z = t
+    v = wire.decode_wrench(serialize_message(w))
+    assert (v.wrench.force.x, v.wrench.force.y, v.wrench.force.z) == tuple(f)
+    assert (v.wrench.torque.x, v.wrench.torque.y, v.wrench.torque.z) == tuple(t)
+    assert v.header.frame_id == w.header.frame_id
+    assert deserialize_message(wire.encode_wrench(w.header.frame_id, w.header.stamp.sec,
+                                                  w.header.stamp.nanosec, f, t), WrenchStamped) == w
+    s = Vector3Stamped()
+    s.header = w.header
+    s.vector.x, s.vector.y, s.vector.z = f
+    d = wire.decode_vector3_stamped(serialize_message(s))
+    assert (d.vector.x, d.vector.y, d.vector.z) == tuple(f)
+    assert deserialize_message(wire.encode_vector3_stamped(s.header.frame_id, s.header.stamp.sec,
+                                                           s.header.stamp.nanosec, *f),
+                               Vector3Stamped) == s
+    c = Clock()
+    c.clock = w.header.stamp
+    assert deserialize_message(wire.encode_clock(c.clock.sec, c.clock.nanosec), Clock) == c
+    assert wire.decode_clock(serialize_message(c)).clock.nanosec == c.clock.nanosec
+
+
+def test_big_endian_and_trailing_bytes():
+    """A big-endian message (encapsulation 0x0000) decodes; trailing bytes are ignored."""
+    import struct
+    data = (b'\x00\x00\x00\x00' + struct.pack('>iI', 3, 5) + struct.pack('>I', 1) + b'\x00'
+            + b'\x00' * 3 + struct.pack('>I', 1) + struct.pack('>I', 2) + b'j\x00' + b'\x00' * 2
+            + struct.pack('>I', 1) + struct.pack('>d', 1.5)
+            + struct.pack('>I', 0) + struct.pack('>I', 0) + b'\xff\xff')
+    v = wire.decode_joint_state(data)
+    assert (v.header.stamp.sec, v.name, v.position, v.velocity) == (3, ('j',), (1.5,), ())
+
+
+@pytest.mark.parametrize('data', [b'', b'\x00\x01', b'\x01\x01\x00\x00' + bytes(40),
+                                  b'\x00\x01\x00\x00\xff\xff\xff\x7f' * 3,
+                                  b'\x00\x01\x00\x00' + bytes(8) + b'\xff\xff\xff\xff'])
+def test_junk_raises_wire_error(data):
+    for decode in (wire.decode_joint_state, wire.decode_wrench, wire.decode_vector3_stamped):
+        with pytest.raises(wire.WireError):
+            decode(data)
+
+
+def test_every_cut_of_a_message_raises_wire_error():
+    m = _random_joint_state()
+    m.name, m.position, m.velocity, m.effort = ['a', 'bc'], [1.0, 2.0], [3.0, 4.0], [5.0, 6.0]
+    data = serialize_message(m)
+    full = len(wire.encode_joint_state(m.name, 0, 0, m.position, m.velocity, m.effort,
+                                       m.header.frame_id))
+    for cut in range(full):
+        with pytest.raises(wire.WireError):
+            wire.decode_joint_state(data[:cut])
