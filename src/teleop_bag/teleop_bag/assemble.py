@@ -23,6 +23,11 @@ __all__ = ['RunAssembler', 'stamp_s']
 SIDES = ('master', 'slave')
 
 
+def _finite(values: Any) -> bool:
+    # plain Python on a handful of numbers: several times faster than numpy here
+    return all(map(math.isfinite, values))
+
+
 def stamp_s(stamp: Any) -> float:
     return (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) * 1e-9
 
@@ -67,8 +72,9 @@ class RunAssembler:
         return k
 
     def _free(self, key: str, k: int, values: Any) -> bool:
-        """Lock-step: a row takes the first finite message of its step only."""
-        if np.isfinite(self.data[key][k]).all() or not np.all(np.isfinite(values)):
+        """Lock-step: a row takes the first finite message of its step only (a row is filled
+        whole, with finite values, so its first entry tells)."""
+        if not math.isnan(self.data[key][k, 0]) or not _finite(values):
             self.ignored += 1
             return False
         return True
@@ -76,7 +82,7 @@ class RunAssembler:
     def on_state(self, side: str, msg: Any) -> None:
         tag = 'm' if side == 'master' else 's'
         if len(msg.position) != self.n or len(msg.velocity) != self.n or \
-                not np.all(np.isfinite([*msg.position, *msg.velocity])):
+                not (_finite(msg.position) and _finite(msg.velocity)):
             self.ignored += 1
             return
         t = stamp_s(msg.header.stamp)

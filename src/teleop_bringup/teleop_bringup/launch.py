@@ -363,11 +363,16 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     start = time.monotonic()
     limit = timeout_s if timeout_s is not None else (
         scn.graph.startup_timeout_s + 50 * total + 60)
-    last_print = 0.0
+    last_print = last_check = 0.0
     try:
         while True:
             executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
+            # one callback per spin: the children are polled every 20 ms, not at every message
+            # (that was a sixth of this process's CPU in a lock-step run)
+            if now - last_check < 0.02 and not stop:
+                continue
+            last_check = now
             if not quiet and now - last_print > 0.5:
                 done = max(collector.latest_step, 0) * scn.control_period_s
                 sys.stderr.write(f'\r[teleop-launch] {done:6.2f} / {total:g} s sim, '
