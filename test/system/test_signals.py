@@ -47,6 +47,18 @@ def _wait_for(path: Path, text: str, timeout: float = 90.0) -> None:
     raise AssertionError(f'{text!r} never appeared in {path}')
 
 
+def _wait_for_recording(path: Path, at_least: int, timeout: float = 90.0) -> None:
+    """Until the recorder's progress line (once a second) counts ``at_least`` messages: on a
+    loaded machine a real-time graph can keep it from taking much in its first second."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists() and any(int(n) >= at_least for n in
+                                 re.findall(r'progress t = \S+ s, (\d+) messages', path.read_text())):
+            return
+        time.sleep(0.05)
+    raise AssertionError(f'the recorder never counted {at_least} messages:\n{path.read_text()[-2000:]}')
+
+
 def _independent_count(bag: Path) -> int:
     with (bag / f'{bag.name}_0.mcap').open('rb') as fh:
         return sum(1 for _ in make_reader(fh).iter_messages())
@@ -71,7 +83,8 @@ def _run_and_stop(tmp: Path, mode: str, sig: int) -> dict[str, int]:
                 procs[label] = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT,
                                                 start_new_session=True)
         _wait_for(logs['plant_sim'], 'stepping')
-        time.sleep(random.uniform(0.3, 1.5))  # busy: every node is handling messages
+        _wait_for_recording(logs['recorder'], 101)
+        time.sleep(random.uniform(0.0, 1.2))  # busy: every node is handling messages
         for p in procs.values():
             os.killpg(p.pid, sig)
         codes = {label: p.wait(timeout=30) for label, p in procs.items()}
