@@ -35,13 +35,15 @@ $(BUILT): $(INSTALLED) $(SOURCES)
 demo: $(BUILT)
 	$(ENV) python tools/demo.py
 
-# The ROS-free tests (numerics, bags, campaigns) run on both cores (pytest-xdist; the Dask tests
-# share one worker and its cluster); the ROS graphs then run one at a time, as their timing needs.
+# The tests without a running graph (numerics, bags, campaigns, the nodes' callbacks fuzzed in
+# one process, the wire codec) run on both cores (pytest-xdist; the Dask tests share one worker
+# and its cluster); the ROS graphs then run one at a time, as their timing needs.
 # Exit status 5 (nothing selected, e.g. by PYTEST_ARGS=-k) is not a failure of either half.
+NO_GRAPH := test/node/test_fuzz.py test/node/test_wire.py
 test: $(BUILT)
-	$(ENV) { python -m pytest test/core test/bag -n 2 --dist loadgroup $(PYTEST_ARGS); s=$$?; \
+	$(ENV) { python -m pytest test/core test/bag $(NO_GRAPH) -n 2 --dist loadgroup $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
-	  python -m pytest test/node test/system test/multihost $(PYTEST_ARGS); s=$$?; \
+	  python -m pytest test/node test/system test/multihost $(addprefix --ignore=,$(NO_GRAPH)) $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; }
 
 bench: $(BUILT)

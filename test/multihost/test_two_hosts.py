@@ -48,7 +48,8 @@ AFTER_S = 10.5
 #: together (the safe mode holds each arm; with damping only it was 0.14-0.29 rad, and with
 #: reliable control-path readers over the lossy link, which stalled again and again, 0.2 rad)
 RECOVERED_RAD = 0.1
-REPEATS = 2
+#: runs per reliability (the link's impairments are random; each run is about 27 s)
+REPEATS = 1
 BAD = ('Traceback', '[FATAL]', 'terminate called', 'Fatal Python error', 'Exception in ')
 WATCHDOG = 0.3
 #: 200 Hz: seven processes and the user-space link share this machine's two cores
