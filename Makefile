@@ -35,15 +35,22 @@ $(BUILT): $(INSTALLED) $(SOURCES)
 demo: $(BUILT)
 	$(ENV) python tools/demo.py
 
-# The tests without a running graph (numerics, bags, campaigns, the nodes' callbacks fuzzed in
-# one process, the wire codec) run on both cores (pytest-xdist; the Dask tests share one worker
-# and its cluster); the ROS graphs then run one at a time, as their timing needs.
-# Exit status 5 (nothing selected, e.g. by PYTEST_ARGS=-k) is not a failure of either half.
+# Three passes (exit status 5, nothing selected, e.g. by PYTEST_ARGS=-k, fails none of them):
+# 1. the tests without a running graph (numerics, bags, campaigns, the nodes' callbacks fuzzed
+#    in one process, the wire codec) on both cores (pytest-xdist; the Dask tests share one
+#    worker and its cluster);
+# 2. the lock-step graphs and the node executables, two at a time: their results do not
+#    depend on timing, and each worker has its own ROS domains (test/conftest.py);
+# 3. the tests marked `timing` (real-time graphs, replay rates, signals mid-run, two hosts),
+#    one at a time, as their timing needs.
 NO_GRAPH := test/node/test_fuzz.py test/node/test_wire.py
+GRAPHS := test/node test/system test/multihost $(addprefix --ignore=,$(NO_GRAPH))
 test: $(BUILT)
 	$(ENV) { python -m pytest test/core test/bag $(NO_GRAPH) -n 2 --dist loadgroup $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
-	  python -m pytest test/node test/system test/multihost $(addprefix --ignore=,$(NO_GRAPH)) $(PYTEST_ARGS); s=$$?; \
+	  python -m pytest $(GRAPHS) -m 'not timing' -n 2 $(PYTEST_ARGS); s=$$?; \
+	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
+	  python -m pytest $(GRAPHS) -m timing $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; }
 
 bench: $(BUILT)

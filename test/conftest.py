@@ -23,10 +23,31 @@ def paper():
     return load_scenario('paper')
 
 
-#: the domains tests take in turn (100..232, from a per-process start; after 232, 100 again:
-#: tests run one at a time, so a domain comes round again long after its last test ended)
-_START = 100 + __import__('os').getpid() % 50
-_DOMAINS = __import__('itertools').cycle([*range(_START, 233), *range(100, _START)])
+#: the domains tests take in turn: 100..232 for a process alone, from a per-process start,
+#: after the last the first again (tests run one at a time in a process, so a domain comes
+#: round again long after its last test ended); a pytest-xdist worker takes its own share
+#: (gw0 100..165, gw1 166..232), so that two tests running at once never share a domain
+def _domains() -> list[int]:
+    import os
+    import re
+    lo, hi = 100, 233
+    worker = re.fullmatch(r'gw(\d+)', os.environ.get('PYTEST_XDIST_WORKER', ''))
+    count = int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1') or 1)
+    if worker and count > 1:
+        size = (hi - lo) // count
+        lo = lo + size * int(worker.group(1))
+        hi = lo + size
+    start = lo + os.getpid() % max(1, (hi - lo) // 2)
+    return [*range(start, hi), *range(lo, start)]
+
+
+_DOMAINS = __import__('itertools').cycle(_domains())
+
+
+def pytest_configure(config):
+    config.addinivalue_line('markers', 'timing: the test measures or depends on wall-clock '
+                            'timing (real-time graphs, replay rates, signals mid-run); make '
+                            'test runs these one at a time, after the others')
 
 
 @pytest.fixture

@@ -55,6 +55,14 @@ def render(modules_run: set[str] | frozenset[str] = frozenset()) -> None:
     if not _session:
         return
     STORE.parent.mkdir(parents=True, exist_ok=True)
+    import fcntl
+    # pytest-xdist workers end their sessions at once: one read-merge-write at a time
+    with open(STORE.with_suffix('.lock'), 'w') as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        _merge_and_write(modules_run)
+
+
+def _merge_and_write(modules_run: set[str] | frozenset[str]) -> None:
     store = json.loads(STORE.read_text()) if STORE.exists() else {}
     if set(MODULES) <= set(modules_run):
         store = {}
@@ -68,7 +76,7 @@ def render(modules_run: set[str] | frozenset[str] = frozenset()) -> None:
            f'{os.cpu_count()} CPUs; last written {stamp}.', '',
            'Every node validates what it receives (joint count and names, NaN or Inf, '
            'magnitudes over the `safety.*` limits, stamps going backwards, stamps on the wrong '
-           'clock), rejects and counts bad messages by topic and reason on `/diagnostics`, and '
+           'clock, bytes that are not a message), rejects and counts bad messages by topic and reason on `/diagnostics`, and '
            'keeps running; the controllers go to their safe mode (hold, by default) when the '
            'channel is quiet for `safety.watchdog_timeout_s`. Design and parameters: '
            '[deployment.md](deployment.md#safety).', '']

@@ -36,6 +36,9 @@ from teleop_bag.reader import BagReader
 from teleop_core.scenario import load_scenario
 from teleop_ros.params import write_params_file
 
+#: wall-clock timing matters here: run one at a time (conftest, Makefile)
+pytestmark = pytest.mark.timing
+
 IMPAIRED = {'delay_ms': 20.0, 'jitter_ms': 5.0, 'loss': 0.02, 'cut': False}
 PHASES = [  # (from t [s], link settings, both directions)
     (0.0, IMPAIRED),

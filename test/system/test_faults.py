@@ -19,11 +19,15 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
+import pytest
 from ament_index_python.packages import get_package_prefix
 
 from node_logs import log_time, mode_log
 from reliability_report import record
 from teleop_bag.reader import BagReader
+
+#: wall-clock timing matters here: run one at a time (conftest, Makefile)
+pytestmark = pytest.mark.timing
 
 LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
 DURATION = 14.0

@@ -21,6 +21,9 @@ from sensor_msgs.msg import JointState  # noqa: E402
 
 from teleop_bringup.inprocess import run_graph  # noqa: E402
 
+#: wall-clock timing matters here: run one at a time (conftest, Makefile)
+pytestmark = pytest.mark.timing
+
 TOPICS = ('/master/joint_states', '/slave/joint_states', '/master/wrench', '/slave/wrench',
           '/master/effort_command', '/slave/effort_command', '/channel/delays/to_slave',
           '/channel/delays/to_master', '/clock', '/tf', '/master/robot_description')

@@ -105,6 +105,7 @@ def test_multiprocess_lockstep_runs_each_family_as_the_monolithic_run(tmp_path, 
     np.testing.assert_allclose(sent, mono.payload_m[1:], rtol=0, atol=1e-9)
 
 
+@pytest.mark.timing
 def test_ctrl_c_stops_every_child(tmp_path, domain_id):
     """SIGINT to the launcher mid-run: it exits 0 and leaves no node process behind."""
     proc = subprocess.Popen([LAUNCH, '--duration', '60', '--out', str(tmp_path), '--domain-id',
@@ -129,6 +130,7 @@ def test_ctrl_c_stops_every_child(tmp_path, domain_id):
     assert _alive(children) == []
 
 
+@pytest.mark.timing
 def test_failing_node_is_named(tmp_path, domain_id):
     """A node that dies mid-run (the relay, killed): non-zero exit naming it, the rest stopped."""
     proc = subprocess.Popen([LAUNCH, '--duration', '60', '--out', str(tmp_path), '--domain-id',
@@ -154,6 +156,7 @@ def test_bad_scenario_exits_2(tmp_path):
     assert p.returncode == 2 and 'delay.scale: got -2' in p.stderr
 
 
+@pytest.mark.timing
 def test_realtime_mode_runs(tmp_path, domain_id):
     """Real time: the plant steps on the wall clock; the run completes and stays bounded."""
     p = _launch(['--real-time', '--duration', '2', '--out', str(tmp_path), '--domain-id',
@@ -174,6 +177,7 @@ def test_realtime_mode_runs(tmp_path, domain_id):
     assert (sim + lost) / wall > 0.95, log[-1500:]
 
 
+@pytest.mark.timing
 def test_realtime_panda_runs_and_reports_its_jitter(tmp_path, domain_id):
     """Panda on both sides at 1 kHz in real time, one process per node: the run completes on
     the wall clock with the URDF's joints, and plant_sim reports its control-period jitter."""

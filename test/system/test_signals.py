@@ -24,6 +24,9 @@ from mcap.reader import make_reader
 from teleop_core.scenario import load_scenario
 from teleop_ros.params import write_params_file
 
+#: wall-clock timing matters here: run one at a time (conftest, Makefile)
+pytestmark = pytest.mark.timing
+
 NODES = [('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
          ('teleop_master', 'master_controller'), ('teleop_slave', 'slave_controller')]
 #: what must never appear in the output of a node that was stopped
