@@ -139,13 +139,17 @@ def _count(data: bytes, pos: int, end: str) -> tuple[int, int]:
     return n, pos + 4
 
 
+def _fixed(data: bytes, pos: int, end: str, n: int, what: str) -> tuple[tuple, int]:
+    """``n`` doubles from ``pos`` (aligned to 8)."""
+    pos += -(pos - 4) % 8
+    if pos + 8 * n > len(data):
+        raise WireError(f'cut short in {what}')
+    return struct.unpack_from(f'{end}{n}d', data, pos), pos + 8 * n
+
+
 def _doubles(data: bytes, pos: int, end: str) -> tuple[tuple, int]:
     n, pos = _count(data, pos, end)
-    if n:
-        pos += -(pos - 4) % 8
-    if pos + 8 * n > len(data):
-        raise WireError('cut short in a sequence of numbers')
-    return struct.unpack_from(f'{end}{n}d', data, pos), pos + 8 * n
+    return _fixed(data, pos, end, n, 'a sequence of numbers') if n else ((), pos)
 
 
 def decode_joint_state(data: bytes) -> JointStateView:
@@ -162,24 +166,17 @@ def decode_joint_state(data: bytes) -> JointStateView:
     return JointStateView(header, tuple(names), position, velocity, effort)
 
 
-def _vectors(data: bytes, pos: int, end: str, count: int) -> tuple[tuple, int]:
-    pos += -(pos - 4) % 8
-    if pos + 24 * count > len(data):
-        raise WireError('cut short in a vector')
-    return struct.unpack_from(f'{end}{3 * count}d', data, pos), pos + 24 * count
-
-
 def decode_wrench(data: bytes) -> WrenchStampedView:
     end = _order(data)
     header, pos = _header(data, end)
-    v, _ = _vectors(data, pos, end, 2)
+    v, _ = _fixed(data, pos, end, 6, 'a vector')
     return WrenchStampedView(header, Wrench(Vector3(*v[:3]), Vector3(*v[3:])))
 
 
 def decode_vector3_stamped(data: bytes) -> Vector3StampedView:
     end = _order(data)
     header, pos = _header(data, end)
-    v, _ = _vectors(data, pos, end, 1)
+    v, _ = _fixed(data, pos, end, 3, 'a vector')
     return Vector3StampedView(header, Vector3(*v))
 
 
