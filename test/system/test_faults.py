@@ -30,7 +30,9 @@ from teleop_bag.reader import BagReader
 pytestmark = pytest.mark.timing
 
 LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
-DURATION = 14.0
+#: long enough for the respawn: a controller started beside a busy 1 kHz real-time graph took
+#: 7.2-7.6 s to be ready on this 2-core machine (2.2 s alone)
+DURATION = 18.0
 CUT_AT, CUT_FOR = 3.0, 1.0
 KILL_AT = 6.0
 WATCHDOG = 0.2
@@ -125,11 +127,14 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     # the plant's own tick stamps (wall clock in real time): not the recorder's lag
     n_js, gap_js = gaps('/slave/joint_states', start, by_stamp=True)
     n_cmd, gap_cmd = gaps('/slave/effort_command', start)
-    cmds = np.array([t for t, _ in _series(reader, '/slave/effort_command')])
+    # each command's stamp: the plant tick it answers (wall clock in real time). Not the
+    # recorder's log time: a recorder behind a busy real-time graph took the old controller's
+    # last commands 1.8 s after the kill
+    cmds = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
+                     for _, m in _series(reader, '/slave/effort_command')])
     # the controller's silence: the first gap in its commands around the kill longer than
-    # half a second (a command or two already in flight may arrive after the kill, and the
-    # recorder may take them up to about a second late; a new controller may still pause
-    # once while it warms up, so this need not be the longest gap)
+    # half a second (a new controller may still pause once while it warms up, so this need
+    # not be the longest gap)
     near = cmds[cmds > kill_wall - 1.0]
     assert near.size > 1 and near[-1] > kill_wall + 1.0, 'the respawned controller never commanded'
     gaps_near = np.diff(near)
