@@ -17,7 +17,7 @@ from teleop_bag.assemble import RunAssembler
 from teleop_core.scenario import Scenario
 from teleop_core.simulation import SimResult
 from teleop_ros import qos, topics
-from teleop_ros.wire import WireError, decode_joint_state, decode_vector3_stamped, decode_wrench
+from teleop_ros.wire import decode_joint_state, decode_vector3_stamped, decode_wrench
 
 SIDES = ('master', 'slave')
 #: the per-step types, decoded by teleop_ros.wire (rclpy's deserialization costs 3x as much)
@@ -100,10 +100,7 @@ class Collector(Node):
             decoder = DECODERS.get(mtype)
             try:
                 msg = decoder(data) if decoder else deserialize_message(data, mtype)
-            except WireError:
-                self.undecodable += 1
-                continue
-            except Exception:  # noqa: BLE001  bytes on the wire that are not valid CDR
+            except Exception:  # noqa: BLE001  bytes on the wire that are not valid CDR (WireError)
                 self.undecodable += 1
                 continue
             handler(msg)

@@ -43,10 +43,10 @@ from sensor_msgs.msg import JointState
 from teleop_core.controllers.base import Controller
 
 from . import topics
-from .conversions import to_stamp
+from .conversions import stamp_parts
+from .wire import encode_joint_state
 
-__all__ = ['sends_state', 'input_topic', 'payload_names', 'payload_message', 'payload_bytes',
-           'decode_payload']
+__all__ = ['sends_state', 'input_topic', 'payload_names', 'payload_bytes', 'decode_payload']
 
 
 def sends_state(ctrl: Controller | type[Controller]) -> bool:
@@ -63,28 +63,10 @@ def payload_names(ctrl: Controller | type[Controller], joint_names: list[str]) -
     return list(joint_names) + [f'channel/{name}' for name, _ in ctrl.channel_scalars]
 
 
-def payload_message(ctrl: Controller | type[Controller], joint_names: list[str], t: float,
-                    payload: np.ndarray) -> JointState:
-    """The JointState carrying ``payload`` (layout: controllers.base) stamped t [s]."""
-    n = len(joint_names)
-    m = len(ctrl.channel_scalars)
-    vals = [float(v) for v in payload]
-    msg = JointState()
-    msg.header.stamp = to_stamp(t)
-    msg.name = payload_names(ctrl, joint_names)
-    scalars = vals[len(vals) - m:] if m else []
-    msg.position = vals[:n] + scalars
-    msg.velocity = vals[n:2 * n] + [0.0] * m
-    if ctrl.channel_signal:
-        msg.effort = vals[2 * n:3 * n] + [0.0] * m
-    return msg
-
-
 def payload_bytes(ctrl: Controller | type[Controller], joint_names: list[str], t: float,
                   payload: np.ndarray) -> bytes:
-    """:func:`payload_message` serialized (:mod:`teleop_ros.wire`): what a controller publishes."""
-    from .conversions import stamp_parts
-    from .wire import encode_joint_state
+    """The serialized JointState (:mod:`teleop_ros.wire`) carrying ``payload`` (layout:
+    controllers.base) stamped t [s]: what a controller publishes."""
     n = len(joint_names)
     m = len(ctrl.channel_scalars)
     vals = [float(v) for v in payload]

@@ -9,6 +9,8 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
+from .wire import encode_joint_state, encode_wrench
+
 __all__ = ['to_stamp', 'from_stamp', 'stamp_ns', 'joint_names', 'make_joint_state',
            'make_wrench', 'wrench_force', 'step_of', 'side_joint_names', 'tip_frame_id',
            'stamp_parts', 'joint_state_bytes', 'wrench_bytes']
@@ -16,8 +18,8 @@ __all__ = ['to_stamp', 'from_stamp', 'stamp_ns', 'joint_names', 'make_joint_stat
 
 def to_stamp(t: float) -> Time:
     """Seconds -> builtin_interfaces/Time (rounded to the nanosecond)."""
-    ns = int(round(t * 1e9))
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+    sec, nanosec = stamp_parts(t)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def stamp_parts(t: float) -> tuple[int, int]:
@@ -98,11 +100,9 @@ def wrench_force(msg: WrenchStamped, dim: int = 2) -> np.ndarray:
 def joint_state_bytes(names: list[str], t: float, q: Any = (), qd: Any = (),
                       effort: Any = ()) -> bytes:
     """:func:`make_joint_state` as the serialized message (what the nodes publish)."""
-    from .wire import encode_joint_state
     return encode_joint_state(names, *stamp_parts(t), q, qd, effort)
 
 
 def wrench_bytes(frame: str, t: float, force: Any) -> bytes:
     """:func:`make_wrench` as the serialized message (what plant_sim publishes)."""
-    from .wire import encode_wrench
     return encode_wrench(frame, *stamp_parts(t), force)

@@ -27,7 +27,7 @@ from typing import Iterable, Sequence
 __all__ = ['WireError', 'Time', 'Header', 'JointStateView', 'Vector3', 'Wrench',
            'WrenchStampedView', 'Vector3StampedView', 'ClockView', 'decode_joint_state',
            'decode_wrench', 'decode_vector3_stamped', 'decode_clock', 'encode_joint_state',
-           'encode_wrench', 'encode_vector3_stamped', 'encode_clock', 'split_ns']
+           'encode_wrench', 'encode_vector3_stamped', 'encode_clock']
 
 _LE = b'\x00\x01\x00\x00'
 _U32 = {'<': struct.Struct('<I'), '>': struct.Struct('>I')}
@@ -188,11 +188,6 @@ def decode_clock(data: bytes) -> ClockView:
 
 
 # ---- writing (little-endian)
-def split_ns(ns: int) -> tuple[int, int]:
-    """A stamp [ns] as (sec, nanosec)."""
-    return ns // 1_000_000_000, ns % 1_000_000_000
-
-
 def _pad(buf: bytearray, align: int) -> None:
     buf.extend(b'\x00' * (-(len(buf) - 4) % align))
 
