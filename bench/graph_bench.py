@@ -66,8 +66,10 @@ def relay_hop() -> dict[str, float]:
 
 
 def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0,
-                over: tuple[str, ...] = ()) -> dict[str, float]:
-    """The four node processes and nothing else; figures from plant_sim's own report."""
+                over: tuple[str, ...] = (), per_side: bool = False) -> dict[str, float]:
+    """The four node processes and nothing else; figures from plant_sim's own report.
+    ``per_side``: a plant process per side (the master's report; the two step together
+    within the relay's lookahead)."""
     scn = load_scenario('paper', [f'duration_s={duration!r}', f'graph.mode={mode}',
                                   f'graph.realtime_priority={priority}', *over])
     with tempfile.TemporaryDirectory() as tmp:
@@ -78,9 +80,15 @@ def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0,
                                    str(params)], env=env, stdout=subprocess.PIPE,
                                   stderr=subprocess.STDOUT, text=True)
                  for pkg, exe in NODES[1:]]
-        plant = subprocess.run([str(executable(*NODES[0])), '--ros-args', '--params-file',
-                                str(params)], env=env, capture_output=True, text=True,
-                               timeout=600)
+        plant_cmd = [str(executable(*NODES[0])), '--ros-args', '--params-file', str(params)]
+        if per_side:
+            procs.append(subprocess.Popen(
+                [*plant_cmd, '-p', 'graph.plant_sides:=slave', '-r', '__node:=plant_slave'],
+                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT))
+            plant_cmd += ['-p', 'graph.plant_sides:=master', '-r', '__node:=plant_master']
+        plant = subprocess.run(plant_cmd, env=env, capture_output=True, text=True, timeout=600)
+        if per_side:
+            procs[-1].wait(30)  # the slave's plant ends within the lookahead of the master's
         for p in procs:
             p.terminate()
         for p in procs:
@@ -232,6 +240,8 @@ def rows(reps: int) -> list[dict[str, str]]:
     step = 1e-3 / rtf  # wall per 1 ms step [s]
     one = [graph_alone(5.0, over=('graph.lookahead=false',)) for _ in range(max(1, reps // 3))]
     rtf_one = statistics.median(x.get('rtf', float('nan')) for x in one)
+    split = [graph_alone(5.0, per_side=True) for _ in range(max(1, reps // 3))]
+    rtf_split = statistics.median(x.get('rtf', float('nan')) for x in split)
     obs = statistics.median(lockstep_with_observer(5.0) for _ in range(max(1, reps // 3)))
     fox = statistics.median(lockstep_with_observer(5.0, foxglove=True)
                             for _ in range(max(1, reps // 3)))
@@ -265,6 +275,9 @@ def rows(reps: int) -> list[dict[str, str]]:
             f'{step / rtt:.1f} round trips per step', 'RTF >= 1.5'),
         row('the same, relay one step at a time (graph.lookahead: false)', f'RTF {rtf_one:.2f}',
             f'lookahead RTF {rtf:.2f}', f'lookahead {rtf / rtf_one:.2f}x faster'),
+        row('the same, a plant process per side (graph.plant_per_side: 5 processes, the two '
+            'loops in parallel)', f'RTF {rtf_split:.2f}', f'one plant RTF {rtf:.2f}',
+            f'{rtf_split / rtf:.2f}x'),
         row('the same with the collector observing 10 topics (teleop-launch)', f'RTF {obs:.2f}',
             f'graph alone RTF {rtf:.2f}', f'{obs / rtf:.2f}x'),
         row('the same with the Foxglove live server on (teleop-launch --foxglove, no client)',

@@ -38,7 +38,8 @@ FILES = {
     'params_range.yaml': '/**:\n  ros__parameters:\n    duration_s: -5.0\n',
     'params_type.yaml': '/**:\n  ros__parameters:\n    safety.torque_limit_nm: high\n',
     'params_unknown_choice.yaml': "/**:\n  ros__parameters:\n    graph.mode: 'fast'\n",
-    'params_lockstep_split.yaml': "/**:\n  ros__parameters:\n    graph.plant_sides: master\n",
+    'params_replay_split.yaml': ("/**:\n  ros__parameters:\n    graph.plant_sides: master\n"
+                                  "    graph.master_from_bag: somewhere\n"),
     'urdf_missing.yaml': 'master:\n  model: urdf\n  urdf: nowhere/arm.urdf\n',
     'urdf_not_urdf.yaml': 'master:\n  model: urdf\n  urdf: not_urdf.urdf\n',
     'not_urdf.urdf': '<robot name="x"><link name="a"/><joint name="j" type="revolute">\n',
@@ -112,7 +113,7 @@ CASES = [
     ('node: parameter out of range', PLANT, ['--ros-args', '--params-file', 'params_range.yaml'], 'invalid parameter duration_s: got -5.0'),
     ('node: parameter wrong type', SLAVE, ['--ros-args', '--params-file', 'params_type.yaml'], "invalid parameter safety.torque_limit_nm: got 'high'"),
     ('node: parameter bad choice', RELAY, ['--ros-args', '--params-file', 'params_unknown_choice.yaml'], 'invalid parameter graph.mode'),
-    ('node: one-side plant in lock-step', PLANT, ['--ros-args', '--params-file', 'params_lockstep_split.yaml'], 'graph.plant_sides'),
+    ('node: one-side plant with a replayed master', PLANT, ['--ros-args', '--params-file', 'params_replay_split.yaml'], 'graph.plant_sides'),
     ('node: scenario file missing', PLANT, ['--ros-args', '-p', 'scenario:=nowhere.yaml'], 'nowhere.yaml'),
     ('bag: not a directory', BAG, ['info', 'nowhere'], 'nowhere'),
     ('bag: not a bag', BAG, ['info', 'notabag'], 'notabag'),

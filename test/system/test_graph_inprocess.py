@@ -62,6 +62,42 @@ def test_graph_equals_monolithic_variants(domain_id, over):
     _assert_equal_to_monolithic(res, over)
 
 
+@pytest.mark.parametrize('scenario,over', [
+    ('paper', ['duration_s=1.5']),
+    ('paper', ['duration_s=1.5', 'delay.semantics=packet', 'delay.packet.loss_probability=0.2',
+               'delay.packet.ordering=reorder', 'delay.forward.kind=jitter',
+               'delay.forward.jitter_amplitude_s=0.05']),
+    ('wall', ['duration_s=1.2', 'controller.name=wave'] + ['environment.wall.point_m=[0.72,0.0]']),
+    ('wall', ['duration_s=1.2', 'controller.name=fourchannel', 'delay.forward.kind=constant',
+              'delay.backward.kind=constant', 'delay.forward.offset_s=0',
+              'delay.backward.offset_s=0']),
+    ('panda', ['duration_s=0.6']),
+], ids=['paper', 'packet-loss-reorder', 'wave', 'fourchannel-zero-delay', 'panda'])
+def test_plant_per_side_equals_monolithic(domain_id, scenario, over):
+    """graph.plant_per_side: plant_master and plant_slave, each stepping when its own side
+    has answered (lookahead in the relay; none at zero delay), give the monolithic run to the
+    bit, and each arm is integrated by one plant only."""
+    seen = {}
+
+    def inspect(nodes):
+        seen.update({name: node.plant.k for name, node in nodes.items() if name.startswith('plant')})
+        seen['subs'] = {name: sorted(node.subs) for name, node in nodes.items()
+                        if name.startswith('plant')}
+        # the arm a plant does not simulate stays at its initial state
+        seen['still'] = (np.array_equal(nodes['plant_master'].plant.qs,
+                                        load_scenario(scenario, over).slave.q0_rad),
+                         np.array_equal(nodes['plant_slave'].plant.qm,
+                                        load_scenario(scenario, over).master.q0_rad))
+
+    over = over + ['graph.plant_per_side=true']
+    res = run_graph(scenario, over, domain_id=domain_id, inspect=inspect)
+    _assert_equal_to_monolithic(res, over, tol=0.0, scenario=scenario)
+    steps = round(float(over[0].split('=')[1]) / 1e-3)
+    assert seen['plant_master'] == seen['plant_slave'] == steps
+    assert seen['subs'] == {'plant_master': ['master'], 'plant_slave': ['slave']}
+    assert seen['still'] == (True, True)
+
+
 def test_ros2_control_commands(domain_id):
     """With graph.ros2_control_commands the controllers also publish Float64MultiArray on
     <side>_effort_controller/commands, the same torques as effort_command."""

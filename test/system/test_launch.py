@@ -48,18 +48,23 @@ def _alive(pids) -> list[int]:
 
 
 def test_multiprocess_lockstep_equals_monolithic_and_repeats(tmp_path, domain_id):
-    """Two multi-process runs of the paper scenario (2 s) are identical, and equal the
+    """Two multi-process runs of the paper scenario (2 s), the second with a plant process per
+    side (graph.plant_per_side: the two loops step in parallel), are identical, and equal the
     monolithic simulation in every joint at every step (within 1e-9 rad)."""
     runs = []
-    for i in range(2):
+    for i, per_side in enumerate(('false', 'true')):
         out = tmp_path / f'run{i}'
         p = _launch(['--duration', '2', '--out', str(out), '--domain-id', str(domain_id),
-                     '--no-figures', '--quiet'])
+                     '--set', f'graph.plant_per_side={per_side}', '--no-figures', '--quiet'])
         assert p.returncode == 0, p.stdout + p.stderr
         assert 'real-time factor' in p.stdout
         runs.append(_series(out))
         m = json.loads((out / 'metrics.json').read_text())
         assert m['controller'] == 'proposed'
+    for side in ('master', 'slave'):
+        log = (tmp_path / 'run1' / 'logs' / f'plant_{side}.log').read_text()
+        assert f'the {side} arm only' in log and 'done: 2 s simulated' in log, log
+    assert not (tmp_path / 'run1' / 'logs' / 'plant_sim.log').exists()
     np.testing.assert_array_equal(runs[0], runs[1])
     mono = simulate(load_scenario('paper', ['duration_s=2']))
     n = 2
@@ -77,8 +82,11 @@ def test_multiprocess_lockstep_runs_each_family_as_the_monolithic_run(tmp_path, 
     run, and the bag holds the channel messages."""
     over = [f'controller.name={law}', 'duration_s=3.2', 'environment.wall.point_m=[0.72,0.0]']
     bag = tmp_path / 'bag'
+    # the wave run with a plant process per side, beside the recorder
+    per_side = 'true' if law == 'wave' else 'false'
     args = ['--scenario', 'wall', '--duration', '3.2', '--set', f'controller.name={law}',
             '--set', 'environment.wall.point_m=[0.72,0.0]',
+            '--set', f'graph.plant_per_side={per_side}',
             '--record', str(bag), '--out', str(tmp_path), '--domain-id', str(domain_id),
             '--no-figures', '--quiet']
     p = _launch(args)

@@ -16,8 +16,13 @@ limits (saturations counted). A rejected command in lock-step is replaced by the
 -b qdot for its step, so the run goes on; in real time the previous command stays, and an arm
 whose newest command is older than ``safety.command_timeout_s`` gets the safe torque.
 
-Real time only: ``graph.plant_sides`` ``master`` or ``slave`` makes this process simulate and
-publish one side (one plant per host when the two sides run on different machines).
+``graph.plant_sides`` ``master`` or ``slave`` makes this process simulate and publish one side
+only, and read only that side's command: one plant per host when the two sides run on
+different machines, or two plants on one machine (``graph.plant_per_side``, teleop-launch).
+In lock-step each then advances as soon as its own side's command is in: with the relay's
+lookahead the two plant-controller loops run in parallel, and the results are the same to the
+bit (the arms are independent given their torques). The plant with the master side owns
+``/clock``.
 """
 
 from __future__ import annotations
@@ -53,8 +58,8 @@ MAX_CATCH_UP = 20
 
 
 class PlantSim(Node):
-    def __init__(self, **kwargs: object) -> None:
-        super().__init__('plant_sim', **kwargs)
+    def __init__(self, name: str = 'plant_sim', **kwargs: object) -> None:
+        super().__init__(name, **kwargs)
         self.scenario = declare_scenario(self)
         self.setup = build(self.scenario)
         self.plant = Plant(self.setup)
@@ -81,9 +86,13 @@ class PlantSim(Node):
         self.latest = {s: np.zeros(n) for s in SIDES}
         rel = self.scenario.graph.realtime_reliability
         q = qos.for_mode(self.mode, rel)
-        self.pub_js = {s: self.create_publisher(JointState, topics.joint_states(s), q) for s in SIDES}
-        self.pub_w = {s: self.create_publisher(WrenchStamped, topics.wrench(s), q) for s in SIDES}
-        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, q)
+        # the topics of the sides simulated here only (two plants: each side has one writer)
+        self.pub_js = {s: self.create_publisher(JointState, topics.joint_states(s), q)
+                       for s in self.simulated}
+        self.pub_w = {s: self.create_publisher(WrenchStamped, topics.wrench(s), q)
+                      for s in self.simulated}
+        self.pub_clock = (self.create_publisher(Clock, topics.CLOCK, q)
+                          if self.mode == 'lockstep' and 'master' in self.simulated else None)
         # each URDF arm's description, as robot_state_publisher publishes it (a bag carries it),
         # its links named <side>/<link> as the graph's frames are (both arms may be one robot)
         self.pub_description = {}
@@ -94,11 +103,14 @@ class PlantSim(Node):
                 pub.publish(String(data=prefixed_urdf(arm.urdf_text, f'{s}/')))
                 self.pub_description[s] = pub
         self.guard = InputGuard(self, self.scenario, self._status)
+        self.replay: dict[str, dict[int, bytes]] | None = None
+        if self.scenario.graph.master_from_bag:
+            self.replay = self._load_master(self.scenario.graph.master_from_bag)
         self.topic_cmd = {s: self.resolve_topic_name(topics.effort_command(s)) for s in SIDES}
         self.subs = {s: self.create_subscription(
             JointState, topics.effort_command(s), lambda m, s=s: self.on_command(s, m),
             qos.reader_for_mode(self.mode, reliability=rel), raw=True)
-            for s in SIDES}
+            for s in self.sides}
         self.done, self.exit_code = False, 0
         self.started = False
         self.t_wait = time.monotonic()
@@ -107,21 +119,18 @@ class PlantSim(Node):
         self.stamp0 = 0.0
         self.late_ticks = self.periods_caught_up = 0
         self.time_lost_s = 0.0
-        self.replay: dict[str, dict[int, bytes]] | None = None
-        if self.scenario.graph.master_from_bag:
-            self.replay = self._load_master(self.scenario.graph.master_from_bag)
         if self.scenario.graph.mode == 'realtime':
             realtime_priority(self, self.scenario.graph.realtime_priority)
         self.ready_timer = self.create_timer(0.02, self.check_ready)
+        arms = '' if self.simulated == SIDES else f', the {self.simulated[0]} arm only'
         self.get_logger().info(f'plant_sim: {self.scenario.name}, {self.steps} steps of '
-                               f'{self.tc * 1e3:g} ms, {self.mode}; waiting for the graph')
+                               f'{self.tc * 1e3:g} ms, {self.mode}{arms}; waiting for the graph')
 
     def _load_master(self, bag: str) -> dict[str, dict[int, bytes]]:
         """The recorded master joint states and wrenches, by step (the bytes as recorded)."""
         from rclpy.serialization import deserialize_message
 
         from teleop_bag.reader import BagReader
-        from teleop_ros.params import ParameterError
         if self.mode != 'lockstep':
             raise ParameterError('graph.master_from_bag', bag, 'lock-step mode')
         out: dict[str, dict[int, bytes]] = {'js': {}, 'w': {}}
@@ -142,13 +151,10 @@ class PlantSim(Node):
         self.get_logger().info(f'master side replayed from {bag} ({last + 1} steps)')
         return out
 
-    def _simulated_sides(self, choice: str) -> tuple[str, ...]:
-        if choice == 'both':
-            return SIDES
-        if self.mode != 'realtime':
-            raise ParameterError('graph.plant_sides', choice, "'both' in lock-step mode (one "
-                                 'plant per side needs real time)')
-        return (choice,)
+    @staticmethod
+    def _simulated_sides(choice: str) -> tuple[str, ...]:
+        # (one side with graph.master_from_bag is refused by the scenario's validation)
+        return SIDES if choice == 'both' else (choice,)
 
     @property
     def sides(self) -> tuple[str, ...]:
@@ -182,7 +188,7 @@ class PlantSim(Node):
                  >= (relay + own if s == 'master' else relay + 1) + extra
                  for s in self.simulated)
         ok = ok and all(self.pub_w[s].get_subscription_count() >= 1 + extra for s in self.sides)
-        ok = ok and (self.mode != 'lockstep' or self.pub_clock.get_subscription_count() >= extra)
+        ok = ok and (self.pub_clock is None or self.pub_clock.get_subscription_count() >= extra)
         ok = ok and all(self.subs[s].get_publisher_count() >= 1 for s in self.sides)
         if ok:
             self.destroy_timer(self.ready_timer)
@@ -212,7 +218,7 @@ class PlantSim(Node):
         t = p.t if stamp_t is None else stamp_t
         f_h, f_e = p.forces()
         # serialized here (teleop_ros.wire): a third of the cost of rclpy's message objects
-        if self.mode == 'lockstep':
+        if self.pub_clock is not None:
             self.pub_clock.publish(encode_clock(*stamp_parts(t)))
         if self.replay is not None:
             self.pub_js['master'].publish(self.replay['js'][p.k])
@@ -275,13 +281,15 @@ class PlantSim(Node):
         self.commands[side][k] = tau
         k = self.plant.k
         if all(k in self.commands[s] for s in self.sides):
-            tau_s = self.commands['slave'].pop(k)
-            # a replayed master is not integrated (its recorded states are published instead)
-            tau_m = self.commands['master'].pop(k) if self.replay is None else np.zeros_like(tau_s)
+            # only the sides whose controllers run here are integrated (a replayed master's
+            # recorded states are published instead)
+            taus = {s: self.commands[s].pop(k) for s in self.sides}
             if k >= self.steps:
                 self.finish()
                 return
-            self.plant.advance(tau_m, tau_s)
+            zero = np.zeros(self.n)
+            tau_m, tau_s = taus.get('master', zero), taus.get('slave', zero)
+            self.plant.advance(tau_m, tau_s, self.sides)
             self.applied = {'master': tau_m, 'slave': tau_s}
             self.publish_step()
 
@@ -333,7 +341,7 @@ class PlantSim(Node):
                 if self.stale[side]:
                     self.latest[side] = self._safe(side)
             tau_m, tau_s = self.latest['master'], self.latest['slave']
-            self.plant.advance(tau_m, tau_s)
+            self.plant.advance(tau_m, tau_s, self.simulated)
             self.applied = {'master': tau_m, 'slave': tau_s}
         self.publish_step(self.stamp0 + self.time_lost_s + self.plant.k * self.tc)
         if self.plant.k >= self.steps:
@@ -351,7 +359,8 @@ class PlantSim(Node):
         from rclpy.duration import Duration
         # (an acknowledgement answers a heartbeat: teleop_ros/fastdds_profile.xml makes that
         # 50 ms, where Fast DDS's default of 3 s kept every run waiting here)
-        for pub in (*self.pub_js.values(), *self.pub_w.values(), self.pub_clock):
+        clock = () if self.pub_clock is None else (self.pub_clock,)
+        for pub in (*self.pub_js.values(), *self.pub_w.values(), *clock):
             pub.wait_for_all_acked(Duration(seconds=5))
         self.report()
         self.done = True

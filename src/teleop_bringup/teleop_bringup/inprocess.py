@@ -5,8 +5,9 @@
     res.q_m, res.q_s, res.tau_m ...    # a teleop_core.simulation.SimResult
 
 Each call gets its own rclpy context (and, by default, its own ROS domain id), starts
-plant_sim, delay_channel, both controllers and a collector in one executor, runs for the
-scenario's duration (in lock-step: exactly, in sim time) and returns the collected series.
+plant_sim (or, with ``graph.plant_per_side``, plant_master and plant_slave), delay_channel,
+both controllers and a collector in one executor, runs for the scenario's duration (in
+lock-step: exactly, in sim time) and returns the collected series.
 """
 
 from __future__ import annotations
@@ -51,8 +52,9 @@ def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (),
 
     ``extra_nodes``: factories ``f(context) -> Node`` for nodes of your own (observers, a
     replacement controller's helpers, fault injectors) spun in the same executor.
-    ``inspect``: called with the nodes by name (plant_sim, delay_channel, master_controller,
-    slave_controller, and the extra nodes' names) after the run, before they are destroyed.
+    ``inspect``: called with the nodes by name (plant_sim or plant_master and plant_slave,
+    delay_channel, master_controller, slave_controller, and the extra nodes' names) after the
+    run, before they are destroyed.
     ``foxglove_port``: serve the run live to Foxglove (teleop_bringup.live; 0: any free port);
     ``on_live(server)`` is called once it listens, before the graph starts.
     """
@@ -79,18 +81,23 @@ def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (),
             if on_live is not None:
                 on_live(live)
         collector = Collector(scn, live=live, context=ctx)
-        nodes = [collector, PlantSim(**kw), Relay(**kw), MasterController(**kw),
-                 SlaveController(**kw)]
-        plant = nodes[1]
+        if scn.graph.plant_per_side:
+            plants = [PlantSim(f'plant_{side}', context=ctx, parameter_overrides=[
+                p for p in params if p.name != 'graph.plant_sides'] + [
+                Parameter('graph.plant_sides', value=side)]) for side in ('master', 'slave')]
+        else:
+            plants = [PlantSim(**kw)]
+        nodes = [collector, *plants, Relay(**kw), MasterController(**kw), SlaveController(**kw)]
         nodes += [factory(ctx) for factory in extra_nodes]
         executor = make_executor(ctx)
         for node in nodes:
             executor.add_node(node)
         deadline = time.monotonic() + timeout_s
-        while not (plant.done and collector.complete):
+        while not (all(p.done for p in plants) and collector.complete):
             executor.spin_once(timeout_sec=0.05)
-            if plant.done and plant.exit_code != 0:
-                raise GraphError(f'plant_sim stopped with status {plant.exit_code}')
+            for plant in plants:
+                if plant.done and plant.exit_code != 0:
+                    raise GraphError(f'{plant.get_name()} stopped with status {plant.exit_code}')
             if time.monotonic() > deadline:
                 raise GraphError(f'run not complete after {timeout_s:g} s wall (at step '
                                  f'{collector.latest_step} of {collector.steps})')

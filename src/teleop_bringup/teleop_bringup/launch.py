@@ -8,7 +8,9 @@ this process, shows progress in sim time, and writes metrics.json, timeseries.cs
 figures to DIR. Ctrl-C stops every child cleanly (SIGINT, then SIGTERM, then SIGKILL; no
 orphans). If a node fails, it exits non-zero naming the node; with ``--respawn`` (real time,
 as ``respawn=True`` in ros2 launch) a node other than plant_sim that dies is started again and
-the run goes on. Each child's pid is in DIR/logs/<node>.pid.
+the run goes on. Each child's pid is in DIR/logs/<node>.pid. With ``graph.plant_per_side`` two
+plants run, ``plant_master`` and ``plant_slave`` (``graph.plant_sides`` set for each), and the
+run ends when both have.
 
 ``teleop-params --scenario X [--set k=v ...] [-o FILE]`` writes the params YAML that
 configures the whole graph for a scenario.
@@ -71,9 +73,12 @@ class Graph:
 
     def __init__(self, params_file: Path, env: dict[str, str], log_dir: Path,
                  extra_args: Sequence[str] = (), recorder_params: Path | None = None,
-                 skip: Sequence[str] = (), respawn: bool = False) -> None:
+                 skip: Sequence[str] = (), respawn: bool = False,
+                 plant_per_side: bool = False) -> None:
         self.children: list[Child] = []
         self.env, self.log_dir, self.respawn = env, log_dir, respawn
+        #: the plant processes, which own the run: one, or one per side (graph.plant_per_side)
+        self.plants = ('plant_master', 'plant_slave') if plant_per_side else ('plant_sim',)
         log_dir.mkdir(parents=True, exist_ok=True)
         if recorder_params is not None:
             # first, so that it is up when the plant counts its observers
@@ -82,8 +87,14 @@ class Graph:
         for package, exe in NODES:
             if exe in skip:
                 continue
-            self._start(exe, [str(executable(package, exe)), '--ros-args', '--params-file',
-                              str(params_file), *extra_args])
+            cmd = [str(executable(package, exe)), '--ros-args', '--params-file',
+                   str(params_file), *extra_args]
+            if exe == 'plant_sim' and plant_per_side:
+                for side in ('master', 'slave'):
+                    self._start(f'plant_{side}', [*cmd, '-p', f'graph.plant_sides:={side}',
+                                                  '-r', f'__node:=plant_{side}'])
+            else:
+                self._start(exe, cmd)
 
     def _popen(self, label: str, cmd: list[str], mode: str) -> tuple[subprocess.Popen, Path]:
         log = self.log_dir / f'{label}.log'
@@ -103,14 +114,14 @@ class Graph:
         return next((c for c in self.children if c.label == label), None)
 
     def respawn_dead(self) -> list[Child]:
-        """With respawn on: start again every node that has exited (not plant_sim, which owns
+        """With respawn on: start again every node that has exited (not a plant, which owns
         the run, nor the recorder, which would start a new bag)."""
         if not self.respawn:
             return []
         again = []
         for c in self.children:
             rc = c.proc.poll()
-            if rc is None or c.label in ('plant_sim', 'recorder'):
+            if rc is None or c.label in (*self.plants, 'recorder'):
                 continue
             with c.log.open('a') as fh:
                 fh.write(f'\n[teleop-launch] {c.label} exited with status {rc}; respawning\n')
@@ -133,16 +144,20 @@ class Graph:
         return bad
 
     def failed(self) -> Child | None:
-        """A child that exited with a failure (or a node other than plant_sim and the
+        """A child that exited with a failure (or a node other than a plant and the
         recorder that exited at all)."""
         for c in self.children:
             rc = c.proc.poll()
-            if rc is not None and (rc != 0 or c.label not in ('plant_sim', 'recorder')):
+            if rc is not None and (rc != 0 or c.label not in (*self.plants, 'recorder')):
                 return c
         return None
 
     def plant_exit(self) -> int | None:
-        return self.child('plant_sim').proc.poll()  # type: ignore[union-attr]
+        """None while a plant runs; then the first failed plant's status, or 0."""
+        codes = [self.child(p).proc.poll() for p in self.plants]  # type: ignore[union-attr]
+        if any(c is None for c in codes):
+            return None
+        return next((c for c in codes if c), 0)
 
     def stop(self, grace_s: float = 5.0) -> None:
         """SIGINT every child, then SIGTERM, then SIGKILL the process group of any left."""
@@ -233,7 +248,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     graph = Graph(params, ros_env(domain_id), out / 'logs',
                   recorder_params=recorder_params(scn, bag, out / 'recorder_params.yaml',
                                                   annotate),
-                  skip=_skipped(scn), respawn=respawn)
+                  skip=_skipped(scn), respawn=respawn, plant_per_side=scn.graph.plant_per_side)
     from teleop_ros.runner import StopFlag
     flag = StopFlag().install() if stop is None else None
     stop = flag if stop is None else stop
@@ -354,7 +369,8 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     collector = Collector(scn, live=live, context=ctx)
     executor = make_executor(ctx)
     executor.add_node(collector)
-    graph = Graph(params, env, out / 'logs', skip=_skipped(scn), respawn=respawn)
+    graph = Graph(params, env, out / 'logs', skip=_skipped(scn), respawn=respawn,
+                  plant_per_side=scn.graph.plant_per_side)
     status, result = 1, None
     from teleop_ros.runner import StopFlag
     flag = StopFlag().install() if stop is None else None
@@ -509,7 +525,7 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
             metrics = result_metrics(res)
             write_metrics(metrics, out / 'metrics.json')
             write_timeseries(res, out / 'timeseries.csv')
-        plant_log = (out / 'logs' / 'plant_sim.log').read_text()
+        plant_log = (out / 'logs' / f'{"plant_master" if scn.graph.plant_per_side else "plant_sim"}.log').read_text()
         rtf = plant_log.split('real-time factor ')[-1].split(')')[0] if 'real-time factor' in plant_log else '?'
         print(f'[teleop-launch] recorded to {args.record}; real-time factor {rtf} while stepping')
         print(format_table([(f'{scn.controller.name} (bag)', metrics)]))

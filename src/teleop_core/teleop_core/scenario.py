@@ -307,9 +307,14 @@ class GraphConfig:
                                       "graph's topics; best_effort avoids head-of-line blocking "
                                       'on lossy links (a lost sample stays lost)',
                                       choices=('reliable', 'best_effort'))
-    plant_sides: str = param('both', '', 'real time: the arms this plant_sim simulates and '
-                             'publishes (one plant per host: master or slave)',
+    plant_sides: str = param('both', '', 'the arms this plant_sim simulates and publishes '
+                             '(master or slave: one plant per side, e.g. per host; in '
+                             'lock-step each steps when its own side has answered)',
                              choices=('both', 'master', 'slave'))
+    plant_per_side: bool = param(False, '', 'teleop-launch and the in-process runner: one '
+                                 'plant_sim per side (plant_master, plant_slave), so that in '
+                                 'lock-step with lookahead the two plant-controller loops step '
+                                 'in parallel; false: one plant_sim for both arms')
     lookahead: bool = param(True, '', 'lock-step: the relay answers a step as soon as the '
                             "delay's lower bound d_min makes its sample certain, up to "
                             'd_min / control_period_s steps ahead (conservative lookahead: the '
@@ -511,6 +516,11 @@ def validate(scn: Scenario) -> None:
     if math.isinf(scn.duration_s) and scn.graph.mode != 'realtime':
         raise ScenarioError('duration_s', scn.duration_s, 'a finite number (.inf, until '
                             'stopped, needs graph.mode: realtime)')
+    if scn.graph.master_from_bag and (scn.graph.plant_per_side or scn.graph.plant_sides != 'both'):
+        key = 'graph.plant_per_side' if scn.graph.plant_per_side else 'graph.plant_sides'
+        raise ScenarioError(key, getattr(scn.graph, key.split('.')[1]),
+                            "false / 'both' with graph.master_from_bag (the replayed master "
+                            'and the simulated slave share one plant_sim)')
     counts = {}
     for side in ('master', 'slave'):
         arm: ArmConfig = getattr(scn, side)

@@ -197,18 +197,24 @@ class Plant:
             self.master.reset(self.qm, self.qdm)
             self.slave.reset(self.qs, self.qds)
 
-    def advance(self, tau_m: Arr, tau_s: Arr) -> None:
-        """Hold the torques [N m] for one control period (``sub`` plant steps)."""
+    def advance(self, tau_m: Arr, tau_s: Arr,
+                sides: tuple[str, ...] = ('master', 'slave')) -> None:
+        """Hold the torques [N m] for one control period (``sub`` plant steps). ``sides``:
+        the arms integrated (the two are independent: a plant of one side leaves the other
+        where it is)."""
         s = self.setup
         zero = self._zero
-        i0 = self.k * self.sub
-        times = (i0 + np.arange(2 * self.sub + 1) * 0.5) * self.dt
-        fh = s.operator.external_force(times)
         tm = np.asarray(tau_m, dtype=np.float64)
         ts = np.asarray(tau_s, dtype=np.float64)
-        for j in range(self.sub):
-            self.master.step(self.qm, self.qdm, tm, fh[2 * j], fh[2 * j + 1], fh[2 * j + 2])
-            self.slave.step(self.qs, self.qds, ts, zero, zero, zero)
+        if 'master' in sides:
+            i0 = self.k * self.sub
+            times = (i0 + np.arange(2 * self.sub + 1) * 0.5) * self.dt
+            fh = s.operator.external_force(times)
+            for j in range(self.sub):
+                self.master.step(self.qm, self.qdm, tm, fh[2 * j], fh[2 * j + 1], fh[2 * j + 2])
+        if 'slave' in sides:
+            for _ in range(self.sub):
+                self.slave.step(self.qs, self.qds, ts, zero, zero, zero)
         self.k += 1
 
 
