@@ -40,7 +40,8 @@ demo: $(BUILT)
 #    in one process, the wire codec) on both cores (pytest-xdist; the Dask tests share one
 #    worker and its cluster);
 # 2. the lock-step graphs and the node executables, two at a time: their results do not
-#    depend on timing, and each worker has its own ROS domains (test/conftest.py);
+#    depend on timing, and each worker has its own ROS domains (test/conftest.py); the tests
+#    of one recorded run (test_record) share a worker;
 # 3. the tests marked `timing` (real-time graphs, replay rates, signals mid-run, two hosts),
 #    one at a time, as their timing needs.
 NO_GRAPH := test/node/test_fuzz.py test/node/test_wire.py
@@ -48,7 +49,7 @@ GRAPHS := test/node test/system test/multihost $(addprefix --ignore=,$(NO_GRAPH)
 test: $(BUILT)
 	$(ENV) { python -m pytest test/core test/bag $(NO_GRAPH) -n 2 --dist loadgroup $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
-	  python -m pytest $(GRAPHS) -m 'not timing' -n 2 $(PYTEST_ARGS); s=$$?; \
+	  python -m pytest $(GRAPHS) -m 'not timing' -n 2 --dist loadgroup $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
 	  python -m pytest $(GRAPHS) -m timing $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; }

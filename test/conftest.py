@@ -59,6 +59,12 @@ def domain_id(monkeypatch):
     return d
 
 
+@pytest.fixture(scope='module')
+def module_domain_id():
+    """A ROS domain for a module's shared run (a module-scoped fixture's own)."""
+    return next(_DOMAINS)
+
+
 def pytest_sessionfinish(session, exitstatus):
     """Write docs/reliability.md from what the reliability tests recorded."""
     import sys

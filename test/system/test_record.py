@@ -34,8 +34,9 @@ from teleop_core.simulation import simulate
 from teleop_ros.runner import make_executor
 from reliability_report import record
 
-#: wall-clock timing matters here: run one at a time (conftest, Makefile)
-pytestmark = pytest.mark.timing
+#: the tests of the module's one recording run on one pytest-xdist worker (it is made once);
+#: the ones that depend on wall-clock timing are marked `timing` (run one at a time, Makefile)
+pytestmark = pytest.mark.xdist_group('test_record')
 
 LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
 BAGCLI = str(Path(get_package_prefix('teleop_bag')) / 'lib' / 'teleop_bag' / 'teleop-bag')
@@ -47,13 +48,13 @@ PER_STEP = ['/clock', '/master/joint_states', '/slave/joint_states', '/master/wr
 
 
 @pytest.fixture(scope='module')
-def recorded(tmp_path_factory):
+def recorded(tmp_path_factory, module_domain_id):
     """One recorded 2 s lock-step run of the paper scenario."""
     base = tmp_path_factory.mktemp('rec')
     bag, out = base / 'bag', base / 'out'
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
     p = subprocess.run([LAUNCH, '--duration', '2', '--record', str(bag), '--out', str(out),
-                        '--domain-id', str(180 + os.getpid() % 40), '--quiet', '--no-figures'],
+                        '--domain-id', str(module_domain_id), '--quiet', '--no-figures'],
                        capture_output=True, text=True, timeout=300, env=env)
     assert p.returncode == 0, p.stdout + p.stderr
     return bag, out
@@ -361,6 +362,7 @@ def _steps_contiguous(bag: Path, topic: str) -> int:
     return len(stamps)
 
 
+@pytest.mark.timing
 def test_sigint_mid_run_loses_nothing(tmp_path, domain_id):
     """Ctrl-C during a recorded run: the bag is finalised and every topic is complete and
     contiguous up to where the run stopped."""
@@ -386,6 +388,7 @@ def test_sigint_mid_run_loses_nothing(tmp_path, domain_id):
         'detected after [s]': '', 'back to normal after [s]': ''})
 
 
+@pytest.mark.timing
 def test_sigkill_then_recover(tmp_path, domain_id):
     """The recorder killed with SIGKILL: the file is cut off; teleop-bag recover gives a valid
     bag with the contiguous beginning of the run (every message before the last complete
@@ -396,11 +399,10 @@ def test_sigkill_then_recover(tmp_path, domain_id):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     _wait_stepping(tmp_path / 'out' / 'logs' / 'plant_sim.log')
     time.sleep(4)
-    rec = [c for c in subprocess.run(['pgrep', '-P', str(proc.pid)], capture_output=True,
-                                     text=True).stdout.split()
-           if 'recorder' in Path(f'/proc/{c}/cmdline').read_text()]
-    assert len(rec) == 1
-    os.kill(int(rec[0]), signal.SIGKILL)
+    rec = int((tmp_path / 'out' / 'logs' / 'recorder.pid').read_text())  # each child's pid
+    assert str(rec) in subprocess.run(['pgrep', '-P', str(proc.pid)], capture_output=True,
+                                      text=True).stdout.split()
+    os.kill(rec, signal.SIGKILL)
     proc.communicate(timeout=60)
     assert proc.returncode == 1  # the launcher names the dead recorder
     size = BagReader(bag).file.stat().st_size

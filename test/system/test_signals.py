@@ -24,8 +24,6 @@ from mcap.reader import make_reader
 from teleop_core.scenario import load_scenario
 from teleop_ros.params import write_params_file
 
-#: wall-clock timing matters here: run one at a time (conftest, Makefile)
-pytestmark = pytest.mark.timing
 
 NODES = [('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
          ('teleop_master', 'master_controller'), ('teleop_slave', 'slave_controller')]
@@ -105,7 +103,8 @@ def _run_and_stop(tmp: Path, mode: str, sig: int) -> dict[str, int]:
     return forced
 
 
-@pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
+# a real-time graph's wall-clock timing matters: those run one at a time (conftest, Makefile)
+@pytest.mark.parametrize('mode', ['lockstep', pytest.param('realtime', marks=pytest.mark.timing)])
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_busy_graph_stops_cleanly(mode, sig, tmp_path, domain_id):
     """Every node and the recorder, stopped by the signal mid-run at a random moment: status
