@@ -30,9 +30,10 @@ from teleop_bag.reader import BagReader
 pytestmark = pytest.mark.timing
 
 LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
-#: long enough for the respawn: a controller started beside a busy 1 kHz real-time graph took
-#: 7.2-7.6 s to be ready on this 2-core machine (2.2 s alone)
-DURATION = 18.0
+#: long enough for the respawn: teleop-launch releases a standby forked at the start (its
+#: commands were back 1.3 s after the kill here); from its executable, a controller started
+#: beside a busy 1 kHz real-time graph took 6-10 s to be ready on this 2-core machine
+DURATION = 12.0
 CUT_AT, CUT_FOR = 3.0, 1.0
 KILL_AT = 6.0
 WATCHDOG = 0.2

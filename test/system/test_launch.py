@@ -48,14 +48,17 @@ def _alive(pids) -> list[int]:
 
 
 def test_multiprocess_lockstep_equals_monolithic_and_repeats(tmp_path, domain_id):
-    """Two multi-process runs of the paper scenario (2 s), the second with a plant process per
-    side (graph.plant_per_side: the two loops step in parallel), are identical, and equal the
-    monolithic simulation in every joint at every step (within 1e-9 rad)."""
+    """Two multi-process runs of the paper scenario (2 s) are identical, and equal the
+    monolithic simulation in every joint at every step (within 1e-9 rad): the first with the
+    nodes forked from the launcher (the default), the second with each node started from its
+    executable and a plant process per side (graph.plant_per_side: the two loops step in
+    parallel)."""
     runs = []
-    for i, per_side in enumerate(('false', 'true')):
+    for i, (per_side, start) in enumerate((('false', []), ('true', ['--exec-nodes']))):
         out = tmp_path / f'run{i}'
         p = _launch(['--duration', '2', '--out', str(out), '--domain-id', str(domain_id),
-                     '--set', f'graph.plant_per_side={per_side}', '--no-figures', '--quiet'])
+                     '--set', f'graph.plant_per_side={per_side}', *start, '--no-figures',
+                     '--quiet'])
         assert p.returncode == 0, p.stdout + p.stderr
         assert 'real-time factor' in p.stdout
         runs.append(_series(out))
@@ -149,9 +152,9 @@ def test_failing_node_is_named(tmp_path, domain_id):
     while time.monotonic() < deadline and not (log.exists() and 'stepping' in log.read_text()):
         time.sleep(0.2)
     children = _children_of(proc.pid)
-    relay = [c for c in children if 'relay' in Path(f'/proc/{c}/cmdline').read_text()]
-    assert len(relay) == 1
-    os.kill(relay[0], signal.SIGKILL)
+    relay = int((tmp_path / 'logs' / 'relay.pid').read_text())  # each child's pid, by name
+    assert relay in children
+    os.kill(relay, signal.SIGKILL)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 1
     assert 'node relay failed' in err

@@ -3,7 +3,9 @@
     teleop-launch --scenario paper [--duration S] [--real-time] [--domain-id N] [--out DIR]
 
 Writes ``params.yaml`` for the scenario into DIR and starts each node as ``ros2 run`` would
-(``<prefix>/lib/<pkg>/<exe> --ros-args --params-file DIR/params.yaml``). It collects the run in
+(``<prefix>/lib/<pkg>/<exe> --ros-args --params-file DIR/params.yaml``): forked from this
+process once it has imported the nodes and loaded their compiled kernels
+(:mod:`teleop_bringup.forkstart`), or with ``--exec-nodes`` from the executables themselves. It collects the run in
 this process, shows progress in sim time, and writes metrics.json, timeseries.csv and the
 figures to DIR. Ctrl-C stops every child cleanly (SIGINT, then SIGTERM, then SIGKILL; no
 orphans). If a node fails, it exits non-zero naming the node; with ``--respawn`` (real time,
@@ -74,16 +76,22 @@ class Graph:
     def __init__(self, params_file: Path, env: dict[str, str], log_dir: Path,
                  extra_args: Sequence[str] = (), recorder_params: Path | None = None,
                  skip: Sequence[str] = (), respawn: bool = False,
-                 plant_per_side: bool = False) -> None:
+                 plant_per_side: bool = False, fork: bool = False) -> None:
         self.children: list[Child] = []
         self.env, self.log_dir, self.respawn = env, log_dir, respawn
+        #: start each node by forking this process (teleop_bringup.forkstart: call preload
+        #: first, and create no ROS context before); else from its executable
+        self.fork = fork
+        #: with fork and respawn: a forked copy of each node that may be restarted, waiting
+        #: (teleop_bringup.forkstart.Standby), used for its first restart
+        self.standbys: dict[str, Any] = {}
         #: the plant processes, which own the run: one, or one per side (graph.plant_per_side)
         self.plants = ('plant_master', 'plant_slave') if plant_per_side else ('plant_sim',)
         log_dir.mkdir(parents=True, exist_ok=True)
         if recorder_params is not None:
             # first, so that it is up when the plant counts its observers
             self._start('recorder', [str(executable('teleop_bag', 'recorder')), '--ros-args',
-                                     '--params-file', str(recorder_params)])
+                                     '--params-file', str(recorder_params)], 'recorder')
         for package, exe in NODES:
             if exe in skip:
                 continue
@@ -92,9 +100,9 @@ class Graph:
             if exe == 'plant_sim' and plant_per_side:
                 for side in ('master', 'slave'):
                     self._start(f'plant_{side}', [*cmd, '-p', f'graph.plant_sides:={side}',
-                                                  '-r', f'__node:=plant_{side}'])
+                                                  '-r', f'__node:=plant_{side}'], exe)
             else:
-                self._start(exe, cmd)
+                self._start(exe, cmd, exe)
 
     def _popen(self, label: str, cmd: list[str], mode: str) -> tuple[subprocess.Popen, Path]:
         log = self.log_dir / f'{label}.log'
@@ -106,9 +114,19 @@ class Graph:
         (self.log_dir / f'{label}.pid').write_text(f'{proc.pid}\n')
         return proc, log
 
-    def _start(self, label: str, cmd: list[str]) -> None:
-        proc, log = self._popen(label, cmd, 'w')
-        self.children.append(Child(label, proc, log, cmd))
+    def _start(self, label: str, cmd: list[str], exe: str) -> None:
+        if self.fork:
+            from .forkstart import fork_node, standby_node
+            log = self.log_dir / f'{label}.log'
+            with log.open('w') as fh:
+                proc = fork_node(exe, cmd, self.env, fh)
+            (self.log_dir / f'{label}.pid').write_text(f'{proc.pid}\n')
+            if self.respawn and label not in (*self.plants, 'recorder'):
+                with log.open('a') as fh:
+                    self.standbys[label] = standby_node(exe, cmd, self.env, fh)
+        else:
+            proc, log = self._popen(label, cmd, 'w')
+        self.children.append(Child(label, proc, log, cmd))  # type: ignore[arg-type]
 
     def child(self, label: str) -> Child | None:
         return next((c for c in self.children if c.label == label), None)
@@ -125,7 +143,12 @@ class Graph:
                 continue
             with c.log.open('a') as fh:
                 fh.write(f'\n[teleop-launch] {c.label} exited with status {rc}; respawning\n')
-            c.proc, _ = self._popen(c.label, c.cmd, 'a')
+            standby = self.standbys.pop(c.label, None)
+            if standby is not None:  # forked at the start, waiting: it starts at once
+                c.proc = standby.release()
+                (self.log_dir / f'{c.label}.pid').write_text(f'{c.proc.pid}\n')
+            else:
+                c.proc, _ = self._popen(c.label, c.cmd, 'a')
             c.restarts += 1
             again.append(c)
         return again
@@ -160,20 +183,26 @@ class Graph:
         return next((c for c in codes if c), 0)
 
     def stop(self, grace_s: float = 5.0) -> None:
-        """SIGINT every child, then SIGTERM, then SIGKILL the process group of any left."""
+        """SIGINT every child, then SIGTERM, then SIGKILL the process group of any left (the
+        unused standbys are ended first: they exit 0 without running)."""
+        procs = [c.proc for c in self.children]
+        for standby in self.standbys.values():
+            standby.discard()
+            procs.append(standby.proc)
+        self.standbys.clear()
         for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
-            alive = [c for c in self.children if c.proc.poll() is None]
+            alive = [p for p in procs if p.poll() is None]
             if not alive:
                 return
-            for c in alive:
+            for p in alive:
                 try:
-                    os.killpg(c.proc.pid, sig)
+                    os.killpg(p.pid, sig)
                 except ProcessLookupError:
                     pass
             deadline = time.monotonic() + wait
-            for c in alive:
+            for p in alive:
                 try:
-                    c.proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+                    p.wait(timeout=max(0.0, deadline - time.monotonic()))
                 except subprocess.TimeoutExpired:
                     pass
 
@@ -233,11 +262,12 @@ def recorder_params(scn: Scenario, bag: Path, path: Path, annotate: bool = True)
 def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: bool = False,
                  timeout_s: float | None = None, respawn: bool = False,
                  stop: 'StopFlag | None' = None, foxglove_port: int | None = None,
-                 annotate: bool = True) -> int:
+                 annotate: bool = True, fork: bool = True) -> int:
     """Launch the graph with the recorder (no collector); the bag is the record. With
     ``foxglove_port`` a Foxglove server serves the run live beside it, fed by a best-effort
     observer (:func:`teleop_bringup.live.live_observer`), which ``scn`` must count in
-    ``graph.expected_observers``."""
+    ``graph.expected_observers``. ``fork``: start the nodes by forking this process
+    (:mod:`teleop_bringup.forkstart`); false: from their executables."""
     from teleop_ros.params import write_params_file
 
     params = out / 'params.yaml'
@@ -245,10 +275,14 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     dump_scenario(scn, out / 'scenario.yaml')
     if bag.exists() and any(bag.iterdir()):
         raise ScenarioError('--record', str(bag), 'a new or empty directory')
+    if fork:
+        from .forkstart import preload
+        preload(scn)
     graph = Graph(params, ros_env(domain_id), out / 'logs',
                   recorder_params=recorder_params(scn, bag, out / 'recorder_params.yaml',
                                                   annotate),
-                  skip=_skipped(scn), respawn=respawn, plant_per_side=scn.graph.plant_per_side)
+                  skip=_skipped(scn), respawn=respawn, plant_per_side=scn.graph.plant_per_side,
+                  fork=fork)
     from teleop_ros.runner import StopFlag
     flag = StopFlag().install() if stop is None else None
     stop = flag if stop is None else stop
@@ -351,8 +385,11 @@ def _live_beside(scn: Scenario, domain_id: int, port: int) -> tuple[Any, tuple[A
 
 def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
         timeout_s: float | None = None, respawn: bool = False,
-        stop: 'StopFlag | None' = None, foxglove_port: int | None = None) -> tuple[int, object]:
-    """Launch, collect, stop. Returns (exit status, SimResult or None)."""
+        stop: 'StopFlag | None' = None, foxglove_port: int | None = None,
+        fork: bool = True) -> tuple[int, object]:
+    """Launch, collect, stop. Returns (exit status, SimResult or None). ``fork``: start the
+    nodes by forking this process (:mod:`teleop_bringup.forkstart`), before it has a ROS
+    context; false: from their executables."""
     import rclpy
 
     from teleop_ros.params import write_params_file
@@ -364,13 +401,21 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     write_params_file(scn, str(params))
     dump_scenario(scn, out / 'scenario.yaml')
     env = ros_env(domain_id)
-    ctx = _ros_context(domain_id)
-    live = _live_server(scn, foxglove_port) if foxglove_port is not None else None
-    collector = Collector(scn, live=live, context=ctx)
-    executor = make_executor(ctx)
-    executor.add_node(collector)
+    if fork:
+        from .forkstart import preload
+        preload(scn)
+    # the nodes first: a fork must come before this process has a ROS context or a thread
     graph = Graph(params, env, out / 'logs', skip=_skipped(scn), respawn=respawn,
-                  plant_per_side=scn.graph.plant_per_side)
+                  plant_per_side=scn.graph.plant_per_side, fork=fork)
+    try:
+        ctx = _ros_context(domain_id)
+        live = _live_server(scn, foxglove_port) if foxglove_port is not None else None
+        collector = Collector(scn, live=live, context=ctx)
+        executor = make_executor(ctx)
+        executor.add_node(collector)
+    except BaseException:
+        graph.stop()
+        raise
     status, result = 1, None
     from teleop_ros.runner import StopFlag
     flag = StopFlag().install() if stop is None else None
@@ -467,6 +512,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                         '/tf and the robot descriptions')
     parser.add_argument('--respawn', action='store_true',
                         help='real time: start again any node other than plant_sim that dies')
+    parser.add_argument('--exec-nodes', action='store_true',
+                        help='start each node from its installed executable, as ros2 run does '
+                        '(default: forked from this process once it has imported the nodes and '
+                        "loaded the scenario's compiled kernels, which starts the graph about "
+                        'twice as fast; the same programs, arguments and environment)')
     parser.add_argument('--no-figures', action='store_true')
     parser.add_argument('--quiet', action='store_true')
     args = parser.parse_args(argv)
@@ -506,7 +556,7 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
                                             f'{scn.graph.expected_observers + 1}'])
             status = run_recorded(scn, out, args.record, domain, quiet=args.quiet,
                                   respawn=args.respawn, stop=stop, foxglove_port=args.foxglove,
-                                  annotate=not args.no_annotate)
+                                  annotate=not args.no_annotate, fork=not args.exec_nodes)
         except ScenarioError as exc:
             print(f'teleop-launch: error: {exc}', file=sys.stderr)
             return 2
@@ -533,7 +583,7 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
               + ('' if args.no_figures else ', figures *.png, applied_delays.*') + ', logs/')
         return 0
     status, res = run(scn, out, domain, quiet=args.quiet, respawn=args.respawn, stop=stop,
-                      foxglove_port=args.foxglove)
+                      foxglove_port=args.foxglove, fork=not args.exec_nodes)
     if status == INTERRUPTED:
         print(f'[teleop-launch] stopped; node logs in {out}/logs')
         return 0
