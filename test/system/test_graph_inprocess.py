@@ -151,8 +151,11 @@ def test_lockstep_graph_on_mujoco_with_contact_equals_monolithic(domain_id):
         assert np.abs(a - b).max() <= 1e-9, (name, np.abs(a - b).max())
 
 
-# the wall 13 mm ahead of the arms' start: the hand's push meets it within the first 3.5 s
-WALL_NEAR = ['environment.wall.point_m=[0.72,0.0]']
+# the wall 13 mm ahead of the arms' start and the hand's push at full strength from 0.3 s:
+# every family is in contact from 0.4-0.5 s and still at 1.2 s (the wave's slave rebounds, and
+# is back on the wall then)
+WALL_NEAR = ['environment.wall.point_m=[0.72,0.0]', 'operator.force.t_rise_start_s=0',
+             'operator.force.t_rise_end_s=0.3']
 
 
 def _assert_wall_run_equals_monolithic(res, over):
@@ -167,9 +170,9 @@ def _assert_wall_run_equals_monolithic(res, over):
 
 
 def test_lockstep_graph_with_the_stiff_wall_equals_monolithic(domain_id):
-    """The planar `wall` scenario (the built-in model's unilateral wall), 3.5 s: the slave is
+    """The planar `wall` scenario (the built-in model's unilateral wall), 1.2 s: the slave is
     in contact by the end; the graph equals the monolithic run within 1e-9."""
-    over = ['duration_s=3.5'] + WALL_NEAR
+    over = ['duration_s=1.2'] + WALL_NEAR
     _assert_wall_run_equals_monolithic(run_graph('wall', over, domain_id=domain_id), over)
 
 
@@ -183,7 +186,7 @@ def test_lockstep_graph_runs_each_family_as_the_monolithic_run(domain_id, law, e
     """Each family's payload (teleop_ros.channel) crosses the one relay: in contact with the
     wall, the graph equals the monolithic run within 1e-9 (computed payloads one period late,
     TDPA's energies through 20 % loss, the four-channel forces at zero delay)."""
-    over = [f'controller.name={law}', 'duration_s=3.2'] + WALL_NEAR + extra
+    over = [f'controller.name={law}', 'duration_s=1.2'] + WALL_NEAR + extra
     _assert_wall_run_equals_monolithic(run_graph('wall', over, domain_id=domain_id), over)
 
 

@@ -80,15 +80,18 @@ def test_multiprocess_lockstep_equals_monolithic_and_repeats(tmp_path, domain_id
 
 @pytest.mark.parametrize('law', ['wave', 'tdpa', 'fourchannel'])
 def test_multiprocess_lockstep_runs_each_family_as_the_monolithic_run(tmp_path, domain_id, law):
-    """One process per node, the wall scenario in contact (3.2 s): every family's payload
+    """One process per node, the wall scenario in contact (1.2 s, the push at full strength
+    from 0.3 s): every family's payload
     through the relay process; each joint at each step within 1e-9 rad of the monolithic
     run, and the bag holds the channel messages."""
-    over = [f'controller.name={law}', 'duration_s=3.2', 'environment.wall.point_m=[0.72,0.0]']
+    wall = ['environment.wall.point_m=[0.72,0.0]', 'operator.force.t_rise_start_s=0',
+            'operator.force.t_rise_end_s=0.3']
+    over = [f'controller.name={law}', 'duration_s=1.2', *wall]
     bag = tmp_path / 'bag'
     # the wave run with a plant process per side, beside the recorder
     per_side = 'true' if law == 'wave' else 'false'
-    args = ['--scenario', 'wall', '--duration', '3.2', '--set', f'controller.name={law}',
-            '--set', 'environment.wall.point_m=[0.72,0.0]',
+    args = ['--scenario', 'wall', '--duration', '1.2', '--set', f'controller.name={law}',
+            *[a for w in wall for a in ('--set', w)],
             '--set', f'graph.plant_per_side={per_side}',
             '--record', str(bag), '--out', str(tmp_path), '--domain-id', str(domain_id),
             '--no-figures', '--quiet']

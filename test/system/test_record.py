@@ -112,6 +112,7 @@ def test_both_readers_decode_every_message(recorded):
     assert n_rosbags == n_mcap == total
 
 
+@pytest.mark.timing
 def test_log_time_is_sim_time_and_stamps_kept(recorded):
     """log_time runs on the recorder's sim clock; delayed messages keep the sender's stamp; the
     relay's record gives each step's applied delay, and with lookahead the samples reach the
@@ -552,6 +553,7 @@ def _play_and_collect(bag, opts, topics, domain_id, seconds=30.0):
     return got, clocks, wall, player
 
 
+@pytest.mark.timing
 def test_timed_play_options(recorded, domain_id):
     """--rate 4 with topic selection, exclusion, remapping, --clock and --start-offset: the
     chosen topics arrive under their new names, in about a quarter of the recorded time, with

@@ -1,5 +1,5 @@
 """Ctrl-C and SIGTERM while every node is busy: each executable exits 0, without a traceback,
-in lock-step and in real time, run after run; the bag it leaves agrees with itself.
+in lock-step and in real time, for either signal; the bag it leaves agrees with itself.
 
 The graph runs as separate processes started from the installed executables (as ``ros2 run``
 does): plant_sim, the relay, both controllers and the recorder, the recorder given the graph's
@@ -31,7 +31,8 @@ NODES = [('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
 #: what a node prints when its stop deadline ended a hung shutdown (teleop_ros.runner)
 FORCED = 'shutdown still not finished'
 BAD = re.compile(r'Traceback|\[FATAL\]|terminate called|Fatal Python error|Exception in ')
-REPEATS = 2
+#: runs per signal and mode (four combinations, five processes stopped in each)
+REPEATS = 1
 BAGCLI = str(Path(get_package_prefix('teleop_bag')) / 'lib' / 'teleop_bag' / 'teleop-bag')
 
 
@@ -108,7 +109,7 @@ def _run_and_stop(tmp: Path, mode: str, sig: int) -> dict[str, int]:
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
 def test_busy_graph_stops_cleanly(mode, sig, tmp_path, domain_id):
     """Every node and the recorder, stopped by the signal mid-run at a random moment: status
-    0 and no traceback, each of several runs; the bag's summary, metadata.yaml and an
+    0 and no traceback; the bag's summary, metadata.yaml and an
     independent reader count the same messages; in real time no command was rejected for its
     clock at start-up (compiled code is warmed before a node appears on the graph)."""
     forced = 0

@@ -225,5 +225,6 @@
     graph.realtime_priority: 0
     graph.realtime_reliability: reliable
     graph.plant_sides: both
+    graph.plant_per_side: false
     graph.lookahead: true
     graph.master_from_bag: ''
