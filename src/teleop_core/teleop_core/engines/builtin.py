@@ -38,7 +38,10 @@ def _k_wall(wall, x0, x1, xd0, xd1):
 @njit(cache=True)
 def _k_force(lengths, q, qd, b, k, x0, wall, fext):
     """F = f_ext + b Xdot + k (X - x0) - lambda n at the end point [N] (lambda: the wall's
-    push, :func:`_k_wall`)."""
+    push, :func:`_k_wall`). Two-link arms take a closed form (one allocation, no BLAS call)."""
+    if q.shape[0] == 2:
+        return _k_force2(lengths[0], lengths[1], q[0], q[1], qd[0], qd[1], b, k, x0, wall,
+                         fext)
     x = _k_fk(lengths, q)
     jac = _k_jacobian(lengths, q)
     xd = jac @ qd
@@ -46,6 +49,25 @@ def _k_force(lengths, q, qd, b, k, x0, wall, fext):
     for a in range(2):
         f[a] = fext[a] + b * xd[a] + k * (x[a] - x0[a])
     lam = _k_wall(wall, x[0], x[1], xd[0], xd[1])
+    if lam > 0.0:
+        f[0] -= lam * wall[4]
+        f[1] -= lam * wall[5]
+    return f
+
+
+@njit(cache=True)
+def _k_force2(l1, l2, q1, q2, v1, v2, b, k, x0, wall, fext):
+    """Two-link closed form of :func:`_k_force`."""
+    s1, co1 = math.sin(q1), math.cos(q1)
+    s12, co12 = math.sin(q1 + q2), math.cos(q1 + q2)
+    xx, xy = l1 * co1 + l2 * co12, l1 * s1 + l2 * s12
+    j11, j12 = -l1 * s1 - l2 * s12, -l2 * s12
+    j21, j22 = l1 * co1 + l2 * co12, l2 * co12
+    xdx, xdy = j11 * v1 + j12 * v2, j21 * v1 + j22 * v2
+    f = np.empty(2)
+    f[0] = fext[0] + b * xdx + k * (xx - x0[0])
+    f[1] = fext[1] + b * xdy + k * (xy - x0[1])
+    lam = _k_wall(wall, xx, xy, xdx, xdy)
     if lam > 0.0:
         f[0] -= lam * wall[4]
         f[1] -= lam * wall[5]

@@ -84,8 +84,17 @@ def _k_jacobian(lengths, q):
 
 @njit(cache=True)
 def _k_jtf(lengths, q, force):
-    """J(q)^T F for a force F (2,) [N] at the end point."""
+    """J(q)^T F for a force F (2,) [N] at the end point (two links: the same sums in closed
+    form, without the Jacobian's allocations)."""
     n = q.shape[0]
+    if n == 2:
+        out = np.empty(2)
+        s1, s12 = math.sin(q[0]), math.sin(q[0] + q[1])
+        c1, c12 = math.cos(q[0]), math.cos(q[0] + q[1])
+        out[0] = (-lengths[0] * s1 - lengths[1] * s12) * force[0] + \
+            (lengths[0] * c1 + lengths[1] * c12) * force[1]
+        out[1] = (-lengths[1] * s12) * force[0] + (lengths[1] * c12) * force[1]
+        return out
     jac = _k_jacobian(lengths, q)
     jtf = np.zeros(n)
     for i in range(n):
