@@ -132,14 +132,16 @@ def lockstep_recorded(duration: float) -> float:
     return float(m.group(1)) if status == 0 and m else float('nan')
 
 
-def launch_phases(duration: float = 0.5) -> dict[str, float]:
+def launch_phases(duration: float = 0.5, exec_nodes: bool = False) -> dict[str, float]:
     """teleop-launch as a user runs it: wall time from the command to plant_sim's step 0
-    (process start, imports, discovery), the stepping, and from the last step to the exit."""
+    (process start, imports, discovery), the stepping, and from the last step to the exit.
+    ``exec_nodes``: the nodes from their executables (--exec-nodes), not forked."""
     import time
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.time()
         p = subprocess.run(['teleop-launch', '--duration', repr(duration), '--out', tmp,
-                            '--domain-id', str(_domain()), '--no-figures', '--quiet'],
+                            '--domain-id', str(_domain()), '--no-figures', '--quiet',
+                            *(['--exec-nodes'] if exec_nodes else [])],
                            capture_output=True, text=True, timeout=300)
         total = time.time() - t0
         log = (Path(tmp) / 'logs' / 'plant_sim.log').read_text()
@@ -250,6 +252,8 @@ def rows(reps: int) -> list[dict[str, str]]:
     phases = [launch_phases() for _ in range(max(1, reps // 2))]
     ph = {k: statistics.median(x.get(k, nan) for x in phases) for k in
           ('to_step0_s', 'stepping_s', 'after_s', 'total_s')}
+    ex = [launch_phases(exec_nodes=True) for _ in range(max(1, reps // 2))]
+    ph_exec = {k: statistics.median(x.get(k, nan) for x in ex) for k in ('to_step0_s', 'total_s')}
     rt = graph_alone(10.0, 'realtime')
     rtp = graph_alone(10.0, 'realtime', priority=80)
     hop = relay_hop()
@@ -283,10 +287,14 @@ def rows(reps: int) -> list[dict[str, str]]:
         row('the same with the Foxglove live server on (teleop-launch --foxglove, no client)',
             f'RTF {fox:.2f}', f'collector alone RTF {obs:.2f}', f'{fox / obs:.2f}x',
             'within 10 %'),
-        row('teleop-launch --duration 0.5 (lock-step, 4 node processes and the collector)',
+        row('teleop-launch --duration 0.5 (lock-step, 4 node processes forked from the launcher, '
+            'and the collector)',
             f"command to step 0: {ph['to_step0_s']:.2f} s; stepping {ph['stepping_s']:.2f} s; "
             f"last step to exit {ph['after_s']:.2f} s; total {ph['total_s']:.2f} s",
-            bar='step 0 within 2 s'),
+            f"--exec-nodes (from the executables): step 0 {ph_exec['to_step0_s']:.2f} s, total "
+            f"{ph_exec['total_s']:.2f} s",
+            f"step 0 {ph_exec['to_step0_s'] / ph['to_step0_s']:.2f}x sooner",
+            'step 0 within 2 s'),
         row('the same with the recorder writing every topic (teleop-launch --record)',
             f'RTF {recd:.2f}', f'graph alone RTF {rtf:.2f}', f'{recd / rtf:.2f}x', 'RTF >= 1.0'),
         *[row(f'real time, 1 kHz plant timer (10 s), {label}: control period',

@@ -139,7 +139,7 @@ def test_busy_graph_stops_cleanly(mode, sig, tmp_path, domain_id):
     assert p.returncode == 0, p.stderr
     assert f', {mode}' in p.stdout and (out / 'metrics.json').exists()
     # ... and a params file stands for a scenario too
-    p = subprocess.run([BAGCLI, 'analyze', str(tmp_path / 'run1' / 'bag'), '--out',
-                        str(out / 'again'), '--scenario', str(tmp_path / 'run1' / 'params.yaml')],
+    p = subprocess.run([BAGCLI, 'analyze', str(tmp_path / 'run0' / 'bag'), '--out',
+                        str(out / 'again'), '--scenario', str(tmp_path / 'run0' / 'params.yaml')],
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
