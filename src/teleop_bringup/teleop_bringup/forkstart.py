@@ -15,7 +15,10 @@ own session with stdout and stderr in its log. Only the process name differs: ``
 the launcher's command line (the pid files in the log folder name each node).
 
 The fork must come before the launcher has a ROS context or any thread of its own (a child
-of a process with DDS threads would inherit their locks but not the threads). A node that
+of a process with DDS threads would inherit their locks but not the threads: a benchmark
+that forked from a process with an earlier run's rclpy and Dask behind it hung). Only
+teleop-launch's own process forks (``run(..., fork=True)``); :func:`fork_node` refuses when
+Python threads are running. A node that
 may have to be started again (``--respawn``) therefore gets a *standby*: a copy forked at
 the start that waits before running ``main`` until the launcher releases it, so that a
 controller killed mid-run is back within a fraction of a second (started from its executable
@@ -131,6 +134,10 @@ def fork_node(exe: str, argv: list[str], env: dict[str, str], log: IO[str],
     """Fork and run the node executable ``exe`` (a key of :data:`ENTRY_POINTS`) with command
     line ``argv`` and environment ``env``, its output into the open file ``log``; with
     ``wait_fd``, once a byte can be read from it (its end: exit 0 without running)."""
+    import threading
+    if threading.active_count() > 1:
+        raise RuntimeError('fork_node: this process runs other threads; a forked node could '
+                           'inherit their locks held (start the node from its executable)')
     main = _entry(exe)
     sys.stdout.flush()
     sys.stderr.flush()

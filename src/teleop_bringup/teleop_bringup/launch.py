@@ -1,16 +1,17 @@
-"""``teleop-launch``: the whole graph, one OS process per node, from the installed executables.
+"""``teleop-launch``: the whole graph, one OS process per node, the installed executables' programs.
 
     teleop-launch --scenario paper [--duration S] [--real-time] [--domain-id N] [--out DIR]
 
 Writes ``params.yaml`` for the scenario into DIR and starts each node as ``ros2 run`` would
 (``<prefix>/lib/<pkg>/<exe> --ros-args --params-file DIR/params.yaml``): forked from this
 process once it has imported the nodes and loaded their compiled kernels
-(:mod:`teleop_bringup.forkstart`), or with ``--exec-nodes`` from the executables themselves. It collects the run in
-this process, shows progress in sim time, and writes metrics.json, timeseries.csv and the
-figures to DIR. Ctrl-C stops every child cleanly (SIGINT, then SIGTERM, then SIGKILL; no
-orphans). If a node fails, it exits non-zero naming the node; with ``--respawn`` (real time,
-as ``respawn=True`` in ros2 launch) a node other than plant_sim that dies is started again and
-the run goes on. Each child's pid is in DIR/logs/<node>.pid. With ``graph.plant_per_side`` two
+(:mod:`teleop_bringup.forkstart`), or with ``--exec-nodes`` from the executables themselves.
+It collects the run in this process, shows progress in sim time, and writes metrics.json,
+timeseries.csv and the figures to DIR. Ctrl-C stops every child cleanly (SIGINT, then
+SIGTERM, then SIGKILL; no orphans). If a node fails, it exits non-zero naming the node;
+with ``--respawn`` (real time, as ``respawn=True`` in ros2 launch) a node other than
+plant_sim that dies is started again and the run goes on. Each child's pid is in
+DIR/logs/<node>.pid. With ``graph.plant_per_side`` two
 plants run, ``plant_master`` and ``plant_slave`` (``graph.plant_sides`` set for each), and the
 run ends when both have.
 
@@ -262,12 +263,13 @@ def recorder_params(scn: Scenario, bag: Path, path: Path, annotate: bool = True)
 def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: bool = False,
                  timeout_s: float | None = None, respawn: bool = False,
                  stop: 'StopFlag | None' = None, foxglove_port: int | None = None,
-                 annotate: bool = True, fork: bool = True) -> int:
+                 annotate: bool = True, fork: bool = False) -> int:
     """Launch the graph with the recorder (no collector); the bag is the record. With
     ``foxglove_port`` a Foxglove server serves the run live beside it, fed by a best-effort
     observer (:func:`teleop_bringup.live.live_observer`), which ``scn`` must count in
     ``graph.expected_observers``. ``fork``: start the nodes by forking this process
-    (:mod:`teleop_bringup.forkstart`); false: from their executables."""
+    (:mod:`teleop_bringup.forkstart`; only for a process that has had no ROS context and no
+    thread of its own, as teleop-launch's); false: from their executables."""
     from teleop_ros.params import write_params_file
 
     params = out / 'params.yaml'
@@ -386,10 +388,12 @@ def _live_beside(scn: Scenario, domain_id: int, port: int) -> tuple[Any, tuple[A
 def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
         timeout_s: float | None = None, respawn: bool = False,
         stop: 'StopFlag | None' = None, foxglove_port: int | None = None,
-        fork: bool = True) -> tuple[int, object]:
+        fork: bool = False) -> tuple[int, object]:
     """Launch, collect, stop. Returns (exit status, SimResult or None). ``fork``: start the
-    nodes by forking this process (:mod:`teleop_bringup.forkstart`), before it has a ROS
-    context; false: from their executables."""
+    nodes by forking this process (:mod:`teleop_bringup.forkstart`), before it creates its
+    ROS context: only for a process that has had no ROS context and no thread of its own
+    before (teleop-launch's; a fork of a process with DDS threads can hang); false: from
+    their executables."""
     import rclpy
 
     from teleop_ros.params import write_params_file
@@ -575,7 +579,8 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
             metrics = result_metrics(res)
             write_metrics(metrics, out / 'metrics.json')
             write_timeseries(res, out / 'timeseries.csv')
-        plant_log = (out / 'logs' / f'{"plant_master" if scn.graph.plant_per_side else "plant_sim"}.log').read_text()
+        plant = 'plant_master' if scn.graph.plant_per_side else 'plant_sim'
+        plant_log = (out / 'logs' / f'{plant}.log').read_text()
         rtf = plant_log.split('real-time factor ')[-1].split(')')[0] if 'real-time factor' in plant_log else '?'
         print(f'[teleop-launch] recorded to {args.record}; real-time factor {rtf} while stepping')
         print(format_table([(f'{scn.controller.name} (bag)', metrics)]))
