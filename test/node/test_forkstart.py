@@ -65,6 +65,18 @@ SCRIPT = textwrap.dedent('''
     time.sleep(1.0)
     os.killpg(running.pid, signal.SIGINT)
     print('stopped', running.wait(20))
+    import threading
+    ev = threading.Event()
+    th = threading.Thread(target=ev.wait)
+    th.start()
+    try:
+        with open(os.devnull, 'w') as fh:
+            fork_node('relay', [exe, '--help'], env, fh)
+        print('forked beside a thread')
+    except RuntimeError:
+        print('refused beside a thread')
+    ev.set()
+    th.join()
 ''')
 
 
@@ -74,7 +86,8 @@ def test_a_forked_node_runs_as_its_executable(tmp_path, domain_id):
     assert p.returncode == 0, p.stdout + p.stderr
     out = p.stdout.splitlines()
     assert out == ['waiting None True', 'released 0', 'discarded 0 True', 'help 0', 'bad 2',
-                   'still running', 'own session True', 'stopped 0'], p.stdout + p.stderr
+                   'still running', 'own session True', 'stopped 0', 'refused beside a thread'], \
+        p.stdout + p.stderr
     assert (tmp_path / 'standby.log').read_text().startswith('usage: relay')
     # --help printed by the node as `relay`, from its own argv[0], into its own log
     assert (tmp_path / 'help.log').read_text().startswith('usage: relay')
