@@ -84,6 +84,7 @@ class PlantSim(Node):
         self.applied = {s: np.zeros(n) for s in SIDES}
         self.commands: dict[str, dict[int, np.ndarray]] = {s: {} for s in SIDES}
         self.latest = {s: np.zeros(n) for s in SIDES}
+        self._zero = np.zeros(n)  # the torque of an arm not integrated here (never written)
         rel = self.scenario.graph.realtime_reliability
         q = qos.for_mode(self.mode, rel)
         # the topics of the sides simulated here only (two plants: each side has one writer)
@@ -287,8 +288,7 @@ class PlantSim(Node):
             if k >= self.steps:
                 self.finish()
                 return
-            zero = np.zeros(self.n)
-            tau_m, tau_s = taus.get('master', zero), taus.get('slave', zero)
+            tau_m, tau_s = taus.get('master', self._zero), taus.get('slave', self._zero)
             self.plant.advance(tau_m, tau_s, self.sides)
             self.applied = {'master': tau_m, 'slave': tau_s}
             self.publish_step()

@@ -18,12 +18,13 @@ The fork must come before the launcher has a ROS context or any thread of its ow
 of a process with DDS threads would inherit their locks but not the threads: a benchmark
 that forked from a process with an earlier run's rclpy and Dask behind it hung). Only
 teleop-launch's own process forks (``run(..., fork=True)``); :func:`fork_node` refuses when
-Python threads are running. A node that
-may have to be started again (``--respawn``) therefore gets a *standby*: a copy forked at
-the start that waits before running ``main`` until the launcher releases it, so that a
-controller killed mid-run is back within a fraction of a second (started from its executable
-beside a busy real-time graph on two cores, that took 6-10 s). A second restart of the same
-node is from its executable.
+Python threads are running.
+
+For the same reason a node that may have to be started again (``--respawn``) gets a
+*standby*: a copy forked at the start that waits before running ``main`` until the launcher
+releases it, so that a controller killed mid-run is back within about a second (started
+from its executable beside a busy real-time graph on two cores, that took 6-10 s). A second
+restart of the same node is from its executable.
 """
 
 from __future__ import annotations

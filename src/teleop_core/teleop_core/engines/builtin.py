@@ -56,21 +56,31 @@ def _k_force(lengths, q, qd, b, k, x0, wall, fext):
 
 
 @njit(cache=True)
-def _k_force2(l1, l2, q1, q2, v1, v2, b, k, x0, wall, fext):
-    """Two-link closed form of :func:`_k_force`."""
+def _k_tip2(l1, l2, q1, q2, v1, v2, b, k, x0, x1, wall, fx, fy):
+    """A two-link arm's tip force (f_x, f_y) [N] (as :func:`_k_force`), its Jacobian (j11,
+    j12, j21, j22) and cos q1, cos(q1 + q2), without array allocation."""
     s1, co1 = math.sin(q1), math.cos(q1)
     s12, co12 = math.sin(q1 + q2), math.cos(q1 + q2)
-    xx, xy = l1 * co1 + l2 * co12, l1 * s1 + l2 * s12
+    # kinematics: X, J, Xdot
     j11, j12 = -l1 * s1 - l2 * s12, -l2 * s12
     j21, j22 = l1 * co1 + l2 * co12, l2 * co12
+    xx, xy = l1 * co1 + l2 * co12, l1 * s1 + l2 * s12
     xdx, xdy = j11 * v1 + j12 * v2, j21 * v1 + j22 * v2
-    f = np.empty(2)
-    f[0] = fext[0] + b * xdx + k * (xx - x0[0])
-    f[1] = fext[1] + b * xdy + k * (xy - x0[1])
+    f_x = fx + b * xdx + k * (xx - x0)
+    f_y = fy + b * xdy + k * (xy - x1)
     lam = _k_wall(wall, xx, xy, xdx, xdy)
     if lam > 0.0:
-        f[0] -= lam * wall[4]
-        f[1] -= lam * wall[5]
+        f_x -= lam * wall[4]
+        f_y -= lam * wall[5]
+    return f_x, f_y, j11, j12, j21, j22, co1, co12
+
+
+@njit(cache=True)
+def _k_force2(l1, l2, q1, q2, v1, v2, b, k, x0, wall, fext):
+    """Two-link closed form of :func:`_k_force`."""
+    f = np.empty(2)
+    f[0], f[1], _, _, _, _, _, _ = _k_tip2(l1, l2, q1, q2, v1, v2, b, k, x0[0], x0[1], wall,
+                                     fext[0], fext[1])
     return f
 
 
@@ -90,20 +100,9 @@ def _sgn(v):
 def _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, q1, q2, v1, v2, t1, t2, b, k, x0, x1, wall,
               fx, fy):
     """Two-link closed form of :func:`_k_deriv` (same model, no array allocation)."""
-    s1, co1 = math.sin(q1), math.cos(q1)
-    s12, co12 = math.sin(q1 + q2), math.cos(q1 + q2)
+    f_x, f_y, j11, j12, j21, j22, co1, co12 = _k_tip2(l1, l2, q1, q2, v1, v2, b, k, x0, x1,
+                                                      wall, fx, fy)
     sq2, cq2 = math.sin(q2), math.cos(q2)
-    # kinematics: X, J, Xdot
-    j11, j12 = -l1 * s1 - l2 * s12, -l2 * s12
-    j21, j22 = l1 * co1 + l2 * co12, l2 * co12
-    xx, xy = l1 * co1 + l2 * co12, l1 * s1 + l2 * s12
-    xdx, xdy = j11 * v1 + j12 * v2, j21 * v1 + j22 * v2
-    f_x = fx + b * xdx + k * (xx - x0)
-    f_y = fy + b * xdy + k * (xy - x1)
-    lam = _k_wall(wall, xx, xy, xdx, xdy)
-    if lam > 0.0:
-        f_x -= lam * wall[4]
-        f_y -= lam * wall[5]
     # M, C qdot, G, friction (Table 1 form)
     h = l1 * l2 * m2 * sq2
     m11 = l1 * l1 * (m1 + m2) + l2 * m2 * (2.0 * l1 * cq2 + l2)
