@@ -30,8 +30,8 @@ from numba import njit
 from .controllers import _dispatch
 from .controllers.base import AUX_EXTRA, NEEDS_GRAVITY, NEEDS_REGRESSOR
 from .engines import make_engine
-from .engines.builtin import _k_force, _k_rk4_arm
-from .models.planar import _k_gravity, _k_gravity_regressor, _k_jtf
+from .engines.builtin import _k_force_jtf, _k_rk4_arm
+from .models.planar import _k_gravity, _k_gravity_regressor
 from .delay import DelayLine, visible_indices
 from .errors import ScenarioError, SimulationDiverged
 from .scenario import Scenario, Setup, build, engine_options, plant_engine
@@ -44,20 +44,22 @@ Progress = Callable[[float, float], None]
 
 @njit(cache=True)
 def _k_finite(*arrays):
+    """Every value of these 1-D arrays finite (read in place, without a branch per value:
+    x * 0 is 0 for a finite x and NaN for an infinite or NaN one)."""
+    acc = 0.0
     for arr in arrays:
-        for v in arr.ravel():
-            if not math.isfinite(v):
-                return False
-    return True
+        for i in range(arr.shape[0]):
+            acc += arr[i] * 0.0
+    return acc == 0.0
 
 
 @njit(cache=True)
-def _k_law_inputs(needs, masses, lengths, g, q, force, no_grav, no_reg):
-    """What the planar model gives a law: J^T F, and G(q), Y(q) where the law needs them."""
-    jtf = _k_jtf(lengths, q, force)
+def _k_law_inputs(needs, masses, lengths, g, q, no_grav, no_reg):
+    """What the planar model gives a law besides J^T F (:func:`_k_force_jtf`): G(q) and Y(q)
+    where the law needs them."""
     grav = _k_gravity(masses, lengths, g, q) if needs & NEEDS_GRAVITY else no_grav
     reg = _k_gravity_regressor(q) if needs & NEEDS_REGRESSOR else no_reg
-    return jtf, grav, reg
+    return grav, reg
 
 
 @njit(cache=True)
@@ -86,26 +88,25 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
     no_reg = np.zeros((n, 0))
     tau_m = np.empty(n)
     tau_s = np.empty(n)
+    jtf_m = np.empty(n)
+    jtf_s = np.empty(n)
     for k in range(k0, k1):
         r_qm[k] = qm
         r_qdm[k] = qdm
         r_qs[k] = qs
         r_qds[k] = qds
         i0 = (k - k0) * sub  # plant step index within this chunk
-        f_h = _k_force(m_len, qm, qdm, bh, kh, x0h, wh, fh[2 * i0])
-        f_e = _k_force(s_len, qs, qds, be, ke, x0e, we, zero2)
-        r_fh[k] = f_h
-        r_fe[k] = f_e
+        f_h, f_e = r_fh[k], r_fe[k]  # written in place, with the laws' J^T F
+        _k_force_jtf(m_len, qm, qdm, bh, kh, x0h, wh, fh[2 * i0], f_h, jtf_m)
+        _k_force_jtf(s_len, qs, qds, be, ke, x0e, we, zero2, f_e, jtf_s)
         _dispatch._k_estimate_norms(kind_m, p_m, st_m, n, norms)
         r_norm[k, 0] = norms[0]
         r_norm[k, 1] = norms[1]
         _dispatch._k_estimate_norms(kind_s, p_s, st_s, n, norms)
         r_norm[k, 2] = norms[0]
         r_norm[k, 3] = norms[1]
-        jtf_m, grav_m, reg_m = _k_law_inputs(needs_m, m_mass, m_len, g, qm, f_h, no_grav,
-                                             no_reg)
-        jtf_s, grav_s, reg_s = _k_law_inputs(needs_s, s_mass, s_len, g, qs, f_e, no_grav,
-                                             no_reg)
+        grav_m, reg_m = _k_law_inputs(needs_m, m_mass, m_len, g, qm, no_grav, no_reg)
+        grav_s, reg_s = _k_law_inputs(needs_s, s_mass, s_len, g, qs, no_grav, no_reg)
         if lag_m == 0:
             _dispatch._k_emit(kind_m, p_m, st_m, qm, qdm, jtf_m, r_pm[k + 1])
         if lag_s == 0:
@@ -343,11 +344,12 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
             rec['f_h'], rec['f_e'], rec['norms'], sat, rec['payload_m'], rec['payload_s'],
             rec['aux_m'], rec['aux_s'])
     per_chunk = max(1, int(round(chunk_s / tc)))
+    # the operator's force at every plant step and half step of the run (the numbers a chunk
+    # of its own computed: the same grid times), computed once
+    fh_all = op.external_force(np.arange(2 * (K + 1) * sub + 1) * 0.5 * scn.plant_dt_s)
 
     def run_chunk(k0: int, k1: int, k_last: int, st: Any, rc: Any, ctrl_states: Any) -> int:
-        n_plant = (k1 - k0) * sub
-        times = (k0 * sub + np.arange(2 * n_plant + 1) * 0.5) * scn.plant_dt_s
-        fh = op.external_force(times)
+        fh = fh_all[2 * k0 * sub:2 * k1 * sub + 1]
         return int(_k_run((ma.masses, ma.lengths, ma.viscous, ma.coulomb),
                           (sa.masses, sa.lengths, sa.viscous, sa.coulomb), ma.gravity,
                           (op.b, op.k, op.x0, op.wall), (env.b, env.k, env.x0, env.wall), fh,

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..rbf import _k_rbf_phi, diagonal_centers
+from ..rbf import diagonal_centers
 from ..schema import param
 from .base import Controller, joint_damping, joint_stiffness, register
 
@@ -66,7 +66,7 @@ class ProposedGains:
 _HEAD = 10
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_proposed_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
     qr = rem[:n]
@@ -78,10 +78,23 @@ def _k_proposed_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     centers = p[_HEAD + 2 * n:_HEAD + 2 * n + nodes * 2 * n].reshape(nodes, 2 * n)
     w_hat = s[:nodes * n].reshape(nodes, n)
     b_hat = s[nodes * n:nodes * n + n]
-    x = np.empty(2 * n)
-    x[:n] = q
-    x[n:] = qd
-    phi = _k_rbf_phi(centers, width, x)
+    # phi(x) of x = [q, qdot] (rbf._k_rbf_phi's sums), node by node: What^T phi + what is
+    # accumulated in tau, and What advanced by (10) from the value it used
+    inv = 1.0 / (2.0 * width * width)
+    for i in range(n):
+        tau[i] = b_hat[i]
+    for k in range(nodes):
+        d2 = 0.0
+        for j in range(n):
+            diff = q[j] - centers[k, j]
+            d2 += diff * diff
+        for j in range(n):
+            diff = qd[j] - centers[k, n + j]
+            d2 += diff * diff
+        ph = math.exp(-d2 * inv)
+        for i in range(n):
+            tau[i] += w_hat[k, i] * ph
+            w_hat[k, i] += dt * (-ilw * ph * qd[i] - ikw * w_hat[k, i])
     ee = 0.0
     for i in range(n):
         e = q[i] - qr[i]
@@ -96,23 +109,18 @@ def _k_proposed_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
             kap = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
         else:
             kap = math.tanh(v / eps)
-        comp = b_hat[i]
-        for k in range(nodes):
-            comp += w_hat[k, i] * phi[k]
+        comp = tau[i]
         tau[i] = -k1 * kap * ee - kd[i] * v - kp[i] * (q[i] - qr[i]) + comp + sf * jtf[i]
         aux[i] = -k1 * kap * ee - kp[i] * (q[i] - qr[i])  # the port: the terms in q_remote
     aux[n] = 0.0
     aux[n + 1] = 0.0
     aux[n + 2] = 0.0
-    # adaptive laws (10), forward Euler over one control period
-    for k in range(nodes):
-        for i in range(n):
-            w_hat[k, i] += dt * (-ilw * phi[k] * qd[i] - ikw * w_hat[k, i])
+    # adaptive law (10) of what, forward Euler over one control period (What's: above)
     for i in range(n):
         b_hat[i] += dt * (-ilb * qd[i] - ikb * b_hat[i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_proposed_norms(p, s, n, out):
     nodes = int(p[0])
     a = 0.0

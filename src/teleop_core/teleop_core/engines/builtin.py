@@ -3,7 +3,10 @@
 One RK4 step of ``M qddot + C qdot + G + f = tau - J^T F`` under a held torque, with the tip
 force ``F = f_ext + b Xdot + k (X - x0)`` re-evaluated in every stage from the stage's state
 and the external force at t, t + dt/2 and t + dt. Two-link arms take a closed form without
-array allocation; the fused simulation calls the same kernels.
+array allocation, and the sine and cosine of q1 + q2 by angle addition in the RK4 stages; the
+fused simulation calls the same kernels. The kernels use NumPy's error model: a division by
+zero (a degenerate arm) gives inf or NaN, which the simulation reports as a diverged run,
+instead of an exception check at every division.
 """
 
 from __future__ import annotations
@@ -13,13 +16,13 @@ import math
 import numpy as np
 from numba import njit
 
-from ..models.planar import PlanarArm, _k_accel, _k_fk, _k_jacobian
+from ..models.planar import PlanarArm, _k_accel, _k_fk, _k_jacobian, _k_jtf
 from .base import Engine
 
 __all__ = ['BuiltinEngine']
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_wall(wall, x0, x1, xd0, xd1):
     """The push of a unilateral wall, lambda >= 0 [N], and its normal: ``wall`` = [k, b, p_x,
     p_y, n_x, n_y] (k = 0: no wall). Depth d = (p - X) . n (n out of the wall), d_dot =
@@ -35,7 +38,7 @@ def _k_wall(wall, x0, x1, xd0, xd1):
     return lam if lam > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_force(lengths, q, qd, b, k, x0, wall, fext):
     """F = f_ext + b Xdot + k (X - x0) - lambda n at the end point [N] (lambda: the wall's
     push, :func:`_k_wall`). Two-link arms take a closed form (one allocation, no BLAS call)."""
@@ -55,12 +58,18 @@ def _k_force(lengths, q, qd, b, k, x0, wall, fext):
     return f
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_tip2(l1, l2, q1, q2, v1, v2, b, k, x0, x1, wall, fx, fy):
     """A two-link arm's tip force (f_x, f_y) [N] (as :func:`_k_force`), its Jacobian (j11,
     j12, j21, j22) and cos q1, cos(q1 + q2), without array allocation."""
     s1, co1 = math.sin(q1), math.cos(q1)
     s12, co12 = math.sin(q1 + q2), math.cos(q1 + q2)
+    return _k_tip2t(l1, l2, s1, co1, s12, co12, v1, v2, b, k, x0, x1, wall, fx, fy)
+
+
+@njit(cache=True, error_model='numpy')
+def _k_tip2t(l1, l2, s1, co1, s12, co12, v1, v2, b, k, x0, x1, wall, fx, fy):
+    """:func:`_k_tip2` from the sines and cosines of q1 and q1 + q2."""
     # kinematics: X, J, Xdot
     j11, j12 = -l1 * s1 - l2 * s12, -l2 * s12
     j21, j22 = l1 * co1 + l2 * co12, l2 * co12
@@ -75,7 +84,7 @@ def _k_tip2(l1, l2, q1, q2, v1, v2, b, k, x0, x1, wall, fx, fy):
     return f_x, f_y, j11, j12, j21, j22, co1, co12
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_force2(l1, l2, q1, q2, v1, v2, b, k, x0, wall, fext):
     """Two-link closed form of :func:`_k_force`."""
     f = np.empty(2)
@@ -84,25 +93,45 @@ def _k_force2(l1, l2, q1, q2, v1, v2, b, k, x0, wall, fext):
     return f
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
+def _k_force_jtf(lengths, q, qd, b, k, x0, wall, fext, f, jtf):
+    """The tip force F [N] into ``f`` and J(q)^T F [N m] into ``jtf``: the numbers of
+    :func:`_k_force` and :func:`~teleop_core.models.planar._k_jtf`, a two-link arm's from one
+    evaluation of its kinematics."""
+    if q.shape[0] == 2:
+        f_x, f_y, j11, j12, j21, j22, _, _ = _k_tip2(lengths[0], lengths[1], q[0], q[1],
+                                                     qd[0], qd[1], b, k, x0[0], x0[1], wall,
+                                                     fext[0], fext[1])
+        f[0], f[1] = f_x, f_y
+        jtf[0] = j11 * f_x + j21 * f_y
+        jtf[1] = j12 * f_x + j22 * f_y
+        return
+    f[:] = _k_force(lengths, q, qd, b, k, x0, wall, fext)
+    jtf[:] = _k_jtf(lengths, q, f)
+
+
+@njit(cache=True, error_model='numpy')
 def _k_deriv(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, fext):
     f = _k_force(lengths, q, qd, b, k, x0, wall, fext)
     jac = _k_jacobian(lengths, q)
     return _k_accel(masses, lengths, g, visc, coul, q, qd, tau - jac.T @ f)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _sgn(v):
     return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, q1, q2, v1, v2, t1, t2, b, k, x0, x1, wall,
               fx, fy):
     """Two-link closed form of :func:`_k_deriv` (same model, no array allocation)."""
-    f_x, f_y, j11, j12, j21, j22, co1, co12 = _k_tip2(l1, l2, q1, q2, v1, v2, b, k, x0, x1,
-                                                      wall, fx, fy)
+    sn1, cn1 = math.sin(q1), math.cos(q1)
     sq2, cq2 = math.sin(q2), math.cos(q2)
+    # sin and cos of q1 + q2 by angle addition (two calls fewer per evaluation)
+    f_x, f_y, j11, j12, j21, j22, co1, co12 = _k_tip2t(l1, l2, sn1, cn1, sn1 * cq2 + cn1 * sq2,
+                                                       cn1 * cq2 - sn1 * sq2, v1, v2, b, k,
+                                                       x0, x1, wall, fx, fy)
     # M, C qdot, G, friction (Table 1 form)
     h = l1 * l2 * m2 * sq2
     m11 = l1 * l1 * (m1 + m2) + l2 * m2 * (2.0 * l1 * cq2 + l2)
@@ -118,7 +147,7 @@ def _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, q1, q2, v1, v2, t1, t2, b, k, x
     return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_rk4_arm2(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, f0, fh, f1, dt):
     m1, m2, l1, l2 = masses[0], masses[1], lengths[0], lengths[1]
     b1, b2, c1, c2 = visc[0], visc[1], coul[0], coul[1]
@@ -144,7 +173,7 @@ def _k_rk4_arm2(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, f0, 
     qd[1] = v2 + dt / 6.0 * (a2 + 2.0 * ab2 + 2.0 * ac2 + ad2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_rk4_arm(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, f0, fh, f1, dt):
     """One RK4 step of one arm under held torque; f0, fh, f1: external force at t, t + dt/2,
     t + dt. Updates q, qd in place. Two-link arms take the closed form."""
