@@ -106,6 +106,15 @@ def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0,
     m = re.search(r'jitter \|period - [0-9.]+ ms\| p50 ([0-9.]+) ms, p99 ([0-9.]+) ms', log)
     if m:
         out.update(jit50_ms=float(m.group(1)), jit99_ms=float(m.group(2)))
+    m = re.search(r'tick work p50 ([0-9.]+) ms, p99 ([0-9.]+) ms, max ([0-9.]+) ms; (\d+) '
+                  r'garbage collections \((\d+) of the oldest generation\), ([0-9.]+) ms in '
+                  r'all, longest ([0-9.]+) ms; this process used (\d+)% of one core; the '
+                  r"machine's (\d+) cores were (\d+)% busy", log)
+    if m:
+        g = m.groups()
+        out.update(work50_ms=float(g[0]), work99_ms=float(g[1]), workmax_ms=float(g[2]),
+                   gc_n=int(g[3]), gc_old=int(g[4]), gc_ms=float(g[5]), gc_max_ms=float(g[6]),
+                   cpu=int(g[7]) / 100, cores=int(g[8]), busy=int(g[9]) / 100)
     return out
 
 
@@ -302,6 +311,13 @@ def rows(reps: int) -> list[dict[str, str]]:
               f"period max {r.get('max_ms', nan):.1f} ms, {r.get('missed', -1)} of {r.get('ticks', -1)} "
               'missed (period > 2 ms)', f'bare round trip {rtt * 1e3:.3f} ms',
               f"p99 jitter = {r.get('jit99_ms', nan) * 1e-3 / rtt:.1f} round trips", 'jitter p99 <= 1 ms')
+          for label, r in (('normal scheduling', rt), ('plant and relay SCHED_FIFO 80', rtp))],
+        *[row(f'the same, {label}: where the control period went (plant_sim\'s own account)',
+              f"tick work p50 {r.get('work50_ms', nan):.3f} ms, p99 {r.get('work99_ms', nan):.3f} "
+              f"ms; {r.get('gc_n', -1)} garbage collections, {r.get('gc_ms', nan):.2f} ms in all "
+              f"(longest {r.get('gc_max_ms', nan):.2f} ms); plant process {r.get('cpu', nan):.0%} "
+              f"of a core", f"the machine's {r.get('cores', -1)} cores {r.get('busy', nan):.0%} busy",
+              f"jitter p99 {r.get('jit99_ms', nan):.3f} ms")
           for label, r in (('normal scheduling', rt), ('plant and relay SCHED_FIFO 80', rtp))],
         row('one hop through the relay (zero delay), publish -> forwarded receive',
             f"ours {hop['ours']['median_s'] * 1e6:.0f} us (p99 {hop['ours']['p99_s'] * 1e6:.0f})",

@@ -189,6 +189,14 @@ def test_realtime_mode_runs(tmp_path, domain_id):
     sim, wall = (float(v) for v in re.search(r'done: (\S+) s simulated in (\S+) s wall', log).groups())
     lost = float(re.search(r'; (\S+) s dropped', log).group(1))
     assert (sim + lost) / wall > 0.95, log[-1500:]
+    # where the ticks' time went: their own work, garbage collection, the CPU in use
+    m = re.search(r'where the time went: tick work p50 (\S+) ms, p99 (\S+) ms, max (\S+) ms; '
+                  r'(\d+) garbage collections .*this process used (\d+)% of one core; the '
+                  r"machine's \d+ cores were (\d+)% busy", log)
+    assert m, log[-1500:]
+    w50, w99, wmax = (float(v) for v in m.groups()[:3])
+    assert 0.0 < w50 <= w99 <= wmax
+    assert 0 < int(m.group(5)) and 0 < int(m.group(6)) <= 100
 
 
 @pytest.mark.timing

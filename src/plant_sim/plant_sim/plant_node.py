@@ -47,6 +47,7 @@ from teleop_ros import qos, topics
 from teleop_ros.channel import sends_state
 from teleop_ros.conversions import (joint_state_bytes, side_joint_names, stamp_parts, step_of,
                                     tip_frame_id, wrench_bytes)
+from teleop_ros.loopload import LoopLoad
 from teleop_ros.params import ParameterError, declare_scenario
 from teleop_ros.runner import realtime_priority, run_node
 from teleop_ros.validation import InputGuard
@@ -119,6 +120,7 @@ class PlantSim(Node):
         self.tick_times: deque[float] = deque(maxlen=1_000_000)  # an endless run: the newest
         self.stamp0 = 0.0
         self.late_ticks = self.periods_caught_up = 0
+        self.load = LoopLoad()  # real time: where the tick's time goes (the report)
         self.time_lost_s = 0.0
         if self.scenario.graph.mode == 'realtime':
             realtime_priority(self, self.scenario.graph.realtime_priority)
@@ -202,6 +204,7 @@ class PlantSim(Node):
                 self.publish_step()
             else:
                 self.stamp0 = self.get_clock().now().nanoseconds * 1e-9
+                self.load.start()
                 self.publish_step(self.stamp0)
                 self.create_timer(self.tc, self.realtime_tick)
         elif time.monotonic() - self.t_wait > self.scenario.graph.startup_timeout_s:
@@ -310,10 +313,17 @@ class PlantSim(Node):
         that is due (the held torques act over each), at most ``MAX_CATCH_UP`` of them; time
         further behind than that is dropped (the plant's clock is moved on, and the time lost
         counted). The state is stamped with its due time on the ROS clock, so stamps keep to
-        the wall clock and a receiver's age check stays true.
+        the wall clock and a receiver's age check stays true. The tick's own work is counted
+        (:class:`~teleop_ros.loopload.LoopLoad`).
         """
         now = time.monotonic()
         self.tick_times.append(now)
+        try:
+            self._advance_to(now)
+        finally:
+            self.load.add_work(time.monotonic() - now)
+
+    def _advance_to(self, now: float) -> None:
         due = int((now - self.t_start_wall) / self.tc)
         behind = due - self.plant.k
         if behind <= 0:
@@ -355,6 +365,7 @@ class PlantSim(Node):
 
     def finish(self) -> None:
         self.t_end_wall = time.monotonic()
+        self.load.stop()
         # every subscriber must have the last steps before this process may go away
         from rclpy.duration import Duration
         # (an acknowledgement answers a heartbeat: teleop_ros/fastdds_profile.xml makes that
@@ -389,6 +400,7 @@ class PlantSim(Node):
                 f"wall clock kept: {st['late_ticks']} late ticks advanced "
                 f"{st['periods_caught_up']} extra periods; {st['time_lost_s']:g} s dropped "
                 f'(more than {MAX_CATCH_UP} periods behind)')
+            self.get_logger().info(self.load.describe())
 
     def destroy_node(self) -> None:
         if not self.done:  # stopped by a signal (an endless run ends so)

@@ -171,6 +171,8 @@ class Plant:
         self.master.reset(self.qm, self.qdm)
         self.slave.reset(self.qs, self.qds)
         self._zero = np.zeros(setup.environment.x0.shape)
+        self._force_first = -1
+        self._force_block = np.zeros((0, setup.environment.x0.shape[0]))
 
     @property
     def t(self) -> float:
@@ -181,10 +183,23 @@ class Plant:
         per task axis each [N]."""
         s = self.setup
         # the same time expression as the fused kernel's force grid, to the bit
-        t_grid = (self.k * self.sub + np.zeros(1)) * self.dt
-        f_h = self.master.tip_force(self.qm, self.qdm, s.operator.external_force(t_grid)[0])
+        f_h = self.master.tip_force(self.qm, self.qdm, self._operator_force(2 * self.k * self.sub))
         f_e = self.slave.tip_force(self.qs, self.qds, self._zero)
         return f_h, f_e
+
+    #: half plant steps of operator force computed at a time (:meth:`_operator_force`)
+    FORCE_BLOCK = 4096
+
+    def _operator_force(self, i: int) -> Arr:
+        """The operator's force [N] at half plant step ``i`` (t = i dt / 2): the fused
+        kernel's grid, to the bit, computed a block of ``FORCE_BLOCK`` at a time (an endless
+        run keeps one block)."""
+        first = i - i % self.FORCE_BLOCK
+        if first != self._force_first:
+            times = (first + np.arange(self.FORCE_BLOCK + 1)) * 0.5 * self.dt
+            self._force_block = self.setup.operator.external_force(times)
+            self._force_first = first
+        return self._force_block[i - first]
 
     def warm_up(self) -> None:
         """Load the compiled integrator (see :meth:`Controller.warm_up`); the state stays."""
@@ -203,16 +218,15 @@ class Plant:
         """Hold the torques [N m] for one control period (``sub`` plant steps). ``sides``:
         the arms integrated (the two are independent: a plant of one side leaves the other
         where it is)."""
-        s = self.setup
         zero = self._zero
         tm = np.asarray(tau_m, dtype=np.float64)
         ts = np.asarray(tau_s, dtype=np.float64)
         if 'master' in sides:
-            i0 = self.k * self.sub
-            times = (i0 + np.arange(2 * self.sub + 1) * 0.5) * self.dt
-            fh = s.operator.external_force(times)
+            i0 = 2 * self.k * self.sub
+            force = self._operator_force
             for j in range(self.sub):
-                self.master.step(self.qm, self.qdm, tm, fh[2 * j], fh[2 * j + 1], fh[2 * j + 2])
+                i = i0 + 2 * j
+                self.master.step(self.qm, self.qdm, tm, force(i), force(i + 1), force(i + 2))
         if 'slave' in sides:
             for _ in range(self.sub):
                 self.slave.step(self.qs, self.qds, ts, zero, zero, zero)
