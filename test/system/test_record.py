@@ -577,6 +577,27 @@ def test_timed_play_options(recorded, domain_id):
     assert player.lateness_stats()['messages'] == n
 
 
+@pytest.mark.timing
+def test_play_clock_never_runs_ahead_of_the_data(recorded, domain_id, monkeypatch):
+    """A player whose loop wakes late (every sleep 20 ms long) still never publishes a /clock
+    past the message it is about to send: the last tick is at most the last message's time."""
+    bag, _ = recorded
+    real_sleep = time.sleep
+
+    def oversleep(s: float) -> None:
+        real_sleep(s + 0.02)
+
+    monkeypatch.setattr(time, 'sleep', oversleep)
+    opts = PlayOptions(rate=4.0, clock_hz=200.0, topics=['/master/joint_states'],
+                       start_offset_s=1.5)
+    _, clocks, _, player = _play_and_collect(bag, opts, ['/master/joint_states'], domain_id)
+    monkeypatch.setattr(time, 'sleep', real_sleep)
+    last = max(m.log_time_ns for m in BagReader(bag).raw(topics=['/master/joint_states']))
+    assert clocks and clocks == sorted(clocks)
+    assert max(clocks) <= last, (max(clocks) - last) * 1e-9
+    assert player.published > 0
+
+
 def test_play_bad_topic_named(recorded):
     bag, _ = recorded
     p = subprocess.run([BAGCLI, 'play', str(bag), '--topics', '/nope'], capture_output=True,

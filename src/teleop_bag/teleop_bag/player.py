@@ -142,7 +142,10 @@ class Player(Node):
             if not self.opts.step:
                 while True:
                     now = time.monotonic()
-                    if period is not None and now - t0_wall >= next_clock:
+                    # /clock ticks that are due, but never past the message about to go out:
+                    # a late loop must not run the clock ahead of the data (or past the end)
+                    if (period is not None and now - t0_wall >= next_clock
+                            and next_clock <= bag_dt / self.opts.rate):
                         self._publish_clock(self.t_first + int(next_clock * self.opts.rate * 1e9))
                         next_clock += period
                         continue
