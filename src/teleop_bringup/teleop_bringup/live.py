@@ -21,7 +21,27 @@ from __future__ import annotations
 import time
 from typing import Any
 
-__all__ = ['LiveServer', 'ros_type_name']
+__all__ = ['LiveServer', 'ros_type_name', 'served_topics']
+
+
+def served_topics() -> list[tuple[str, type]]:
+    """The graph's topics the collector and the live observer serve (resolved names: both
+    nodes run without a namespace) with their message types."""
+    from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from teleop_ros import topics
+    out: list[tuple[str, type]] = [(topics.CLOCK, Clock)]
+    for s in ('master', 'slave'):
+        out += [('/' + topics.joint_states(s), JointState),
+                ('/' + topics.wrench(s), WrenchStamped),
+                ('/' + topics.effort_command(s), JointState),
+                ('/' + topics.to_side(s), JointState),
+                ('/' + topics.delays_to(s), Vector3Stamped),
+                ('/' + topics.controller_diagnostics(s), Float64MultiArray)]
+    return out
 
 
 def ros_type_name(mtype: type) -> str:
@@ -52,6 +72,14 @@ class LiveServer:
             (foxglove.Channel(topic, message_encoding='cdr', schema=foxglove.Schema(
                 name='std_msgs/msg/String', encoding='ros2msg', data=string_def)), payload)
             for topic, payload in self.annotator.descriptions]
+        # every graph topic the observers serve, declared before a client can connect: the
+        # client then gets them all in the server's first advertisement. A channel created
+        # while a client is connected is advertised to it at once, and a subscription that
+        # comes back before the server has the channel ready is refused ("attempted to
+        # subscribe to unknown channel"; seen with foxglove-sdk 0.30 one run in four), so
+        # that topic would stay dark for the client.
+        for topic, mtype in served_topics():
+            self.channel(topic, mtype)
         self.logged = 0
         self.last_description = -1 << 62
 
