@@ -53,6 +53,40 @@ def _joint_state_both_ways(m: JointState) -> None:
     assert wire.decode_joint_state(data).name == tuple(m.name)
 
 
+def test_a_learnt_layout_reads_what_a_full_parse_reads(monkeypatch):
+    """After one message of a shape, the next of that shape is read with the learnt layout
+    (no parse of its header or names), equal to rclpy's reading; a message of the same length
+    with other names, or other counts, is not taken for it."""
+    base = _random_joint_state()
+    base.name, base.position, base.velocity, base.effort = ['j1', 'j2'], [1.0, 2.0], [3.0, 4.0], []
+    wire.decode_joint_state(serialize_message(base))  # learnt, as rclpy writes it
+    wire.decode_joint_state(wire.encode_joint_state(base.name, 0, 0, base.position,
+                                                    base.velocity, base.effort,
+                                                    base.header.frame_id))  # and as we do
+    same = [JointState() for _ in range(50)]
+    for m in same:
+        m.header.stamp.sec, m.header.stamp.nanosec = RNG.randrange(2**31), RNG.randrange(10**9)
+        m.header.frame_id = base.header.frame_id
+        m.name, m.position, m.velocity = base.name, _values(2), _values(2)
+    others = []
+    for names, counts in ((['j1', 'j3'], (2, 2, 0)), (['j1', 'j2'], (2, 0, 2)),
+                          (['j1', 'j2'], (0, 2, 2))):
+        m = JointState()
+        m.header.frame_id = base.header.frame_id
+        m.name = names
+        m.position, m.velocity, m.effort = (_values(n) for n in counts)
+        assert len(serialize_message(m)) == len(serialize_message(base))
+        others.append(m)
+    with monkeypatch.context() as mp:  # the learnt layout alone: no full parse
+        mp.setattr(wire, '_header', None)
+        for m in same:
+            _joint_state_both_ways(m)
+    for m in others:  # the same length, another layout: parsed in full, read right
+        _joint_state_both_ways(m)
+    for m in same + others:  # every layout now learnt: each read as its own
+        _joint_state_both_ways(m)
+
+
 def test_stamped_vectors_and_clock():
     for _ in range(100):
         _stamped_vectors_and_clock()

@@ -14,6 +14,12 @@ complete message of the type raise :class:`WireError` (a node rejects them as
 x86 and ARM), with zero padding, and a decoder accepts the trailing bytes some serializers
 add.
 
+A JointState's layout (where its numbers lie) depends only on its length, byte order, frame id,
+names and counts, which a topic's messages share: the encoder keeps one Struct per shape, and
+the decoder learns the layout from a message it parses in full and reads later messages of
+that shape with one unpack, after checking those bytes and counts are the same (so it reads
+exactly what a full parse reads; a test holds it to rclpy's reading).
+
 Covered types (ROS 2 CDR, XCDR1 plain): ``sensor_msgs/JointState``,
 ``geometry_msgs/WrenchStamped``, ``geometry_msgs/Vector3Stamped``, ``rosgraph_msgs/Clock``.
 Tested against rclpy's serialize/deserialize for random messages of every shape.
@@ -152,7 +158,56 @@ def _doubles(data: bytes, pos: int, end: str) -> tuple[tuple, int]:
     return _fixed(data, pos, end, n, 'a sequence of numbers') if n else ((), pos)
 
 
+class _Layout:
+    """Where a JointState's parts lie, learnt from one full decode: a message of the same
+    length whose encapsulation, frame id and names are the same bytes, and whose three counts
+    read the same, has its numbers at the same offsets (the parse is a function of those
+    bytes), so one precompiled unpack reads them."""
+
+    __slots__ = ('encap', 'names_bytes', 'names_end', 'frame', 'names', 'tail', 'counts',
+                 'order')
+
+    def __init__(self, data: bytes, order: str, frame: str, names: tuple, names_end: int,
+                 counts: tuple[int, int, int]) -> None:
+        self.encap, self.order = bytes(data[:4]), order
+        self.names_bytes, self.names_end = bytes(data[12:names_end]), names_end
+        self.frame, self.names, self.counts = frame, names, counts
+        fmt, pos = [order], names_end
+        for n in counts:  # each: count (aligned to 4), then n doubles (aligned to 8)
+            pad = -(pos - 4) % 4
+            fmt.append(f'{pad}xI')
+            pos += pad + 4
+            if n:
+                pad = -(pos - 4) % 8
+                fmt.append(f'{pad}x{n}d')
+                pos += pad + 8 * n
+        self.tail = struct.Struct(''.join(fmt))
+
+    def read(self, data: bytes) -> JointStateView | None:
+        if not (data.startswith(self.encap) and data.startswith(self.names_bytes, 12)):
+            return None
+        v = self.tail.unpack_from(data, self.names_end)
+        n1, n2, n3 = self.counts
+        if v[0] != n1 or v[1 + n1] != n2 or v[2 + n1 + n2] != n3:
+            return None
+        sec, nsec = _STAMP[self.order].unpack_from(data, 4)
+        return JointStateView(Header(Time(sec, nsec), self.frame), self.names,
+                              v[1:1 + n1], v[2 + n1:2 + n1 + n2], v[3 + n1 + n2:])
+
+
+#: learnt layouts by message length (bounded: bytes from a fuzzer must not grow it)
+_JS_LAYOUTS: dict[int, list[_Layout]] = {}
+_MAX_LAYOUTS = 64
+
+
 def decode_joint_state(data: bytes) -> JointStateView:
+    """A JointState, read with a layout learnt from an earlier message of the same shape
+    (:class:`_Layout`; a node's messages all have one) or else parsed in full."""
+    fast = type(data) is bytes  # what a raw subscription gives (startswith is a bytes method)
+    for layout in _JS_LAYOUTS.get(len(data), ()) if fast else ():
+        msg = layout.read(data)
+        if msg is not None:
+            return msg
     end = _order(data)
     header, pos = _header(data, end)
     n, pos = _count(data, pos, end)
@@ -160,10 +215,19 @@ def decode_joint_state(data: bytes) -> JointStateView:
     for _ in range(n):
         s, pos = _string(data, pos, end)
         names.append(s)
+    names_end = pos
     position, pos = _doubles(data, pos, end)
     velocity, pos = _doubles(data, pos, end)
     effort, pos = _doubles(data, pos, end)
-    return JointStateView(header, tuple(names), position, velocity, effort)
+    view = JointStateView(header, tuple(names), position, velocity, effort)
+    if not fast:
+        return view
+    if sum(len(v) for v in _JS_LAYOUTS.values()) >= _MAX_LAYOUTS:
+        _JS_LAYOUTS.clear()
+    _JS_LAYOUTS.setdefault(len(data), []).append(
+        _Layout(data, end, header.frame_id, view.name, names_end,
+                (len(position), len(velocity), len(effort))))
+    return view
 
 
 def decode_wrench(data: bytes) -> WrenchStampedView:
@@ -228,16 +292,41 @@ def _put_doubles(buf: bytearray, values: Sequence[float]) -> None:
         buf.extend(struct.pack(f'<{n}d', *values))
 
 
+#: (frame id, names, the three counts) -> (the bytes to the names' end, the rest's Struct)
+_JS_WRITERS: dict[tuple, tuple[bytes, struct.Struct]] = {}
+
+
+def _writer(frame_id: str, names: tuple[str, ...], counts: tuple[int, int, int]
+            ) -> tuple[bytes, struct.Struct]:
+    """The layout of a JointState of this shape: its bytes up to the names' end, and one
+    Struct for the stamp and the three sequences (counts, padding, values), as
+    :func:`_put_doubles` lays them out."""
+    key = (frame_id, names, counts)
+    w = _JS_WRITERS.get(key)
+    if w is None:
+        pre = _prefix(frame_id, names)
+        fmt, pos = ['<'], 12 + len(pre)
+        for n in counts:
+            pad = -(pos - 4) % 4
+            fmt.append(f'{pad}xI')
+            pos += pad + 4
+            if n:
+                pad = -(pos - 4) % 8
+                fmt.append(f'{pad}x{n}d')
+                pos += pad + 8 * n
+        w = (pre, struct.Struct(''.join(fmt)))
+        if len(_JS_WRITERS) < 1024:
+            _JS_WRITERS[key] = w
+    return w
+
+
 def encode_joint_state(names: Iterable[str], sec: int, nanosec: int,
                        position: Sequence[float] = (), velocity: Sequence[float] = (),
                        effort: Sequence[float] = (), frame_id: str = '') -> bytes:
-    buf = bytearray(_LE)
-    buf.extend(_STAMP['<'].pack(sec, nanosec))
-    buf.extend(_prefix(frame_id, tuple(names)))
-    _put_doubles(buf, position)
-    _put_doubles(buf, velocity)
-    _put_doubles(buf, effort)
-    return bytes(buf)
+    n1, n2, n3 = len(position), len(velocity), len(effort)
+    pre, tail = _writer(frame_id, tuple(names), (n1, n2, n3))
+    return b''.join((_LE, _STAMP['<'].pack(sec, nanosec), pre,
+                     tail.pack(n1, *position, n2, *velocity, n3, *effort)))
 
 
 def _stamped(frame_id: str, sec: int, nanosec: int, values: Sequence[float]) -> bytes:
