@@ -45,3 +45,19 @@ def test_clip_counts_saturated_joints():
     tau, n = clip_torque([150.0, -3.0, -1e9], [100.0, 100.0, 5.0])
     np.testing.assert_array_equal(tau, [100.0, -3.0, -5.0])
     assert n == 2
+
+
+def test_clip_per_joint_equals_numpy_clip_value_for_value():
+    """The per-joint path (a limit vector per joint) gives np.clip's numbers, signed zeros,
+    NaN and infinities included, and the same saturation count."""
+    rng = np.random.default_rng(3)
+    specials = np.array([0.0, -0.0, np.nan, np.inf, -np.inf, 100.0, -100.0, 1e-310])
+    for _ in range(500):
+        n = int(rng.integers(1, 8))
+        tau = np.where(rng.random(n) < 0.3, rng.choice(specials, n), rng.normal(0, 150, n))
+        lim = rng.choice([5.0, 100.0, np.inf], n)
+        got, sat = clip_torque(tau, lim)
+        want = np.clip(tau, -lim, lim)
+        assert got.dtype == np.float64 and got.shape == tau.shape
+        assert [v.hex() for v in got.tolist()] == [v.hex() for v in want.tolist()]
+        assert sat == int(np.count_nonzero(np.abs(tau) > lim))

@@ -29,8 +29,19 @@ SAFE_MODES = ('hold', 'damp')
 
 
 def clip_torque(tau: npt.ArrayLike, limit: npt.ArrayLike) -> tuple[np.ndarray, int]:
-    """``tau`` clipped to +-``limit`` [N m], and how many joints were saturated."""
+    """``tau`` clipped to +-``limit`` [N m], and how many joints were saturated.
+
+    A joint vector with a limit per joint (every node, every step) is clipped value by value
+    in Python: the same numbers as ``np.clip`` (no arithmetic; NaN stays NaN), without
+    NumPy's per-call cost on a few values."""
     tau = np.asarray(tau, dtype=np.float64)
+    if tau.ndim == 1 and isinstance(limit, np.ndarray) and limit.shape == tau.shape \
+            and limit.dtype == np.float64:
+        out, saturated = [], 0
+        for t, b in zip(tau.tolist(), limit.tolist()):
+            saturated += abs(t) > b
+            out.append(min(max(t, -b), b))
+        return np.array(out), saturated
     lim = np.broadcast_to(np.asarray(limit, dtype=np.float64), tau.shape)
     saturated = int(np.count_nonzero(np.abs(tau) > lim))
     return np.clip(tau, -lim, lim), saturated
