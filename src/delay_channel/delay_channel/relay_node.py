@@ -183,7 +183,11 @@ class Relay(Node):
         """The delay record of the sample in effect at t: ``stamp`` is its DelayLine time
         (when it counts as sent: a computed payload a period after its state), -inf for the
         initial one. z is the stamp of its state (the initial one's is 0 for a measured payload,
-        -T for a computed one: it stands for the step before the first)."""
+        -T for a computed one: it stands for the step before the first). Not built when no
+        one listens (a graph without observers: two messages a step saved; observers are
+        matched before step 0, plant_sim waits for them)."""
+        if self.pub_delay[direction].get_subscription_count() == 0:
+            return
         lag = self.laws[DIRECTIONS[direction][0]].lag * self.tc
         sent = 0.0 if stamp == -math.inf else stamp
         self.pub_delay[direction].publish(encode_vector3_stamped(

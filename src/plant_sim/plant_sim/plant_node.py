@@ -222,7 +222,8 @@ class PlantSim(Node):
         t = p.t if stamp_t is None else stamp_t
         f_h, f_e = p.forces()
         # serialized here (teleop_ros.wire): a third of the cost of rclpy's message objects
-        if self.pub_clock is not None:
+        if self.pub_clock is not None and self.pub_clock.get_subscription_count():
+            # (no one on /clock in a graph without observers: no message to build)
             self.pub_clock.publish(encode_clock(*stamp_parts(t)))
         if self.replay is not None:
             self.pub_js['master'].publish(self.replay['js'][p.k])
