@@ -338,7 +338,13 @@ def test_info(recorded):
     p = subprocess.run([BAGCLI, 'info', str(bag)], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0
     assert '/master/joint_states' in p.stdout and 'sensor_msgs/msg/JointState' in p.stdout
-    assert 'duration:  2.000 s' in p.stdout
+    # the bag's span of log times: the recorder's receive times on its /clock, so the last
+    # step's messages may be logged just before that step's /clock tick reaches it (another
+    # reader): up to a step or so short of the run's 2 s
+    logs = [m.log_time_ns for m in BagReader(bag).raw()]
+    span = (max(logs) - min(logs)) * 1e-9
+    assert f'duration:  {span:.3f} s' in p.stdout, (span, p.stdout[:300])
+    assert 1.9 <= span <= 2.001, span
     lines = {ln.split()[0]: ln for ln in p.stdout.splitlines() if ln.startswith('  /')}
     assert lines['/master/joint_states'].split()[-4:] == ['2001', 'msgs', '1000.0', 'Hz']
     assert lines['/master/robot_description'].split()[-4:] == ['1', 'msgs', '-', 'Hz']
