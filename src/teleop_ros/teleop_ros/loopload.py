@@ -34,10 +34,10 @@ def machine_cpu_times() -> tuple[float, float] | None:
         return None
     if not fields or fields[0] != 'cpu':
         return None
-    ticks = [float(v) for v in fields[1:9]]  # user nice system idle iowait irq softirq steal
+    ticks = [int(v) for v in fields[1:9]]  # user nice system idle iowait irq softirq steal
     hz = os.sysconf('SC_CLK_TCK') if hasattr(os, 'sysconf') else 100
     total = sum(ticks)
-    return (total - ticks[3] - ticks[4]) / hz, total / hz
+    return (total - ticks[3] - ticks[4]) / hz, total / hz  # (counted in whole ticks)
 
 
 class LoopLoad:
@@ -111,7 +111,9 @@ class LoopLoad:
         }
         m0, m1 = self._machine0, self._machine1
         if m0 is not None and m1 is not None and m1[1] > m0[1]:
-            out['machine_busy'] = (m1[0] - m0[0]) / (m1[1] - m0[1])
+            # within [0, 1]: the two differences are of rounded tick counts, and the kernel's
+            # iowait count may even step back
+            out['machine_busy'] = min(max((m1[0] - m0[0]) / (m1[1] - m0[1]), 0.0), 1.0)
         return out
 
     def describe(self) -> str:
