@@ -133,13 +133,22 @@ def test_log_time_is_sim_time_and_stamps_kept(recorded):
     assert np.all(late[:, 2] < prof(late[:, 0]) + 1e-3 + 1e-9)
     np.testing.assert_allclose(late[:, 0] - late[:, 1], late[:, 2], atol=1e-9)
     assert np.all(np.diff([m.log_time_ns for m in r.raw()]) >= 0)
-    # the relay answers ahead of the step (lookahead, d_min 0.2 s): a sample for step k is
-    # recorded before the recorder's clock reaches t_k. Here d_m >= 0.35 s, so one step at a
-    # time no sample would be in the bag less than 0.34 s after its stamp
-    recv = [(m.log_time_ns * 1e-9, msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
-            for m, msg in r.decoded(topics=['/channel/to_slave/joint_states'])]
-    assert prof(np.linspace(0.5, 2.0, 301)).min() > 0.34
-    assert min(a - b for a, b in recv if b > 0.5) < 0.3
+    # the relay answers ahead of the step (lookahead, d_min 0.2 s = 200 steps): its record of
+    # step m reaches the recorder before the master's state of step m - 50 does. One step at a
+    # time it would come after the state of step m. (By receipt order, not by log time: the
+    # recorder's /clock comes on another reader and can run ahead of a backlog of data.)
+    from geometry_msgs.msg import Vector3Stamped
+    from rclpy.serialization import deserialize_message
+    newest, ahead = -1, []
+    for m in r.raw(topics=['/master/joint_states', '/channel/delays/to_slave']):
+        cls = JointState if m.topic == '/master/joint_states' else Vector3Stamped
+        st = deserialize_message(m.data, cls).header.stamp
+        step = round((st.sec + st.nanosec * 1e-9) / 1e-3)
+        if cls is JointState:
+            newest = max(newest, step)
+        elif step > 500:
+            ahead.append(step - newest)
+    assert ahead and max(ahead) > 50, (max(ahead, default=None), len(ahead))
     # the relay's own report: exact to the step
     for raw, msg in r.decoded(topics=['/channel/delays/to_slave']):
         t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
