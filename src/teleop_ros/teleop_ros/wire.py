@@ -158,6 +158,22 @@ def _doubles(data: bytes, pos: int, end: str) -> tuple[tuple, int]:
     return _fixed(data, pos, end, n, 'a sequence of numbers') if n else ((), pos)
 
 
+def _sequences(order: str, pos: int, counts: tuple[int, int, int]) -> struct.Struct:
+    """One Struct for a JointState's three number sequences from offset ``pos`` on: each a
+    count (aligned to 4) and its doubles (aligned to 8), as :func:`_count`, :func:`_fixed`
+    and :func:`_put_doubles` lay them out."""
+    fmt = [order]
+    for n in counts:
+        pad = -(pos - 4) % 4
+        fmt.append(f'{pad}xI')
+        pos += pad + 4
+        if n:
+            pad = -(pos - 4) % 8
+            fmt.append(f'{pad}x{n}d')
+            pos += pad + 8 * n
+    return struct.Struct(''.join(fmt))
+
+
 class _Layout:
     """Where a JointState's parts lie, learnt from one full decode: a message of the same
     length whose encapsulation, frame id and names are the same bytes, and whose three counts
@@ -172,16 +188,7 @@ class _Layout:
         self.encap, self.order = bytes(data[:4]), order
         self.names_bytes, self.names_end = bytes(data[12:names_end]), names_end
         self.frame, self.names, self.counts = frame, names, counts
-        fmt, pos = [order], names_end
-        for n in counts:  # each: count (aligned to 4), then n doubles (aligned to 8)
-            pad = -(pos - 4) % 4
-            fmt.append(f'{pad}xI')
-            pos += pad + 4
-            if n:
-                pad = -(pos - 4) % 8
-                fmt.append(f'{pad}x{n}d')
-                pos += pad + 8 * n
-        self.tail = struct.Struct(''.join(fmt))
+        self.tail = _sequences(order, names_end, counts)
 
     def read(self, data: bytes) -> JointStateView | None:
         if not (data.startswith(self.encap) and data.startswith(self.names_bytes, 12)):
@@ -298,23 +305,13 @@ _JS_WRITERS: dict[tuple, tuple[bytes, struct.Struct]] = {}
 
 def _writer(frame_id: str, names: tuple[str, ...], counts: tuple[int, int, int]
             ) -> tuple[bytes, struct.Struct]:
-    """The layout of a JointState of this shape: its bytes up to the names' end, and one
-    Struct for the stamp and the three sequences (counts, padding, values), as
-    :func:`_put_doubles` lays them out."""
+    """The layout of a JointState of this shape: its bytes from the stamp's end to the names'
+    end, and one Struct for the three sequences (:func:`_sequences`)."""
     key = (frame_id, names, counts)
     w = _JS_WRITERS.get(key)
     if w is None:
         pre = _prefix(frame_id, names)
-        fmt, pos = ['<'], 12 + len(pre)
-        for n in counts:
-            pad = -(pos - 4) % 4
-            fmt.append(f'{pad}xI')
-            pos += pad + 4
-            if n:
-                pad = -(pos - 4) % 8
-                fmt.append(f'{pad}x{n}d')
-                pos += pad + 8 * n
-        w = (pre, struct.Struct(''.join(fmt)))
+        w = (pre, _sequences('<', 12 + len(pre), counts))
         if len(_JS_WRITERS) < 1024:
             _JS_WRITERS[key] = w
     return w
