@@ -355,7 +355,9 @@ def test_info(recorded):
     assert f'duration:  {span:.3f} s' in p.stdout, (span, p.stdout[:300])
     assert 1.9 <= span <= 2.001, span
     lines = {ln.split()[0]: ln for ln in p.stdout.splitlines() if ln.startswith('  /')}
-    assert lines['/master/joint_states'].split()[-4:] == ['2001', 'msgs', '1000.0', 'Hz']
+    # 2001 samples, 2000 intervals over the bag's span (1000 Hz for a span of 2 s)
+    assert lines['/master/joint_states'].split()[-4:] == ['2001', 'msgs', f'{2000 / span:.1f}',
+                                                          'Hz']
     assert lines['/master/robot_description'].split()[-4:] == ['1', 'msgs', '-', 'Hz']
     bad = subprocess.run([BAGCLI, 'info', '/nonexistent'], capture_output=True, text=True)
     assert bad.returncode == 2 and 'no such bag' in bad.stderr
