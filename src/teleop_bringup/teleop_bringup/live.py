@@ -123,24 +123,17 @@ def live_observer(live: LiveServer, context: Any) -> Any:
     observer (``teleop-launch --record BAG --foxglove``). Best effort, keep last 100: it never
     holds the graph back, and a sample it misses is only missing from the view (the bag has
     it). plant_sim counts it as one of ``graph.expected_observers``."""
-    from geometry_msgs.msg import Vector3Stamped, WrenchStamped
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-
-    from teleop_ros import topics
+    from std_msgs.msg import Float64MultiArray
 
     qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                      reliability=ReliabilityPolicy.BEST_EFFORT,
                      durability=DurabilityPolicy.VOLATILE)
     node = Node('teleop_live_observer', context=context)
-    entries = [(Clock, topics.CLOCK)]
-    for s in ('master', 'slave'):
-        entries += [(JointState, topics.joint_states(s)), (WrenchStamped, topics.wrench(s)),
-                    (JointState, topics.effort_command(s)), (JointState, topics.to_side(s)),
-                    (Vector3Stamped, topics.delays_to(s))]
-    for mtype, topic in entries:
+    # the served topics but the controllers' diagnostics (only the collector keeps those)
+    entries = [(t, m) for t, m in served_topics() if m is not Float64MultiArray]
+    for topic, mtype in entries:
         name = node.resolve_topic_name(topic)
         node.create_subscription(mtype, topic, lambda b, n=name, t=mtype: live.log(n, t, b), qos,
                                  raw=True)
