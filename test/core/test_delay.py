@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from teleop_core.delay import (ConstantDelay, DelayLine, JitterDelay, SinusoidDelay, TraceDelay,
-                               block_uniform, visible_indices)
+from teleop_core.delay import (ConstantDelay, DelayLine, JitterDelay, ScaledDelay, SinusoidDelay,
+                               TraceDelay, block_uniform, visible_indices)
 from teleop_core.errors import ScenarioError
 
 T = np.arange(0, 20001) * 1e-3
@@ -119,6 +119,34 @@ def test_streaming_line_equals_precomputed(kw):
     line = DelayLine(prof, 'init', period_s=1e-3, **kw)
     pre_kw = {k: v for k, v in kw.items()}
     np.testing.assert_array_equal(_stream(line, t), visible_indices(prof, t, t, **pre_kw))
+
+
+@pytest.mark.parametrize('period', [1e-3, 5e-4, 2e-3])
+def test_on_grid_is_the_profile_at_the_grid_time(period):
+    """The cached grid values (the relay's, at every lock-step step) are the very numbers a
+    call at step * period gives, across block boundaries and for every kind of profile."""
+    profiles = [ConstantDelay(0.1), SinusoidDelay(0.3, [0.1, 0.05], [1.0, 7.3], [0.2, 1.1]),
+                TraceDelay([0.0, 1.0, 2.5, 7.0], [0.1, 0.3, 0.05, 0.2]),
+                JitterDelay(SinusoidDelay(0.3, [0.1], [2.0], [0.0]), 0.02, 0.05, seed=7),
+                ScaledDelay(SinusoidDelay(0.3, [0.1], [2.0], [0.3]), 1.7)]
+    steps = [*range(0, 9000, 7), 4095, 4096, 8191, 8192, 3, 0]  # and back to earlier blocks
+    for prof in profiles:
+        got = [prof.on_grid(m, period) for m in steps]
+        assert got == [float(prof(m * period)) for m in steps], type(prof).__name__
+
+
+@pytest.mark.parametrize('kw', [dict(semantics='sample'), dict(semantics='packet')])
+def test_line_with_the_callers_delay_equals_the_line_without(kw):
+    """visible and push with the delay given (DelayProfile.on_grid) shows what they show when
+    they evaluate the profile themselves."""
+    prof = JitterDelay(SinusoidDelay(0.2, [0.1], [3.0], [0.3]), 0.08, 0.01, seed=2)
+    own, given = (DelayLine(prof, 'init', period_s=1e-3, **kw) for _ in range(2))
+    for k in range(3000):
+        t = k * 1e-3
+        own.push(t, k)
+        given.push(t, k, prof.on_grid(k, 1e-3))
+        assert own.visible(t) == given.visible(t, prof.on_grid(k, 1e-3))
+    assert own.delivered == given.delivered > 400
 
 
 def test_packet_reorder_really_reorders_and_fifo_does_not():

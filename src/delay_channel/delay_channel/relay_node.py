@@ -42,7 +42,7 @@ from teleop_core.delay import DelayLine, lookahead_steps
 from teleop_core.scenario import build
 from teleop_ros import qos, topics
 from teleop_ros.channel import decode_payload, input_topic, payload_bytes, sends_state
-from teleop_ros.conversions import joint_state_bytes, side_joint_names, to_stamp
+from teleop_ros.conversions import joint_state_bytes, side_joint_names, stamp_parts
 from teleop_ros.params import declare_scenario
 from teleop_ros.runner import realtime_priority, run_node
 from teleop_ros.validation import InputGuard
@@ -141,12 +141,15 @@ class Relay(Node):
             lag = self.laws[src].lag * self.tc  # a computed payload leaves a period later
             if self._valid(topic, msg, src):
                 self.guard.accept(topic)
-                line.push(t + lag if lag else t, data)
+                if lag:
+                    line.push(t + lag, data)
+                else:  # on the grid: the profile's cached value at step k
+                    line.push(t, data, line.profile.on_grid(k, self.tc))
             # lag: this message answers step k + 1 at the receiver; the record of step 0
             # (the receiver's initial payload) comes with the first message
             lag_steps = self.laws[src].lag
             if lag_steps and k == 0:
-                self._record(direction, 0.0, to_stamp(0.0), -math.inf)
+                self._record(direction, 0.0, 0.0, -math.inf)
             # lookahead: nothing sent after this message can be visible before step
             # k + lag + L, so every step up to it is answered now
             last = k + lag_steps + self.lookahead[direction]
@@ -154,9 +157,9 @@ class Relay(Node):
                 last = min(last, self.final_step)
             for m in range(self.answered[direction] + 1, last + 1):
                 t_out = m * self.tc
-                stamp, out = line.visible(t_out)
+                stamp, out = line.visible(t_out, line.profile.on_grid(m, self.tc))
                 self.pub[direction].publish(out)
-                self._record(direction, t_out, to_stamp(t_out), stamp)
+                self._record(direction, t_out, t_out, stamp, m)
             self.answered[direction] = max(self.answered[direction], last)
             return
         ns = self.guard.stamp_ok(topic, msg.header.stamp)
@@ -174,13 +177,15 @@ class Relay(Node):
             return self.guard.joint_values(topic, msg, self.names[src], src) is not None
         return decode_payload(self.guard, topic, msg, law, self.names[src], src) is not None
 
-    def _forward(self, direction: str, t: float, recv_stamp: object, stamp: float,
+    def _forward(self, direction: str, t: float, recv_t: float, stamp: float,
                  msg: bytes) -> None:
         self.pub[direction].publish(msg)
-        self._record(direction, t, recv_stamp, stamp)
+        self._record(direction, t, recv_t, stamp)
 
-    def _record(self, direction: str, t: float, recv_stamp: object, stamp: float) -> None:
-        """The delay record of the sample in effect at t: ``stamp`` is its DelayLine time
+    def _record(self, direction: str, t: float, recv_t: float, stamp: float,
+                step: int | None = None) -> None:
+        """The delay record of the sample in effect at t (``step``: t's step in lock-step),
+        stamped ``recv_t`` [s]: ``stamp`` is its DelayLine time
         (when it counts as sent: a computed payload a period after its state), -inf for the
         initial one. z is the stamp of its state (the initial one's is 0 for a measured payload,
         -T for a computed one: it stands for the step before the first). Not built when no
@@ -190,9 +195,10 @@ class Relay(Node):
             return
         lag = self.laws[DIRECTIONS[direction][0]].lag * self.tc
         sent = 0.0 if stamp == -math.inf else stamp
+        profile = self.lines[direction].profile
+        requested = profile(t) if step is None else profile.on_grid(step, self.tc)
         self.pub_delay[direction].publish(encode_vector3_stamped(
-            '', recv_stamp.sec, recv_stamp.nanosec, float(self.lines[direction].profile(t)),
-            t - sent, sent - lag))
+            '', *stamp_parts(recv_t), float(requested), t - sent, sent - lag))
 
     def realtime_tick(self) -> None:
         if self.t0 is None:
@@ -202,7 +208,7 @@ class Relay(Node):
             stamp, msg = line.visible(now)
             if stamp > self.last_sent[direction]:
                 self.last_sent[direction] = stamp
-                self._forward(direction, now, to_stamp(now + self.t0), stamp, msg)
+                self._forward(direction, now, now + self.t0, stamp, msg)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -39,6 +39,7 @@ Arr = npt.NDArray[np.float64]
 #: Stamps within this of the cut-off count as old enough (guards float rounding on the grid).
 TOLERANCE_S = 1e-9
 _BLOCK = 1024
+_GRID_BLOCK = 4096
 
 
 def block_uniform(seed: int, start: int, count: int) -> Arr:
@@ -66,6 +67,18 @@ class DelayProfile:
         arr = np.asarray(t, dtype=np.float64)
         out = np.maximum(self._eval(np.atleast_1d(arr)), 0.0)
         return float(out[0]) if arr.ndim == 0 else out
+
+    def on_grid(self, step: int, period_s: float) -> float:
+        """d(step * period_s) [s], the value ``self(step * period_s)`` gives, from a cached
+        block of 4,096 grid times (one array evaluation instead of one per step: a node that
+        asks at every control step spends a few us, not tens)."""
+        block, i = divmod(step, _GRID_BLOCK)
+        cache = self.__dict__.get('_grid')
+        if cache is None or cache[0] != (block, period_s):
+            start = block * _GRID_BLOCK
+            values = self(np.arange(start, start + _GRID_BLOCK) * period_s)
+            cache = self._grid = ((block, period_s), values.tolist())
+        return cache[1][i]
 
     def _eval(self, t: Arr) -> Arr:
         raise NotImplementedError
@@ -245,7 +258,9 @@ class DelayLine:
         self._last_arrival = -math.inf
         self.sent = self.lost = self.delivered = 0
 
-    def push(self, stamp: float, payload: Any) -> None:
+    def push(self, stamp: float, payload: Any, delay: float | None = None) -> None:
+        """Send ``payload`` at ``stamp`` [s]; ``delay``: the profile's d(stamp) [s] if the
+        caller has it (packet semantics use it)."""
         self.sent += 1
         if self.semantics == 'sample':
             if self._stamps and stamp < self._stamps[-1]:
@@ -261,16 +276,18 @@ class DelayLine:
         if self.loss > 0.0 and block_uniform(self.seed, seq, 1)[0] < self.loss:
             self.lost += 1
             return
-        arrival = stamp + float(self.profile(stamp))
+        arrival = stamp + (float(self.profile(stamp)) if delay is None else delay)
         if self.ordering == 'fifo':
             arrival = max(arrival, self._last_arrival)
             self._last_arrival = arrival
         heapq.heappush(self._heap, (arrival, seq, stamp, payload))
 
-    def visible(self, now: float) -> tuple[float, Any]:
-        """(stamp, payload) seen by the receiver at ``now``; stamp -inf means the initial state."""
+    def visible(self, now: float, delay: float | None = None) -> tuple[float, Any]:
+        """(stamp, payload) seen by the receiver at ``now``; stamp -inf means the initial state.
+        ``delay``: the profile's d(now) [s] if the caller has it (:meth:`DelayProfile.on_grid`)."""
         if self.semantics == 'sample':
-            cutoff = now - float(self.profile(now)) + TOLERANCE_S
+            d = float(self.profile(now)) if delay is None else delay
+            cutoff = now - d + TOLERANCE_S
             k = bisect.bisect_right(self._stamps, cutoff) - 1
             if k >= 0:
                 self._held = (self._stamps[k], self._payloads[k])
