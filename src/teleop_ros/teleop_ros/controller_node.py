@@ -27,6 +27,7 @@ are always within the limits and finite.
 
 from __future__ import annotations
 
+import math
 import time
 from collections import deque
 
@@ -267,11 +268,11 @@ class ControllerNode(Node):
         self.pub_channel.publish(payload_bytes(self.controller, self.names,
                                                from_stamp(stamp), payload))
 
-    def _send_computed(self, stamp: object, payload: np.ndarray | None = None) -> None:
-        """After a step: a computed payload (lag 1), or the last one again when the law did
-        not run (safe torque), so that a lock-step channel still gets one per step."""
+    def _send_computed(self, stamp: object) -> None:
+        """When the law did not run (safe torque): a computed payload's (lag 1) last value
+        again, so that a lock-step channel still gets one per step."""
         if self.sends_payload and self.lag:
-            self._send(stamp, self.last_payload if payload is None else payload)
+            self._send(stamp, self.last_payload)
 
     # ---- output
     def _set_mode(self, safe: bool, now: float, q: np.ndarray) -> None:
@@ -328,17 +329,21 @@ class ControllerNode(Node):
             return
         if self.sends_payload and self.lag == 0 and self.mode != 'lockstep':
             self._send(state.header.stamp, self.controller.emit(q, qd, self.force))
-        norms = self.controller.estimate_norms()
+        # the estimates' norms before this step's update, on the steps that report them
+        k = step_of(state.header.stamp, self.tc)
+        report = k % self.scenario.graph.diagnostics_every == 0
+        norms = self.controller.estimate_norms() if report else None
         tau = self.controller.step(q, qd, self.remote_payload, self.force)
-        if not np.all(np.isfinite(tau)):
+        if not math.isfinite(sum(map(abs, tau))):  # NaN and Inf propagate through the sum
             self.guard.reject(self.topic_state, 'non_finite', 'the control law gave a non-finite '
                               'torque for this input; safe torque instead')
             self._publish_safe(state.header.stamp)
             self._send_computed(state.header.stamp)
             return
-        self._send_computed(state.header.stamp, self.controller.emit(q, qd, self.force))
+        if self.sends_payload and self.lag:  # a computed payload: after the law ran
+            self._send(state.header.stamp, self.controller.emit(q, qd, self.force))
         tau, _ = clip_torque(tau, self.limit)  # the core limits it already; never trust one layer
-        if step_of(state.header.stamp, self.tc) % self.scenario.graph.diagnostics_every == 0:
+        if norms is not None:
             # [t_s, estimate norm 1, estimate norm 2, torque saturations, rejected messages]
             self.pub_diag.publish(Float64MultiArray(data=[
                 stamp_ns(state.header.stamp) * 1e-9, norms[0], norms[1],
