@@ -119,6 +119,51 @@ def _stamped_vectors_and_clock() -> None:
     assert wire.decode_clock(serialize_message(c)).clock.nanosec == c.clock.nanosec
 
 
+def test_a_learnt_wrench_layout_reads_what_a_full_parse_reads(monkeypatch):
+    """After one wrench (or Vector3Stamped) of a length and frame id, the next ones are read
+    with the learnt layout (no parse of the header), equal to rclpy's reading; one of the same
+    length with another frame id is parsed in full and read right."""
+    def wrench(frame: str) -> WrenchStamped:
+        w = WrenchStamped()
+        w.header.stamp.sec, w.header.stamp.nanosec = RNG.randrange(2**31), RNG.randrange(10**9)
+        w.header.frame_id = frame
+        (w.wrench.force.x, w.wrench.force.y, w.wrench.force.z, w.wrench.torque.x,
+         w.wrench.torque.y, w.wrench.torque.z) = _values(6)
+        return w
+
+    def check(w: WrenchStamped, data: bytes) -> None:
+        v = wire.decode_wrench(data)
+        assert (v.header.stamp.sec, v.header.stamp.nanosec, v.header.frame_id) == \
+            (w.header.stamp.sec, w.header.stamp.nanosec, w.header.frame_id)
+        got = (v.wrench.force.x, v.wrench.force.y, v.wrench.force.z, v.wrench.torque.x,
+               v.wrench.torque.y, v.wrench.torque.z)
+        want = (w.wrench.force.x, w.wrench.force.y, w.wrench.force.z, w.wrench.torque.x,
+                w.wrench.torque.y, w.wrench.torque.z)
+        assert [x.hex() for x in got] == [x.hex() for x in want]
+
+    first = wrench('master/tip')
+    check(first, serialize_message(first))  # learnt
+    with monkeypatch.context() as mp:  # the learnt layout alone: no full parse
+        mp.setattr(wire, '_header', None)
+        for _ in range(50):
+            w = wrench('master/tip')
+            check(w, serialize_message(w))
+            check(w, wire.encode_wrench('master/tip', w.header.stamp.sec,
+                                        w.header.stamp.nanosec,
+                                        (w.wrench.force.x, w.wrench.force.y, w.wrench.force.z),
+                                        (w.wrench.torque.x, w.wrench.torque.y,
+                                         w.wrench.torque.z)))
+    other = wrench('slave_/tip')  # the same length, another frame id
+    assert len(serialize_message(other)) == len(serialize_message(first))
+    check(other, serialize_message(other))
+    s = Vector3Stamped()  # three numbers: a layout of its own at any length
+    s.header.frame_id = 'master/tip'
+    s.vector.x, s.vector.y, s.vector.z = 1.5, -2.0, 3.25
+    d = wire.decode_vector3_stamped(serialize_message(s))
+    assert (d.header.frame_id, d.vector.x, d.vector.y, d.vector.z) == ('master/tip', 1.5, -2.0,
+                                                                       3.25)
+
+
 def test_big_endian_and_trailing_bytes():
     """A big-endian message (encapsulation 0x0000) decodes; trailing bytes are ignored."""
     import struct

@@ -237,17 +237,39 @@ def decode_joint_state(data: bytes) -> JointStateView:
     return view
 
 
-def decode_wrench(data: bytes) -> WrenchStampedView:
+#: learnt layouts of a header and n doubles (a wrench: 6, a Vector3Stamped: 3), by (n, length):
+#: (the encapsulation's bytes, the frame id's bytes, the frame id, a Struct of stamp and numbers)
+_FIXED_LAYOUTS: dict[tuple[int, int], tuple[bytes, bytes, str, struct.Struct]] = {}
+
+
+def _stamped_values(data: bytes, n: int, what: str) -> tuple[Header, tuple]:
+    """A header and ``n`` doubles. A message with the encapsulation and frame id bytes of an
+    earlier one of the same length has its numbers at the same offsets: one unpack reads it
+    (what the full parse would read). Any other is parsed in full, and its layout learnt."""
+    fast = type(data) is bytes
+    layout = _FIXED_LAYOUTS.get((n, len(data))) if fast else None
+    if layout is not None and data.startswith(layout[0]) and data.startswith(layout[1], 12):
+        v = layout[3].unpack_from(data)
+        return Header(Time(v[0], v[1]), layout[2]), v[2:]
     end = _order(data)
     header, pos = _header(data, end)
-    v, _ = _fixed(data, pos, end, 6, 'a vector')
+    v, stop = _fixed(data, pos, end, n, what)
+    if fast:
+        if len(_FIXED_LAYOUTS) >= _MAX_LAYOUTS:
+            _FIXED_LAYOUTS.clear()
+        skip = stop - 8 * n - 12  # from the stamp's end to the numbers
+        _FIXED_LAYOUTS[(n, len(data))] = (bytes(data[:4]), bytes(data[12:pos]), header.frame_id,
+                                         struct.Struct(f'{end}4xiI{skip}x{n}d'))
+    return header, v
+
+
+def decode_wrench(data: bytes) -> WrenchStampedView:
+    header, v = _stamped_values(data, 6, 'a vector')
     return WrenchStampedView(header, Wrench(Vector3(*v[:3]), Vector3(*v[3:])))
 
 
 def decode_vector3_stamped(data: bytes) -> Vector3StampedView:
-    end = _order(data)
-    header, pos = _header(data, end)
-    v, _ = _fixed(data, pos, end, 3, 'a vector')
+    header, v = _stamped_values(data, 3, 'a vector')
     return Vector3StampedView(header, Vector3(*v))
 
 
@@ -326,13 +348,23 @@ def encode_joint_state(names: Iterable[str], sec: int, nanosec: int,
                      tail.pack(n1, *position, n2, *velocity, n3, *effort)))
 
 
+#: (frame id, count) -> one Struct for a header and that many doubles (the frame id's bytes and
+#: padding packed as one string)
+_STAMPED_WRITERS: dict[tuple[str, int], tuple[bytes, struct.Struct]] = {}
+
+
 def _stamped(frame_id: str, sec: int, nanosec: int, values: Sequence[float]) -> bytes:
-    buf = bytearray(_LE)
-    buf.extend(_STAMP['<'].pack(sec, nanosec))
-    _put_string(buf, frame_id)
-    _pad(buf, 8)
-    buf.extend(struct.pack(f'<{len(values)}d', *values))
-    return bytes(buf)
+    key = (frame_id, len(values))
+    w = _STAMPED_WRITERS.get(key)
+    if w is None:
+        buf = bytearray(_LE + bytes(8))
+        _put_string(buf, frame_id)
+        _pad(buf, 8)
+        pre = bytes(buf[12:])
+        w = (pre, struct.Struct(f'<4siI{len(pre)}s{len(values)}d'))
+        if len(_STAMPED_WRITERS) < 1024:
+            _STAMPED_WRITERS[key] = w
+    return w[1].pack(_LE, sec, nanosec, w[0], *values)
 
 
 def encode_wrench(frame_id: str, sec: int, nanosec: int, force: Sequence[float],
