@@ -22,6 +22,12 @@ def _assert_equal_to_monolithic(res, overrides, tol=1e-9, scenario='paper', indi
         a, b = getattr(res, name), getattr(mono, name)
         assert np.all(np.isfinite(a)), f'{name} has gaps'
         assert np.abs(a - b).max() <= tol, (name, np.abs(a - b).max())
+    # the controllers' diagnostics: the estimates' norms at every step that reports them, the
+    # run's last step too (they come on a topic of their own, and trailed the rest once)
+    every = load_scenario(scenario, overrides).graph.diagnostics_every
+    reported = np.arange(0, res.norms.shape[0], every)
+    assert reported[-1] >= res.norms.shape[0] - every
+    assert np.abs(res.norms[reported] - mono.norms[reported]).max() <= tol
     if not indices:
         return
     np.testing.assert_array_equal(np.maximum(res.idx_f, 0), np.maximum(mono.idx_f, 0))
@@ -201,3 +207,46 @@ def test_benchmark_graph_cells_equal_the_monolithic_runs(domain_id):
     assert p.returncode == 0, p.stdout + p.stderr
     assert 'tdpa/wall@1000/loss:0.2: graph - monolithic' in p.stdout
     assert 'graph = monolithic within 1e-9 rad' in p.stdout
+
+
+def test_collector_waits_for_the_last_diagnostics(domain_id, monkeypatch):
+    """A run whose per-step series are all in is not complete before each controller's
+    diagnostics of the last reporting step are (they come on a topic of their own), or a
+    grace period has passed (a controller in safe mode at the end sends none)."""
+    import rclpy
+    from rclpy.context import Context
+    from types import SimpleNamespace
+
+    from teleop_bringup import collector as col
+
+    scn = load_scenario('paper', ['duration_s=0.1'])
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=domain_id)
+    try:
+        c = col.Collector(scn, context=ctx)
+        run = c.run
+        assert run.steps == 100 and not run.diagnostics_complete
+        for side in ('master', 'slave'):
+            run.on_diag(side, SimpleNamespace(data=[0.09, 1.0, 2.0, 0.0, 0.0]))
+        assert not run.diagnostics_complete  # step 90: not the last that reports
+        run.on_diag('master', SimpleNamespace(data=[0.1, 1.0, 2.0, 0.0, 0.0]))
+        assert not run.diagnostics_complete
+        run.on_diag('slave', SimpleNamespace(data=[0.1, 1.0, 2.0, 0.0, 0.0]))
+        assert run.diagnostics_complete
+        # the collector's view: series complete, diagnostics not yet, then the grace runs out
+        fake = SimpleNamespace(complete=True, diagnostics_complete=False)
+        c.run = fake
+        clock = [100.0]
+        monkeypatch.setattr(col.time, 'monotonic', lambda: clock[0])
+        assert not c.complete
+        clock[0] += col.DIAGNOSTICS_GRACE_S * 0.9
+        assert not c.complete
+        clock[0] += col.DIAGNOSTICS_GRACE_S * 0.2
+        assert c.complete
+        c.complete_since, fake.diagnostics_complete = None, True
+        assert c.complete
+        c.run = run
+        c.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
+

@@ -172,6 +172,17 @@ class RunAssembler:
                     and bool(np.isfinite(self.stamp_f).all() and np.isfinite(self.stamp_b).all()))
         return all(len(v) >= self.steps + 1 for v in self.state_times.values())
 
+    @property
+    def diagnostics_complete(self) -> bool:
+        """Lock-step: each running controller's diagnostics of the last step that reports
+        them are in (they come on a topic of their own, and can trail the per-step series).
+        A controller in safe mode at that step sends none: wait for this with a time limit."""
+        if not self.lockstep:
+            return True
+        last = self.steps - self.steps % self.scenario.graph.diagnostics_every
+        cols = [2] if self.master_replayed else [0, 2]
+        return all(np.isfinite(self.data['norms'][last, c]) for c in cols)
+
     def result(self) -> SimResult:
         """The run (estimate norms forward-filled between diagnostics)."""
         t = np.arange(self.steps + 1) * self.tc

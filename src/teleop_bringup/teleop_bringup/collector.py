@@ -4,6 +4,7 @@ during the run, decoded afterwards by the same assembler the bag analysis uses."
 
 from __future__ import annotations
 
+import time
 from typing import Any, Callable
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
@@ -24,6 +25,9 @@ SIDES = ('master', 'slave')
 DECODERS: dict[type, Callable[[bytes], Any]] = {
     JointState: decode_joint_state, WrenchStamped: decode_wrench,
     Vector3Stamped: decode_vector3_stamped}
+
+#: how long a complete run waits for the controllers' last diagnostics [s]
+DIAGNOSTICS_GRACE_S = 1.0
 
 __all__ = ['Collector']
 
@@ -54,6 +58,7 @@ class Collector(Node):
                     self.phase1.append(sub)
         self.phase2_done = False
         self.undecodable = 0
+        self.complete_since: float | None = None
         self.gate = self.create_timer(0.02, self._open_phase2)
 
     def _subscribe(self, mtype: type, topic: str) -> Any:
@@ -111,8 +116,17 @@ class Collector(Node):
 
     @property
     def complete(self) -> bool:
+        """Every step of every per-step series is in, and the controllers' last diagnostics
+        (or :data:`DIAGNOSTICS_GRACE_S` has passed since the rest was complete: a controller
+        in safe mode at the end sends none)."""
         self.decode()
-        return self.run.complete
+        if not self.run.complete:
+            return False
+        if self.run.diagnostics_complete:
+            return True
+        if self.complete_since is None:
+            self.complete_since = time.monotonic()
+        return time.monotonic() - self.complete_since > DIAGNOSTICS_GRACE_S
 
     def result(self) -> SimResult:
         self.decode()
