@@ -38,6 +38,38 @@ def bare_round_trip(count: int = 3000) -> dict[str, float]:
     return json.loads(out.strip().splitlines()[-1])
 
 
+def publish_cost(profile: str, count: int = 4000) -> dict[str, float]:
+    """bench/publish_cost.py's figures with the Fast DDS profile file ``profile``."""
+    import json
+    env = {**ros_env(_domain()), 'FASTRTPS_DEFAULT_PROFILES_FILE': profile}
+    sub = subprocess.Popen([sys.executable, str(HERE / 'publish_cost.py'), 'sub', str(count)],
+                           env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        out = subprocess.run([sys.executable, str(HERE / 'publish_cost.py'), 'pub', str(count)],
+                             env=env, capture_output=True, text=True, timeout=120).stdout
+    finally:
+        sub.wait(30)
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def publish_costs(reps: int) -> tuple[dict[str, float], dict[str, float]]:
+    """Per-publish cost with the testbed's profile and with the same profile less its nack
+    suppression (Fast DDS's default, 0), alternated; medians."""
+    from teleop_ros.runner import DDS_PROFILE
+    text = Path(DDS_PROFILE).read_text()
+    without = re.sub(r'\s*<nackSupressionDuration>.*?</nackSupressionDuration>', '', text)
+    assert without != text
+    runs: dict[str, list[dict[str, float]]] = {'ours': [], 'none': []}
+    with tempfile.TemporaryDirectory() as tmp:
+        plain = Path(tmp) / 'no_nack_suppression.xml'
+        plain.write_text(without)
+        for _ in range(reps):
+            runs['ours'].append(publish_cost(DDS_PROFILE))
+            runs['none'].append(publish_cost(str(plain)))
+    return tuple({k: statistics.median(r[k] for r in runs[w]) for k in ('cpu_us', 'switches')}
+                 for w in ('ours', 'none'))  # type: ignore[return-value]
+
+
 def relay_hop() -> dict[str, float]:
     """Median one-way latency of one hop through delay_channel's relay (zero delay, lock-step)
     and through a bare rclpy relay, measured by the same pinger."""
@@ -266,6 +298,7 @@ def rows(reps: int) -> list[dict[str, str]]:
     rt = graph_alone(10.0, 'realtime')
     rtp = graph_alone(10.0, 'realtime', priority=80)
     hop = relay_hop()
+    pc_ours, pc_none = publish_costs(max(2, reps // 2))
     acc = delay_accuracy(5.0)
     val = validation_cost()
     cod = codec_cost()
@@ -280,6 +313,12 @@ def rows(reps: int) -> list[dict[str, str]]:
             f"JointState {val['state'] * 1e6:.1f} us, WrenchStamped {val['wrench'] * 1e6:.1f} us",
             f"one step of the proposed law {val['law'] * 1e6:.1f} us",
             f"{val['state'] / val['law']:.2f}x the law per state"),
+        row('one reliable publish (JointState, 2 kHz, one subscriber in another process): CPU of '
+            'the publishing process, all threads (the testbed\'s Fast DDS profile)',
+            f"{pc_ours['cpu_us']:.1f} us, {pc_ours['switches']:.2f} voluntary thread switches",
+            f"without its nack suppression (Fast DDS's 0): {pc_none['cpu_us']:.1f} us, "
+            f"{pc_none['switches']:.2f} switches", f"{pc_none['cpu_us'] / pc_ours['cpu_us']:.2f}x "
+            'cheaper'),
         row('bare rclpy: two-process publish/answer round trip (JointState)',
             f'median {rtt * 1e6:.0f} us, p99 {p99 * 1e6:.0f} us, {per_s:,.0f}/s',
             bar='the reference for the rows below'),

@@ -1,7 +1,7 @@
 """The Fast DDS defaults every node applies (teleop_ros/fastdds_profile.xml): a reliable
 writer's heartbeat of 50 ms, so that waiting for a run's last samples to be acknowledged
-takes a heartbeat, not Fast DDS's default 3 s; participant announcements every 250 ms; a
-profile file the user names wins."""
+takes a heartbeat, not Fast DDS's default 3 s; NACKs suppressed for 5 ms after a sample;
+participant announcements every 250 ms; a profile file the user names wins."""
 
 from __future__ import annotations
 
@@ -21,6 +21,14 @@ def test_the_profile_sets_a_50_ms_heartbeat_and_no_qos():
     hb = pubs[0].find(f'{NS}times/{NS}heartbeatPeriod')
     assert (int(hb.find(f'{NS}sec').text), int(hb.find(f'{NS}nanosec').text)) == (0, 50_000_000)
     assert pubs[0].find(f'{NS}qos') is None  # every QoS policy stays the node's
+
+
+def test_the_profile_suppresses_nacks_for_5_ms():
+    """A nack suppression duration of 5 ms (Fast DDS's default 0 re-arms a timer, and wakes
+    the event thread, on every publish; the profile's comment and the bench row say more)."""
+    root = ET.parse(runner.DDS_PROFILE).getroot()
+    d = root.find(f'{NS}publisher/{NS}times/{NS}nackSupressionDuration')
+    assert (int(d.find(f'{NS}sec').text), int(d.find(f'{NS}nanosec').text)) == (0, 5_000_000)
 
 
 def test_the_profile_announces_participants_every_250_ms():

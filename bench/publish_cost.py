@@ -1,0 +1,72 @@
+"""The CPU one reliable publish costs the publishing process (all its threads: the caller and
+Fast DDS's), and its voluntary thread switches, at 2 kHz to one subscriber in another process.
+
+    python bench/publish_cost.py sub N &      python bench/publish_cost.py pub N
+The Fast DDS profile is the environment's (FASTRTPS_DEFAULT_PROFILES_FILE). The publisher
+prints one JSON line: cpu_us (per publish) and switches (per publish).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import sys
+import time
+
+import rclpy
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from teleop_ros.qos import LOCKSTEP, LOCKSTEP_READER
+from teleop_ros.runner import make_executor
+from teleop_ros.wire import encode_joint_state
+
+
+def _switches() -> int:
+    total = 0
+    for tid in os.listdir('/proc/self/task'):
+        with open(f'/proc/self/task/{tid}/status') as f:
+            for line in f:
+                if line.startswith('voluntary_ctxt_switches'):
+                    total += int(line.split()[1])
+    return total
+
+
+def main() -> int:
+    role, count = sys.argv[1], int(sys.argv[2])
+    rclpy.init()
+    node = Node(f'publish_cost_{role}')
+    if role == 'sub':
+        got = [0]
+        node.create_subscription(JointState, 'cost', lambda _b: got.__setitem__(0, got[0] + 1),
+                                 LOCKSTEP_READER, raw=True)
+        ex = make_executor()
+        ex.add_node(node)
+        deadline = time.monotonic() + 120
+        while got[0] < count and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+        ex.shutdown()
+        return 0
+    pub = node.create_publisher(JointState, 'cost', LOCKSTEP)
+    deadline = time.monotonic() + 60
+    while pub.get_subscription_count() < 1:
+        time.sleep(0.01)
+        if time.monotonic() > deadline:
+            print(json.dumps({'error': 'no subscriber'}))
+            return 1
+    time.sleep(0.3)
+    data = encode_joint_state(['j1', 'j2'], 0, 0, [0.1, 0.2], [0.0, 0.0], [0.0, 0.0])
+    r0, s0 = resource.getrusage(resource.RUSAGE_SELF), _switches()
+    for _ in range(count):
+        pub.publish(data)
+        time.sleep(0.0005)
+    r1, s1 = resource.getrusage(resource.RUSAGE_SELF), _switches()
+    # the sleeps' own wake-ups are in both figures, whatever the profile
+    cpu = r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
+    print(json.dumps({'cpu_us': cpu / count * 1e6, 'switches': (s1 - s0) / count}))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
