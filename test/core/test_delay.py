@@ -135,6 +135,21 @@ def test_on_grid_is_the_profile_at_the_grid_time(period):
         assert got == [float(prof(m * period)) for m in steps], type(prof).__name__
 
 
+def test_at_is_the_profile_within_rounding():
+    """The one-time evaluation of real-time nodes: the profile's value within a few units in
+    the last place (plain-Python sines), never negative, for every kind of profile."""
+    profiles = [ConstantDelay(0.1), SinusoidDelay(0.3, [0.1, 0.05], [1.0, 7.3], [0.2, 1.1]),
+                SinusoidDelay(0.1, [0.1], [50.0], [0.0]),  # touches zero
+                TraceDelay([0.0, 1.0, 2.5, 7.0], [0.1, 0.3, 0.05, 0.2]),
+                JitterDelay(SinusoidDelay(0.3, [0.1], [2.0], [0.0]), 0.02, 0.05, seed=7),
+                ScaledDelay(SinusoidDelay(0.3, [0.1], [2.0], [0.3]), 1.7)]
+    times = np.random.default_rng(3).uniform(0.0, 1e5, 2000)
+    for prof in profiles:
+        got = np.array([prof.at(float(t)) for t in times])
+        assert np.all(got >= 0.0)
+        np.testing.assert_allclose(got, prof(times), rtol=0, atol=1e-12)
+
+
 @pytest.mark.parametrize('kw', [dict(semantics='sample'), dict(semantics='packet')])
 def test_line_with_the_callers_delay_equals_the_line_without(kw):
     """visible and push with the delay given (DelayProfile.on_grid) shows what they show when

@@ -149,7 +149,7 @@ class Relay(Node):
             # (the receiver's initial payload) comes with the first message
             lag_steps = self.laws[src].lag
             if lag_steps and k == 0:
-                self._record(direction, 0.0, 0.0, -math.inf)
+                self._record(direction, 0.0, 0.0, -math.inf, 0)
             # lookahead: nothing sent after this message can be visible before step
             # k + lag + L, so every step up to it is answered now
             last = k + lag_steps + self.lookahead[direction]
@@ -169,7 +169,8 @@ class Relay(Node):
         stamp = ns * 1e-9
         if self.t0 is None:
             self.t0 = stamp
-        line.push(stamp - self.t0 + self.laws[src].lag * self.tc, data)
+        sent = stamp - self.t0 + self.laws[src].lag * self.tc
+        line.push(sent, data, line.profile.at(sent) if line.semantics == 'packet' else None)
 
     def _valid(self, topic: str, msg: JointState, src: str) -> bool:
         law = self.laws[src]
@@ -196,7 +197,7 @@ class Relay(Node):
         lag = self.laws[DIRECTIONS[direction][0]].lag * self.tc
         sent = 0.0 if stamp == -math.inf else stamp
         profile = self.lines[direction].profile
-        requested = profile(t) if step is None else profile.on_grid(step, self.tc)
+        requested = profile.at(t) if step is None else profile.on_grid(step, self.tc)
         self.pub_delay[direction].publish(encode_vector3_stamped(
             '', *stamp_parts(recv_t), float(requested), t - sent, sent - lag))
 
@@ -205,7 +206,9 @@ class Relay(Node):
             return
         now = self.get_clock().now().nanoseconds * 1e-9 - self.t0
         for direction, line in self.lines.items():
-            stamp, msg = line.visible(now)
+            # sample semantics: the profile now (packets were given theirs when sent)
+            stamp, msg = line.visible(now, line.profile.at(now) if line.semantics == 'sample'
+                                      else None)
             if stamp > self.last_sent[direction]:
                 self.last_sent[direction] = stamp
                 self._forward(direction, now, now + self.t0, stamp, msg)

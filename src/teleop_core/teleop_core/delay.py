@@ -68,6 +68,13 @@ class DelayProfile:
         out = np.maximum(self._eval(np.atleast_1d(arr)), 0.0)
         return float(out[0]) if arr.ndim == 0 else out
 
+    def at(self, t: float) -> float:
+        """d(t) [s] at one time, for a node on the wall clock (real time): the same formula in
+        plain Python where a profile has one (a sinusoid's may differ from ``self(t)`` in the
+        last bit: ``math.sin`` is not NumPy's), else ``float(self(t))``. Lock-step nodes use
+        :meth:`on_grid`, which gives ``self``'s very numbers."""
+        return float(self(t))
+
     def on_grid(self, step: int, period_s: float) -> float:
         """d(step * period_s) [s], the value ``self(step * period_s)`` gives, from a cached
         block of 4,096 grid times (one array evaluation instead of one per step: a node that
@@ -100,6 +107,9 @@ class ConstantDelay(DelayProfile):
     def _eval(self, t: Arr) -> Arr:
         return np.full(t.shape, self.value)
 
+    def at(self, t: float) -> float:
+        return self.value
+
 
 class SinusoidDelay(DelayProfile):
     """d(t) = offset + sum_i A_i sin(w_i t + phi_i) [s]; bound offset + sum |A_i|."""
@@ -125,6 +135,20 @@ class SinusoidDelay(DelayProfile):
         for a, w, ph in zip(self.a, self.w, self.ph):
             out = out + a * np.sin(w * t + ph)
         return out
+
+    def at(self, t: float) -> float:
+        out = self.offset
+        for a, w, ph in self._terms:
+            out = out + a * math.sin(w * t + ph)
+        return max(out, 0.0)
+
+    @property
+    def _terms(self) -> list[tuple[float, float, float]]:
+        terms = self.__dict__.get('_terms_list')
+        if terms is None:
+            terms = self._terms_list = list(zip(self.a.tolist(), self.w.tolist(),
+                                                self.ph.tolist()))
+        return terms
 
 
 class TraceDelay(DelayProfile):
@@ -216,6 +240,9 @@ class ScaledDelay(DelayProfile):
 
     def _eval(self, t: Arr) -> Arr:
         return self.factor * self.base(t)
+
+    def at(self, t: float) -> float:
+        return max(self.factor * self.base.at(t), 0.0)
 
 
 def lookahead_steps(profile: DelayProfile, period_s: float) -> int:
