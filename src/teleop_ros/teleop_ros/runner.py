@@ -31,6 +31,7 @@ import os
 import signal
 import sys
 import threading
+import time
 from types import FrameType
 from typing import Callable, Sequence
 
@@ -193,6 +194,24 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
             deadline.done()
 
 
+#: how often the spin loop asks whether the context is still up [s] (``rclpy.ok`` costs a
+#: few us; a node handles several events a control period)
+OK_CHECK_S = 0.01
+
+
+def spin(executor: Executor, node: Node, stop: 'StopFlag') -> None:
+    """Handle events until a signal (``stop``), the node is done (its ``done`` attribute), or
+    the context is shut down (checked every :data:`OK_CHECK_S`)."""
+    next_check = 0.0
+    while not stop and not getattr(node, 'done', False):
+        now = time.monotonic()
+        if now >= next_check:
+            if not rclpy.ok():
+                return
+            next_check = now + OK_CHECK_S
+        executor.spin_once(timeout_sec=0.1)
+
+
 def _run(factory: Callable[[], Node], name: str, args: list[str] | None) -> int:
     with StopFlag() as stop:
         try:
@@ -218,8 +237,7 @@ def _run(factory: Callable[[], Node], name: str, args: list[str] | None) -> int:
         executor = make_executor()
         executor.add_node(node)
         try:
-            while not stop and rclpy.ok() and not getattr(node, 'done', False):
-                executor.spin_once(timeout_sec=0.1)
+            spin(executor, node, stop)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
