@@ -42,6 +42,34 @@ def test_lockstep_graph_equals_monolithic(domain_id):
     _assert_equal_to_monolithic(res, over)
 
 
+def test_relay_answers_in_batches_and_one_step_at_a_time_without_lookahead(domain_id):
+    """With lookahead (paper: 200 and 100 steps) the relay sends its answers in batches of
+    ANSWER_BATCH steps; without it, one per step. Both runs are the monolithic run."""
+    from delay_channel.relay_node import ANSWER_BATCH
+
+    for lookahead in ('true', 'false'):
+        seen = {}
+
+        def inspect(nodes):
+            relay = nodes['delay_channel']
+            seen.update(batches=dict(relay.batches), answered=dict(relay.answered),
+                        batch=dict(relay.batch))
+
+        over = ['duration_s=1', f'graph.lookahead={lookahead}']
+        res = run_graph('paper', over, domain_id=domain_id, inspect=inspect)
+        _assert_equal_to_monolithic(res, over)
+        assert seen['answered'] == {'forward': 1000, 'backward': 1000}
+        if lookahead == 'true':
+            assert seen['batch'] == {'forward': ANSWER_BATCH, 'backward': ANSWER_BATCH}
+            # the first batch holds the lookahead, then one per ANSWER_BATCH steps, the last
+            # one flushed at the end
+            for d in ('forward', 'backward'):
+                assert 1000 // ANSWER_BATCH - 20 <= seen['batches'][d] <= 1000 // ANSWER_BATCH
+        else:
+            assert seen['batch'] == {'forward': 1, 'backward': 1}
+            assert seen['batches'] == {'forward': 1001, 'backward': 1001}
+
+
 def test_lockstep_graph_repeats_exactly(domain_id):
     over = ['duration_s=1.5']
     a = run_graph('paper', over, domain_id=domain_id)

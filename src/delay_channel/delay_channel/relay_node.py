@@ -11,11 +11,12 @@ stamped with the receive time, in lock-step the step the sample answers): x = re
 
 Lock-step: the relay forwards exactly one message per step, in step order: the one visible at
 t_k (the initial state, stamped 0, until the first sample is old enough). With lookahead
-(``graph.lookahead``, on by default) it answers step k + L as soon as the incoming state of
+(``graph.lookahead``, on by default) it may answer step k + L as soon as the incoming state of
 step k is in, L = :func:`~teleop_core.delay.lookahead_steps` of the direction's delay (its
 lower bound in control periods): no later sample can be visible by then, so the answer is
 the monolithic run's and the relay is off the critical path (each side's plant-controller
-loop runs without waiting for it). L = 0 (zero delay): one step at a time. Real time: a
+loop runs without waiting for it). It answers in batches of up to ``ANSWER_BATCH`` steps
+(at most L / 2), which its receiver takes in one wake-up. L = 0 (zero delay): one step at a time. Real time: a
 wall-clock timer at twice the control rate forwards each sample when it becomes visible.
 
 A law that sends more than its arm's state (wave variables, TDPA, four-channel) has its
@@ -48,6 +49,12 @@ from teleop_ros.runner import realtime_priority, run_node
 from teleop_ros.validation import InputGuard
 from teleop_ros.wire import decode_joint_state, encode_vector3_stamped
 
+#: Lock-step with lookahead: the relay answers steps in batches of up to this many (at most
+#: half the lookahead, so at least half of it stays ahead of the receiver). A batch reaches the
+#: receiving controller in one wake-up instead of one per step: the same messages, fewer
+#: thread switches. The run's last step is answered at once.
+ANSWER_BATCH = 10
+
 # direction: (sender side, receiver side)
 DIRECTIONS = {'forward': ('master', 'slave'), 'backward': ('slave', 'master')}
 
@@ -73,6 +80,8 @@ class Relay(Node):
         self.lookahead = {d: lookahead_steps(setup.forward_delay if d == 'forward'
                                              else setup.backward_delay, self.tc)
                           if scn.graph.lookahead else 0 for d in DIRECTIONS}
+        self.batch = {d: max(1, min(ANSWER_BATCH, la // 2)) for d, la in self.lookahead.items()}
+        self.batches = {d: 0 for d in DIRECTIONS}  # lock-step: answer batches sent
         # the run's last step (none for an endless run): a computed payload's answer to the
         # last state would be for a step that never comes
         self.final_step = (round(scn.duration_s / self.tc) if math.isfinite(scn.duration_s)
@@ -155,6 +164,9 @@ class Relay(Node):
             last = k + lag_steps + self.lookahead[direction]
             if self.final_step is not None:
                 last = min(last, self.final_step)
+            if last - self.answered[direction] < self.batch[direction] and last != self.final_step:
+                return  # answered in batches (see ANSWER_BATCH)
+            self.batches[direction] += last > self.answered[direction]
             for m in range(self.answered[direction] + 1, last + 1):
                 t_out = m * self.tc
                 stamp, out = line.visible(t_out, line.profile.on_grid(m, self.tc))
