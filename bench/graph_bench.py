@@ -43,13 +43,16 @@ def publish_cost(profile: str, count: int = 4000) -> dict[str, float]:
     import json
     env = {**ros_env(_domain()), 'FASTRTPS_DEFAULT_PROFILES_FILE': profile}
     sub = subprocess.Popen([sys.executable, str(HERE / 'publish_cost.py'), 'sub', str(count)],
-                           env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                           env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
         out = subprocess.run([sys.executable, str(HERE / 'publish_cost.py'), 'pub', str(count)],
                              env=env, capture_output=True, text=True, timeout=120).stdout
     finally:
-        sub.wait(30)
-    return json.loads(out.strip().splitlines()[-1])
+        taken = sub.communicate(timeout=30)[0]
+    res = json.loads(out.strip().splitlines()[-1])
+    got = json.loads(taken.strip().splitlines()[-1])
+    res.update(take_cpu_us=got['cpu_us'], take_switches=got['switches'])
+    return res
 
 
 def publish_costs(reps: int) -> tuple[dict[str, float], dict[str, float]]:
@@ -66,7 +69,8 @@ def publish_costs(reps: int) -> tuple[dict[str, float], dict[str, float]]:
         for _ in range(reps):
             runs['ours'].append(publish_cost(DDS_PROFILE))
             runs['none'].append(publish_cost(str(plain)))
-    return tuple({k: statistics.median(r[k] for r in runs[w]) for k in ('cpu_us', 'switches')}
+    keys = ('cpu_us', 'switches', 'take_cpu_us', 'take_switches')
+    return tuple({k: statistics.median(r[k] for r in runs[w]) for k in keys}
                  for w in ('ours', 'none'))  # type: ignore[return-value]
 
 
@@ -319,6 +323,11 @@ def rows(reps: int) -> list[dict[str, str]]:
             f"without its nack suppression (Fast DDS's 0): {pc_none['cpu_us']:.1f} us, "
             f"{pc_none['switches']:.2f} switches", f"{pc_none['cpu_us'] / pc_ours['cpu_us']:.2f}x "
             'cheaper'),
+        row('taking that message in the subscribing process (EventsExecutor, raw bytes, a '
+            'callback that counts): CPU of the process, all threads',
+            f"{pc_ours['take_cpu_us']:.1f} us, {pc_ours['take_switches']:.2f} voluntary thread "
+            'switches', f"the publish above {pc_ours['cpu_us']:.1f} us",
+            f"{pc_ours['take_cpu_us'] / pc_ours['cpu_us']:.1f}x a publish"),
         row('bare rclpy: two-process publish/answer round trip (JointState)',
             f'median {rtt * 1e6:.0f} us, p99 {p99 * 1e6:.0f} us, {per_s:,.0f}/s',
             bar='the reference for the rows below'),

@@ -1,9 +1,11 @@
 """The CPU one reliable publish costs the publishing process (all its threads: the caller and
-Fast DDS's), and its voluntary thread switches, at 2 kHz to one subscriber in another process.
+Fast DDS's), and its voluntary thread switches, at 2 kHz to one subscriber in another process;
+and what taking one costs the subscribing process (EventsExecutor, raw bytes, a callback that
+only counts).
 
     python bench/publish_cost.py sub N &      python bench/publish_cost.py pub N
-The Fast DDS profile is the environment's (FASTRTPS_DEFAULT_PROFILES_FILE). The publisher
-prints one JSON line: cpu_us (per publish) and switches (per publish).
+The Fast DDS profile is the environment's (FASTRTPS_DEFAULT_PROFILES_FILE). Each prints one
+JSON line: cpu_us and switches per message.
 """
 
 from __future__ import annotations
@@ -44,8 +46,15 @@ def main() -> int:
         ex = make_executor()
         ex.add_node(node)
         deadline = time.monotonic() + 120
+        while got[0] < 1 and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+        r0, s0, first = resource.getrusage(resource.RUSAGE_SELF), _switches(), got[0]
         while got[0] < count and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.1)
+        r1, s1 = resource.getrusage(resource.RUSAGE_SELF), _switches()
+        n = max(got[0] - first, 1)
+        cpu = r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
+        print(json.dumps({'cpu_us': cpu / n * 1e6, 'switches': (s1 - s0) / n}))
         ex.shutdown()
         return 0
     pub = node.create_publisher(JointState, 'cost', LOCKSTEP)
