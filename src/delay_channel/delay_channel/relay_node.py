@@ -16,8 +16,9 @@ step k is in, L = :func:`~teleop_core.delay.lookahead_steps` of the direction's 
 lower bound in control periods): no later sample can be visible by then, so the answer is
 the monolithic run's and the relay is off the critical path (each side's plant-controller
 loop runs without waiting for it). It answers in batches of up to ``ANSWER_BATCH`` steps
-(at most L / 2), which its receiver takes in one wake-up. L = 0 (zero delay): one step at a time. Real time: a
-wall-clock timer at twice the control rate forwards each sample when it becomes visible.
+(at most L / 2), which its receiver takes in one wake-up. L = 0 (zero delay): one step at a
+time. Real time: a wall-clock timer at twice the control rate forwards each sample when it
+becomes visible.
 
 A law that sends more than its arm's state (wave variables, TDPA, four-channel) has its
 controller publish ``channel/from_<side>``; the relay then delays that instead, through the
