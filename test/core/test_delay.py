@@ -164,6 +164,35 @@ def test_line_with_the_callers_delay_equals_the_line_without(kw):
     assert own.delivered == given.delivered > 400
 
 
+def test_the_sample_walk_is_the_binary_search():
+    """visible_indices' walk along sorted send times gives np.searchsorted's indices (with
+    the never-going-back of DelayLine), for rising, noisy and random cutoffs, ties with send
+    times, empty inputs; unsorted send times take the binary search."""
+    from teleop_core.delay import _k_visible_sorted
+
+    def reference(send, cut):
+        return np.maximum.accumulate(np.searchsorted(send, cut, side='right') - 1) \
+            if cut.size else np.zeros(0, dtype=np.int64)
+
+    rng = np.random.default_rng(1)
+    for trial in range(400):
+        n, m = int(rng.integers(0, 50)), int(rng.integers(0, 60))
+        send = np.sort(rng.choice(rng.uniform(-1.0, 2.0, 20), n)) if n else np.zeros(0)
+        if trial % 3 == 0:
+            cut = rng.uniform(-1.5, 2.5, m)
+        else:
+            cut = np.sort(rng.uniform(-1.5, 2.5, m)) + rng.normal(0.0, 0.05, m)
+        if trial % 5 == 0 and n:
+            cut = np.concatenate([cut, send[rng.integers(0, n, 5)]])  # equal to a send time
+        out = np.empty(cut.shape, dtype=np.int64)
+        _k_visible_sorted(send, cut, out)
+        np.testing.assert_array_equal(out, reference(send, cut))
+    prof = SinusoidDelay(0.2, [0.1], [3.0], [0.3])
+    shuffled = rng.permutation(T[:3000])
+    want = reference(shuffled, T[:3000] - prof(T[:3000]) + 1e-9)
+    np.testing.assert_array_equal(visible_indices(prof, shuffled, T[:3000]), want)
+
+
 def test_packet_reorder_really_reorders_and_fifo_does_not():
     """With a fast-falling delay, reordering delivers older stamps after newer ones; FIFO never."""
     prof = SinusoidDelay(0.3, [0.25], [20.0], [0.0])

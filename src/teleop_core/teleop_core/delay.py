@@ -29,6 +29,7 @@ from typing import Any, Sequence
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 
 from .errors import ScenarioError
 
@@ -328,6 +329,24 @@ class DelayLine:
         return self._held
 
 
+@njit(cache=True)
+def _k_visible_sorted(send, cutoff, out):
+    """``maximum.accumulate(searchsorted(send, cutoff, 'right') - 1)`` for sorted ``send``
+    and finite ``cutoff``, by one walk along both: the cutoffs of a run rise almost
+    monotonically, so the walk is linear (the binary searches were a third of a batch
+    scenario's set-up)."""
+    j, best, n = 0, -1, send.shape[0]
+    for i in range(cutoff.shape[0]):
+        c = cutoff[i]
+        while j < n and send[j] <= c:
+            j += 1
+        while j > 0 and send[j - 1] > c:
+            j -= 1
+        if j - 1 > best:
+            best = j - 1
+        out[i] = best
+
+
 def visible_indices(profile: DelayProfile, send_times: Arr, recv_times: Arr, *,
                     semantics: str = 'sample', loss_probability: float = 0.0,
                     ordering: str = 'fifo', seed: int = 0) -> npt.NDArray[np.int64]:
@@ -337,6 +356,11 @@ def visible_indices(profile: DelayProfile, send_times: Arr, recv_times: Arr, *,
     recv_times = np.asarray(recv_times, dtype=np.float64)
     if semantics == 'sample':
         cutoff = recv_times - profile(recv_times) + TOLERANCE_S
+        if (send_times.ndim == cutoff.ndim == 1 and np.all(np.isfinite(cutoff))
+                and np.all(send_times[1:] >= send_times[:-1])):
+            out = np.empty(cutoff.shape, dtype=np.int64)
+            _k_visible_sorted(send_times, cutoff, out)
+            return out
         idx = np.searchsorted(send_times, cutoff, side='right') - 1
         # DelayLine keeps the newest it has shown: the index never goes back
         return np.maximum.accumulate(idx)
