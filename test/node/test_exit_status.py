@@ -129,3 +129,33 @@ def test_a_hung_shutdown_ends_at_the_stop_deadline():
     assert time.monotonic() - t0 < 5.0
     assert 'shutdown still not finished 0.5 s after the stop signal' in err
     assert 'lock.acquire()' in err or 'File "<string>"' in err  # the stuck thread's stack
+
+
+def test_a_shutdown_hung_holding_the_interpreter_lock_is_ended_with_its_stacks():
+    """A teardown stuck in C while holding the interpreter lock (a mutex locked twice through
+    ctypes.PyDLL, which keeps the lock) blocks the stop deadline's own thread too;
+    faulthandler's thread ends the process (status 1) with every thread's stack, instead of a
+    process that never exits."""
+    code = ('import ctypes, time\n'
+            'from teleop_ros import runner\n'
+            'runner.HARD_STOP_MARGIN_S = 0.5\n'
+            'deadline = runner.StopDeadline("stuck", 0.5).install()\n'
+            'stop = runner.StopFlag().install()\n'
+            'print("ready", flush=True)\n'
+            'while not stop:\n'
+            '    time.sleep(0.01)\n'
+            'deadline.arm_hard_stop()\n'
+            'libc = ctypes.PyDLL(None)\n'
+            'mutex = ctypes.create_string_buffer(64)\n'
+            'libc.pthread_mutex_init(mutex, None)\n'
+            'libc.pthread_mutex_lock(mutex)\n'
+            'libc.pthread_mutex_lock(mutex)\n')
+    proc = subprocess.Popen([sys.executable, '-c', code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == 'ready'
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    out, err = proc.communicate(timeout=20)
+    assert proc.returncode == 1, err
+    assert time.monotonic() - t0 < 10.0
+    assert 'Timeout (0:00:01)!' in err and 'File "<string>", line 14' in err, err

@@ -17,8 +17,11 @@ first signal prints the stacks of all its threads and a warning to stderr, and e
 was asked to stop, and it has stopped working; what hung is the middleware's teardown (seen
 once in many hundred stops, a relay in lock-step after SIGTERM, never reproduced). The
 countdown runs in a thread woken through ``signal.set_wakeup_fd``, so it starts even when the
-main thread is blocked inside the middleware and no Python handler can run. The recorder has
-no deadline: it may be writing a large bag's index.
+main thread is blocked inside the middleware and no Python handler can run. A teardown that
+hangs while holding the interpreter lock stops that thread too (seen once, a controller in a
+busy real-time graph after SIGTERM): for that, faulthandler's own thread, which needs no
+lock, prints every stack and ends the process with status 1 ``HARD_STOP_MARGIN_S`` later.
+The recorder has no deadline: it may be writing a large bag's index.
 
 Executor: rclpy's EventsExecutor (experimental in Jazzy), about ten times faster than the
 SingleThreadedExecutor for our message rates; ``TELEOP_EXECUTOR=single`` selects the latter.
@@ -51,6 +54,9 @@ __all__ = ['run_node', 'make_executor', 'StopFlag', 'realtime_priority', 'wants_
 
 #: seconds from the first SIGINT or SIGTERM to a forced exit of a hung shutdown
 STOP_DEADLINE_S = 10.0
+#: after the stop deadline, how long a teardown that holds the interpreter lock gets before
+#: faulthandler ends the process (status 1, every thread's stack on stderr) [s]
+HARD_STOP_MARGIN_S = 5.0
 
 
 class StopDeadline:
@@ -59,6 +65,7 @@ class StopDeadline:
     def __init__(self, name: str, deadline_s: float) -> None:
         self.name, self.deadline_s = name, deadline_s
         self.finished = threading.Event()
+        self.hard_armed = False
         self._old_fd: int | None = None
         r, w = os.pipe()
         os.set_blocking(w, False)
@@ -83,7 +90,19 @@ class StopDeadline:
         sys.stderr.flush()
         os._exit(0)
 
+    def arm_hard_stop(self) -> None:
+        """The last resort, armed before the teardown that follows a stop signal: should the
+        teardown hang while holding the interpreter lock (the countdown thread then cannot
+        run either), faulthandler's own thread prints every thread's stack and exits with
+        status 1, ``HARD_STOP_MARGIN_S`` after the countdown would have."""
+        faulthandler.dump_traceback_later(self.deadline_s + HARD_STOP_MARGIN_S, exit=True,
+                                          file=sys.stderr)
+        self.hard_armed = True
+
     def done(self) -> None:
+        if self.hard_armed:
+            faulthandler.cancel_dump_traceback_later()
+            self.hard_armed = False
         self.finished.set()
         if self._old_fd is not None:
             signal.set_wakeup_fd(self._old_fd)
@@ -188,7 +207,7 @@ def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = No
         return 0
     deadline = StopDeadline(name, stop_deadline_s).install() if stop_deadline_s else None
     try:
-        return _run(factory, name, args)
+        return _run(factory, name, args, deadline)
     finally:
         if deadline is not None:
             deadline.done()
@@ -212,7 +231,8 @@ def spin(executor: Executor, node: Node, stop: 'StopFlag') -> None:
         executor.spin_once(timeout_sec=0.1)
 
 
-def _run(factory: Callable[[], Node], name: str, args: list[str] | None) -> int:
+def _run(factory: Callable[[], Node], name: str, args: list[str] | None,
+         deadline: 'StopDeadline | None' = None) -> int:
     with StopFlag() as stop:
         try:
             init_quietly(args=args)
@@ -241,6 +261,8 @@ def _run(factory: Callable[[], Node], name: str, args: list[str] | None) -> int:
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
+            if stop and deadline is not None:
+                deadline.arm_hard_stop()
             code = int(getattr(node, 'exit_code', 0))
             executor.remove_node(node)
             node.destroy_node()
