@@ -110,23 +110,33 @@ def test_endless_run_without_a_bag_is_refused():
     assert p.returncode == 2 and 'needs graph.mode: realtime' in p.stderr, p.stderr
 
 
-def test_a_hung_shutdown_ends_at_the_stop_deadline():
-    """A node whose main thread is stuck (here: a lock it can never take, as a middleware call
-    that never returns) still exits 0 soon after SIGTERM, and says where it was stuck."""
-    code = ('import threading, sys\n'
-            'from teleop_ros.runner import StopDeadline, StopFlag\n'
-            'StopDeadline("stuck", 0.5).install()\n'
-            'StopFlag().install()\n'
-            'print("ready", flush=True)\n'
-            'lock = threading.Lock(); lock.acquire(); lock.acquire()\n')
-    proc = subprocess.Popen([sys.executable, '-c', code], stdout=subprocess.PIPE,
+#: a process with the stop deadline (0.5 s) and the stop flag installed, then "ready"
+_PRELUDE = ('import ctypes, threading, time\n'
+            'from teleop_ros import runner\n'
+            'runner.HARD_STOP_MARGIN_S = 0.5\n'
+            'deadline = runner.StopDeadline("stuck", 0.5).install()\n'
+            'stop = runner.StopFlag().install()\n'
+            'print("ready", flush=True)\n')
+
+
+def _stopped(rest: str) -> tuple[int, str, float]:
+    """Run ``_PRELUDE`` and then ``rest``, send it SIGTERM once ready: its status, stderr and
+    the seconds it took to end after the signal."""
+    proc = subprocess.Popen([sys.executable, '-c', _PRELUDE + rest], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == 'ready'
     t0 = time.monotonic()
     proc.send_signal(signal.SIGTERM)
-    out, err = proc.communicate(timeout=20)
-    assert proc.returncode == 0, err
-    assert time.monotonic() - t0 < 5.0
+    _, err = proc.communicate(timeout=20)
+    return proc.returncode, err, time.monotonic() - t0
+
+
+def test_a_hung_shutdown_ends_at_the_stop_deadline():
+    """A node whose main thread is stuck (here: a lock it can never take, as a middleware call
+    that never returns) still exits 0 soon after SIGTERM, and says where it was stuck."""
+    status, err, took = _stopped('lock = threading.Lock(); lock.acquire(); lock.acquire()\n')
+    assert status == 0, err
+    assert took < 5.0
     assert 'shutdown still not finished 0.5 s after the stop signal' in err
     assert 'lock.acquire()' in err or 'File "<string>"' in err  # the stuck thread's stack
 
@@ -136,26 +146,14 @@ def test_a_shutdown_hung_holding_the_interpreter_lock_is_ended_with_its_stacks()
     ctypes.PyDLL, which keeps the lock) blocks the stop deadline's own thread too;
     faulthandler's thread ends the process (status 1) with every thread's stack, instead of a
     process that never exits."""
-    code = ('import ctypes, time\n'
-            'from teleop_ros import runner\n'
-            'runner.HARD_STOP_MARGIN_S = 0.5\n'
-            'deadline = runner.StopDeadline("stuck", 0.5).install()\n'
-            'stop = runner.StopFlag().install()\n'
-            'print("ready", flush=True)\n'
-            'while not stop:\n'
-            '    time.sleep(0.01)\n'
-            'deadline.arm_hard_stop()\n'
-            'libc = ctypes.PyDLL(None)\n'
-            'mutex = ctypes.create_string_buffer(64)\n'
-            'libc.pthread_mutex_init(mutex, None)\n'
-            'libc.pthread_mutex_lock(mutex)\n'
-            'libc.pthread_mutex_lock(mutex)\n')
-    proc = subprocess.Popen([sys.executable, '-c', code], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    assert proc.stdout.readline().strip() == 'ready'
-    t0 = time.monotonic()
-    proc.send_signal(signal.SIGTERM)
-    out, err = proc.communicate(timeout=20)
-    assert proc.returncode == 1, err
-    assert time.monotonic() - t0 < 10.0
+    status, err, took = _stopped('while not stop:\n'
+                                 '    time.sleep(0.01)\n'
+                                 'deadline.arm_hard_stop()\n'
+                                 'libc = ctypes.PyDLL(None)\n'
+                                 'mutex = ctypes.create_string_buffer(64)\n'
+                                 'libc.pthread_mutex_init(mutex, None)\n'
+                                 'libc.pthread_mutex_lock(mutex)\n'
+                                 'libc.pthread_mutex_lock(mutex)\n')
+    assert status == 1, err
+    assert took < 10.0
     assert 'Timeout (0:00:01)!' in err and 'File "<string>", line 14' in err, err
