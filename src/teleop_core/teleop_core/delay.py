@@ -127,6 +127,8 @@ class SinusoidDelay(DelayProfile):
             raise ScenarioError('delay.offset_s', offset_s,
                                 f'>= sum of |amplitudes| = {np.sum(np.abs(a)):g} s, so that d >= 0')
         self.offset, self.a, self.w, self.ph = float(offset_s), a, w, ph
+        # the terms as plain floats, for :meth:`at`
+        self._terms = list(zip(a.tolist(), w.tolist(), ph.tolist()))
         self.bound = self.offset + float(np.sum(np.abs(a)))
         self.lower = self.offset - float(np.sum(np.abs(a)))
         self.max_rate = float(np.sum(np.abs(a * w)))
@@ -142,14 +144,6 @@ class SinusoidDelay(DelayProfile):
         for a, w, ph in self._terms:
             out = out + a * math.sin(w * t + ph)
         return max(out, 0.0)
-
-    @property
-    def _terms(self) -> list[tuple[float, float, float]]:
-        terms = self.__dict__.get('_terms_list')
-        if terms is None:
-            terms = self._terms_list = list(zip(self.a.tolist(), self.w.tolist(),
-                                                self.ph.tolist()))
-        return terms
 
 
 class TraceDelay(DelayProfile):
