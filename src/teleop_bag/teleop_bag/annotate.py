@@ -179,6 +179,7 @@ class Annotator:
         self.period_ns = int(round(1e9 / tf_hz)) if tf_hz > 0 else 0
         self.next_ns: dict[str, int] = {}
         self.remote_count = {s: 0 for s in SIDES}
+        self.routes: dict[str, tuple[str, bool] | None] = {}
         string = self.ts.types['std_msgs/msg/String']
         self.descriptions: list[tuple[str, bytes]] = []
         for side in SIDES:
@@ -217,22 +218,33 @@ class Annotator:
         self.next_ns[key] = stamp + self.period_ns
         return True
 
-    def on_message(self, topic: str, data: bytes, recv_ns: int) -> tuple[int, bytes] | None:
+    def _route(self, topic: str) -> tuple[str, bool] | None:
+        """(side, whether the topic carries the remote arm's samples) for a topic that gets
+        transforms, else None; worked out once per topic."""
+        try:
+            return self.routes[topic]
+        except KeyError:
+            pass
         own = re.fullmatch(r'/(master|slave)/joint_states', topic)
         ghost = None if own else re.fullmatch(r'/channel/to_(master|slave)/joint_states', topic)
-        if own:
-            side = own.group(1)
+        route = (own.group(1), False) if own else (ghost.group(1), True) if ghost else None
+        self.routes[topic] = route
+        return route
+
+    def on_message(self, topic: str, data: bytes, recv_ns: int) -> tuple[int, bytes] | None:
+        route = self._route(topic)
+        if route is None:
+            return None
+        side, remote = route
+        if not remote:
             prefix, arm = f'{side}/', self.arms[side]
             stamp = cdr_stamp_ns(data)  # the joint state's own stamp
-        elif ghost:
-            side = ghost.group(1)
+        else:
             prefix, arm = f'{side}/remote/', self.arms['slave' if side == 'master' else 'master']
             k = self.remote_count[side]
             self.remote_count[side] += 1
             # in lock-step the k-th sample answers step k; in real time it is used on arrival
             stamp = int(round(k * self.tc * 1e9)) if self.lockstep else recv_ns
-        else:
-            return None
         if stamp is None or not self._due(prefix, stamp):
             return None
         try:

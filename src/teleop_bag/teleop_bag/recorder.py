@@ -2,9 +2,11 @@
 
 Subscribes with ``raw=True`` (the bytes that came off the wire, never re-serialised) to every
 topic of the graph, or to the ``topics`` given, and to any further topic that appears when
-``topics`` is empty. log_time is the receive time on this node's clock (sim time with
-``use_sim_time:=true``, as the launcher sets in lock-step); publish_time is the sender's
-source timestamp. ``scenario_yaml`` (set by teleop-launch) is stored in the bag for analysis.
+``topics`` is empty. The subscriptions are read in batches by a drain (teleop_ros.drain), each
+message with the time the middleware received it. log_time is that receive time on this node's
+clock: the system clock, or with ``use_sim_time:=true`` (as the launcher sets in lock-step) the
+newest /clock received before it (the node's clock with sim time when /clock is not
+recorded); publish_time is the sender's source timestamp. ``scenario_yaml`` (set by teleop-launch) is stored in the bag for analysis.
 SIGINT or SIGTERM finalises the bag.
 """
 
@@ -18,10 +20,9 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from rclpy.serialization import deserialize_message
 from teleop_ros.msgtypes import message_class as get_message
-from sensor_msgs.msg import JointState
 
+from teleop_ros.drain import Drain
 from teleop_ros.qos import best_effort
 from teleop_ros.runner import run_node
 
@@ -166,6 +167,11 @@ class Recorder(Node):
             self._start_annotating(scn, float(p['tf_rate_hz']))
         self.chosen = [t if t.startswith('/') else '/' + t for t in chosen if t]
         self.subscribed: dict[str, Any] = {}
+        # every topic is read by a drain: in batches, each message with its receive time
+        self.drain = Drain(self)
+        # log times on sim time (use_sim_time, as set when the node starts) or the system clock
+        self.sim_time = self.get_clock().ros_time_is_active
+        self.sim_now = self.get_clock().now().nanoseconds
         self.stamped: dict[str, bool] = {}
         self.received = 0
         self.closed = False
@@ -251,8 +257,8 @@ class Recorder(Node):
             qos = RECORD_QOS_LATCHED if (self.lockstep and latched) else RECORD_QOS
             if self.best_effort and not self.lockstep:
                 qos = best_effort(qos)
-        self.subscribed[topic] = self.create_subscription(
-            cls, topic, lambda data, t=topic, m=mtype: self.on_message(t, m, data), qos, raw=True)
+        self.subscribed[topic] = self.drain.subscribe(
+            cls, topic, qos, lambda data, ns, t=topic, m=mtype: self.on_message(t, m, data, ns))
         self.stamped[topic] = _starts_with_stamp(cls)
 
     def _open_phase2(self) -> None:
@@ -270,13 +276,24 @@ class Recorder(Node):
                 continue
             self._subscribe(topic, types[0])
 
-    def on_message(self, topic: str, mtype: str, data: bytes) -> None:
+    def on_message(self, topic: str, mtype: str, data: bytes, received_ns: int) -> None:
+        """One message, with the time the middleware received it [ns, system clock]."""
         if self.closed:
             return
         if topic not in self.writer.topics:
             offered = [_qos_of(p.qos_profile) for p in self.get_publishers_info_by_topic(topic)]
             self.writer.add_topic(topic, mtype, qos=offered or None)
-        now = self.get_clock().now().nanoseconds
+        if not self.sim_time:
+            now = received_ns
+        elif '/clock' in self.subscribed:
+            # sim time: the newest /clock received before this message (messages come in
+            # receive order), what the node's clock said when this one arrived
+            clock = cdr_stamp_ns(data) if topic == '/clock' else None
+            if clock is not None:
+                self.sim_now = clock
+            now = self.sim_now
+        else:
+            now = self.get_clock().now().nanoseconds
         # publish_time: the source time, i.e. the message's own stamp where it starts with one
         # (Header or Time: CDR bytes 4..12 after the encapsulation header); else receive time
         src = cdr_stamp_ns(data) if self.stamped[topic] else None
@@ -286,9 +303,8 @@ class Recorder(Node):
             self._annotate(topic, data, now)
         if topic.endswith('/effort_command'):
             side = topic.strip('/').split('/')[0]
-            if side in self.last_command:
-                msg = deserialize_message(data, JointState)
-                self.last_command[side] = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            if side in self.last_command and src is not None:
+                self.last_command[side] = src * 1e-9
         if self.stop_at >= 0 and topic in self.counted and topic in self.final_pending:
             self.counted[topic] += 1
             if self.counted[topic] >= self.last_index + 1:
@@ -321,6 +337,7 @@ class Recorder(Node):
 
     def close(self) -> None:
         if not self.closed:
+            self.drain.destroy()  # what has arrived goes in the bag
             self.closed = True
             self.writer.close()
             self.get_logger().info(f'bag closed: {self.writer.message_count} messages')

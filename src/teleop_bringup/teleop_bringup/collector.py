@@ -1,6 +1,7 @@
 """A node that collects a run's time series from the graph's topics (what a test or the
-launcher turns into metrics and figures). It only listens: raw subscriptions keep the bytes
-during the run, decoded afterwards by the same assembler the bag analysis uses."""
+launcher turns into metrics and figures). It only listens: raw subscriptions, read in batches
+by a drain (teleop_ros.drain), keep the bytes during the run, decoded afterwards by the same
+assembler the bag analysis uses."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ from teleop_bag.assemble import RunAssembler
 from teleop_core.scenario import Scenario
 from teleop_core.simulation import SimResult
 from teleop_ros import qos, topics
+from teleop_ros.drain import Drain
 from teleop_ros.wire import decode_joint_state, decode_vector3_stamped, decode_wrench
 
 SIDES = ('master', 'slave')
@@ -42,6 +44,7 @@ class Collector(Node):
         self.raw: list[tuple[Callable[[Any], None], type, bytes]] = []
         self.mode = scenario.graph.mode
         self.reliability = scenario.graph.realtime_reliability
+        self.drain = Drain(self)
         # Phase 1: the topics of the relay and the controllers. Phase 2, once each of those has
         # matched its writer: plant_sim's own topics. plant_sim waits for its observers before
         # the first step, so it cannot start before this node listens everywhere.
@@ -64,9 +67,9 @@ class Collector(Node):
     def _subscribe(self, mtype: type, topic: str) -> Any:
         handler = self.run.handler(topic)
         name = self.resolve_topic_name(topic)
-        return self.create_subscription(
-            mtype, topic, lambda b, h=handler, t=mtype, n=name: self._keep(h, t, b, n),
-            qos.observer_for(self.mode, self.reliability), raw=True)
+        return self.drain.subscribe(
+            mtype, topic, qos.observer_for(self.mode, self.reliability),
+            lambda b, ns, h=handler, t=mtype, n=name: self._keep(h, t, b, n, ns))
 
     def _open_phase2(self) -> None:
         if self.phase2_done or not all(s.get_publisher_count() >= 1 for s in self.phase1):
@@ -75,31 +78,35 @@ class Collector(Node):
             self._subscribe(JointState, topics.joint_states(s))
             self._subscribe(WrenchStamped, topics.wrench(s))
         # plant_sim counts its observers on /clock too (a recorder records it); nothing to keep
-        self.create_subscription(Clock, topics.CLOCK, lambda b: self._on_clock(b),
-                                 qos.observer_for(self.mode, self.reliability), raw=True)
+        self.drain.subscribe(Clock, topics.CLOCK, qos.observer_for(self.mode, self.reliability),
+                             self._on_clock)
         if self.live is not None:  # the samples each side was given: the ghosts in /tf
             for s in SIDES:
                 name = self.resolve_topic_name(topics.to_side(s))
-                self.create_subscription(
-                    JointState, topics.to_side(s),
-                    lambda b, n=name: self.live.log(n, JointState, b),
-                    qos.observer_for(self.mode, self.reliability), raw=True)
+                self.drain.subscribe(
+                    JointState, topics.to_side(s), qos.observer_for(self.mode, self.reliability),
+                    lambda b, ns, n=name: self.live.log(n, JointState, b, ns))
         self.phase2_done = True
         self.destroy_timer(self.gate)
 
-    def _on_clock(self, data: bytes) -> None:
+    def _on_clock(self, data: bytes, received_ns: int) -> None:
         if self.live is not None:
-            self.live.log(topics.CLOCK, Clock, data)
+            self.live.log(topics.CLOCK, Clock, data, received_ns)
 
     def _keep(self, handler: Callable[[Any], None], mtype: type, data: bytes,
-              topic: str = '') -> None:
+              topic: str = '', received_ns: int | None = None) -> None:
         self.raw.append((handler, mtype, data))
         if self.live is not None:
-            self.live.log(topic, mtype, data)
+            self.live.log(topic, mtype, data, received_ns)
         if len(self.raw) >= 200:
-            self.decode()  # keeps progress and completion current at a low cost
+            self._decode_kept()  # keeps progress and completion current at a low cost
 
     def decode(self) -> None:
+        """Take what is waiting, and decode everything kept."""
+        self.drain.drain()
+        self._decode_kept()
+
+    def _decode_kept(self) -> None:
         pending, self.raw = self.raw, []
         for handler, mtype, data in pending:
             decoder = DECODERS.get(mtype)
@@ -118,8 +125,10 @@ class Collector(Node):
     def complete(self) -> bool:
         """Every step of every per-step series is in, and the controllers' last diagnostics
         (or :data:`DIAGNOSTICS_GRACE_S` has passed since the rest was complete: a controller
-        in safe mode at the end sends none)."""
-        self.decode()
+        in safe mode at the end sends none). What is still waiting is taken by the drain's
+        timer, within :data:`teleop_ros.drain.DRAIN_PERIOD_S`, not here: this is asked after
+        every event."""
+        self._decode_kept()
         if not self.run.complete:
             return False
         if self.run.diagnostics_complete:
@@ -131,3 +140,7 @@ class Collector(Node):
     def result(self) -> SimResult:
         self.decode()
         return self.run.result()
+
+    def destroy_node(self) -> None:
+        self.drain.destroy()
+        super().destroy_node()

@@ -97,8 +97,9 @@ class LiveServer:
                     name=name, encoding='ros2msg', data=self._definition(name)))
         return ch
 
-    def log(self, topic: str, mtype: type, data: bytes) -> None:
-        now = time.time_ns()
+    def log(self, topic: str, mtype: type, data: bytes, received_ns: int | None = None) -> None:
+        """Serve one message, logged at ``received_ns`` (system clock [ns]; default: now)."""
+        now = time.time_ns() if received_ns is None else received_ns
         data = bytes(data)
         self.channel(topic, mtype).log(data, log_time=now)
         self.logged += 1
