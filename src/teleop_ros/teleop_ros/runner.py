@@ -197,9 +197,12 @@ def wants_help(args: Sequence[str] | None) -> bool:
     return '-h' in argv or '--help' in argv
 
 
-def run_node(factory: Callable[[], Node], name: str, args: list[str] | None = None,
-             help_text: Callable[[], str] | None = None,
+def run_node(factory: Callable[[], Node | Sequence[Node]], name: str,
+             args: list[str] | None = None, help_text: Callable[[], str] | None = None,
              stop_deadline_s: float | None = STOP_DEADLINE_S) -> int:
+    """Run the node ``factory`` builds (see the module docstring); or the nodes, in one
+    executor, when it builds several: the first owns the run (its ``done`` ends it), and the
+    status is the nodes' ``exit_code`` farthest from 0."""
     if wants_help(args):
         from .params import node_help
         exe = os.path.basename(sys.argv[0]) if args is None else name
@@ -231,7 +234,27 @@ def spin(executor: Executor, node: Node, stop: 'StopFlag') -> None:
         executor.spin_once(timeout_sec=0.1)
 
 
-def _run(factory: Callable[[], Node], name: str, args: list[str] | None,
+#: how long a process whose run is over waits for its nodes' last messages to be
+#: acknowledged by every reader [s]
+DELIVERY_WAIT_S = 5.0
+
+
+def delivered(nodes: Sequence[Node], timeout_s: float = DELIVERY_WAIT_S) -> bool:
+    """Wait until every reader has acknowledged what the nodes' publishers sent (reliable
+    ones; best-effort publishers wait for nothing), at most ``timeout_s`` in all: when the
+    node that owns the run is done, the others in its process are destroyed with it, and a
+    reader still behind (a recorder) would lose what they sent last. True if all were."""
+    from rclpy.duration import Duration
+    end = time.monotonic() + timeout_s
+    ok = True
+    for node in nodes:
+        for pub in node.publishers:
+            left = max(0.0, end - time.monotonic())
+            ok = pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and ok
+    return ok
+
+
+def _run(factory: Callable[[], Node | Sequence[Node]], name: str, args: list[str] | None,
          deadline: 'StopDeadline | None' = None) -> int:
     with StopFlag() as stop:
         try:
@@ -241,7 +264,7 @@ def _run(factory: Callable[[], Node], name: str, args: list[str] | None,
             print(f'[{name}] cannot start: {reason}', file=sys.stderr)
             return 2
         try:
-            node = factory()
+            built = factory()
         except ParameterError as exc:
             print(f'[{name}] invalid parameter {exc}', file=sys.stderr)
             rclpy.try_shutdown()
@@ -250,21 +273,27 @@ def _run(factory: Callable[[], Node], name: str, args: list[str] | None,
             print(f'[{name}] {exc}', file=sys.stderr)
             rclpy.try_shutdown()
             return 2
+        nodes = [built] if isinstance(built, Node) else list(built)
         if stop:  # a signal while the node was being built (compiled code loading, ...)
-            node.destroy_node()
+            for node in reversed(nodes):
+                node.destroy_node()
             rclpy.try_shutdown()
             return 0
         executor = make_executor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         try:
-            spin(executor, node, stop)
+            spin(executor, nodes[0], stop)
+            if not stop:
+                delivered(nodes[1:])
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
             if stop and deadline is not None:
                 deadline.arm_hard_stop()
-            code = int(getattr(node, 'exit_code', 0))
-            executor.remove_node(node)
-            node.destroy_node()
+            code = max((int(getattr(node, 'exit_code', 0)) for node in nodes), key=abs)
+            for node in reversed(nodes):
+                executor.remove_node(node)
+                node.destroy_node()
             rclpy.try_shutdown()
     return code
