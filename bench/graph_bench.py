@@ -10,10 +10,11 @@ import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from teleop_bringup.launch import NODES, executable, ros_env, run
+from teleop_bringup.launch import NODES, executable, plant_labels, ros_env, run
 from teleop_core.scenario import apply_overrides, load_scenario
 from teleop_ros.params import write_params_file
 
@@ -102,28 +103,36 @@ def relay_hop() -> dict[str, float]:
 
 
 def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0,
-                over: tuple[str, ...] = (), per_side: bool = False) -> dict[str, float]:
+                over: tuple[str, ...] = (), per_side: bool = False,
+                sites: bool = False) -> dict[str, float]:
     """The four node processes and nothing else; figures from plant_sim's own report.
     ``per_side``: a plant process per side (the master's report; the two step together
-    within the relay's lookahead)."""
+    within the relay's lookahead). ``sites``: a process per site (graph.sites: each side's
+    plant and controller in one) and the relay, three processes."""
     scn = load_scenario('paper', [f'duration_s={duration!r}', f'graph.mode={mode}',
                                   f'graph.realtime_priority={priority}', *over])
     with tempfile.TemporaryDirectory() as tmp:
         params = Path(tmp) / 'params.yaml'
         write_params_file(scn, str(params))
         env = ros_env(_domain())
+        site = [str(executable('teleop_bringup', 'site'))]
         procs = [subprocess.Popen([str(executable(pkg, exe)), '--ros-args', '--params-file',
                                    str(params)], env=env, stdout=subprocess.PIPE,
                                   stderr=subprocess.STDOUT, text=True)
-                 for pkg, exe in NODES[1:]]
+                 for pkg, exe in NODES[1:] if not sites or exe == 'relay']
         plant_cmd = [str(executable(*NODES[0])), '--ros-args', '--params-file', str(params)]
-        if per_side:
+        if sites:
+            procs.append(subprocess.Popen(
+                [*site, 'slave', '--ros-args', '--params-file', str(params)],
+                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT))
+            plant_cmd = [*site, 'master', '--ros-args', '--params-file', str(params)]
+        elif per_side:
             procs.append(subprocess.Popen(
                 [*plant_cmd, '-p', 'graph.plant_sides:=slave', '-r', '__node:=plant_slave'],
                 env=env, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT))
             plant_cmd += ['-p', 'graph.plant_sides:=master', '-r', '__node:=plant_master']
         plant = subprocess.run(plant_cmd, env=env, capture_output=True, text=True, timeout=600)
-        if per_side:
+        if per_side or sites:
             procs[-1].wait(30)  # the slave's plant ends within the lookahead of the master's
         for p in procs:
             p.terminate()
@@ -154,25 +163,30 @@ def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0,
     return out
 
 
-def lockstep_with_observer(duration: float, foxglove: bool = False) -> float:
-    scn = load_scenario('paper', [f'duration_s={duration!r}'])
+def _plant_log(scn: Any, logs: Path) -> str:
+    return (logs / f'{plant_labels(scn.graph.plant_per_side, scn.graph.sites)[0]}.log').read_text()
+
+
+def lockstep_with_observer(duration: float, foxglove: bool = False,
+                           over: tuple[str, ...] = ()) -> float:
+    scn = load_scenario('paper', [f'duration_s={duration!r}', *over])
     scn = apply_overrides(scn, ['graph.expected_observers=1'])
     with tempfile.TemporaryDirectory() as tmp:
         status, _ = run(scn, Path(tmp), _domain(), quiet=True,
                         foxglove_port=0 if foxglove else None)
-        log = (Path(tmp) / 'logs' / 'plant_sim.log').read_text()
+        log = _plant_log(scn, Path(tmp) / 'logs')
     m = re.search(r'real-time factor ([0-9.]+)', log)  # stepping only, as graph_alone
     return float(m.group(1)) if status == 0 and m else float('nan')
 
 
-def lockstep_recorded(duration: float) -> float:
+def lockstep_recorded(duration: float, over: tuple[str, ...] = ()) -> float:
     """RTF of the lock-step graph with the recorder writing every topic (teleop-launch
     --record): plant_sim's stepping figure, as graph_alone."""
     from teleop_bringup.launch import run_recorded
-    scn = load_scenario('paper', [f'duration_s={duration!r}'])
+    scn = load_scenario('paper', [f'duration_s={duration!r}', *over])
     with tempfile.TemporaryDirectory() as tmp:
         status = run_recorded(scn, Path(tmp), Path(tmp) / 'bag', _domain(), quiet=True)
-        log = (Path(tmp) / 'logs' / 'plant_sim.log').read_text()
+        log = _plant_log(scn, Path(tmp) / 'logs')
     m = re.search(r'real-time factor ([0-9.]+)', log)
     return float(m.group(1)) if status == 0 and m else float('nan')
 
@@ -289,10 +303,14 @@ def rows(reps: int) -> list[dict[str, str]]:
     rtf_one = statistics.median(x.get('rtf', float('nan')) for x in one)
     split = [graph_alone(5.0, per_side=True) for _ in range(max(1, reps // 3))]
     rtf_split = statistics.median(x.get('rtf', float('nan')) for x in split)
+    sited = [graph_alone(5.0, sites=True) for _ in range(max(1, reps // 3))]
+    rtf_sites = statistics.median(x.get('rtf', float('nan')) for x in sited)
     obs = statistics.median(lockstep_with_observer(5.0) for _ in range(max(1, reps // 3)))
     fox = statistics.median(lockstep_with_observer(5.0, foxglove=True)
                             for _ in range(max(1, reps // 3)))
     recd = statistics.median(lockstep_recorded(5.0) for _ in range(max(1, reps // 3)))
+    recd_sites = statistics.median(lockstep_recorded(5.0, over=('graph.sites=true',))
+                                   for _ in range(max(1, reps // 3)))
     nan = float('nan')
     phases = [launch_phases() for _ in range(max(1, reps // 2))]
     ph = {k: statistics.median(x.get(k, nan) for x in phases) for k in
@@ -339,6 +357,10 @@ def rows(reps: int) -> list[dict[str, str]]:
         row('the same, a plant process per side (graph.plant_per_side: 5 processes, the two '
             'loops in parallel)', f'RTF {rtf_split:.2f}', f'one plant RTF {rtf:.2f}',
             f'{rtf_split / rtf:.2f}x'),
+        row('the same, a process per site (graph.sites: 3 processes, each side\'s plant and '
+            'controller in one, and the relay)', f'RTF {rtf_sites:.2f} '
+            f'({1.0 / rtf_sites:.2f} ms per step)', f'4 processes RTF {rtf:.2f}',
+            f'{rtf_sites / rtf:.2f}x', 'RTF >= 1.5 (for the 4-process graph)'),
         row('the same with the collector observing 10 topics (teleop-launch)', f'RTF {obs:.2f}',
             f'graph alone RTF {rtf:.2f}', f'{obs / rtf:.2f}x'),
         row('the same with the Foxglove live server on (teleop-launch --foxglove, no client)',
@@ -354,6 +376,9 @@ def rows(reps: int) -> list[dict[str, str]]:
             'step 0 within 2 s'),
         row('the same with the recorder writing every topic (teleop-launch --record)',
             f'RTF {recd:.2f}', f'graph alone RTF {rtf:.2f}', f'{recd / rtf:.2f}x', 'RTF >= 1.0'),
+        row('the same with a process per site (graph.sites) and the recorder',
+            f'RTF {recd_sites:.2f}', f'4 processes and the recorder RTF {recd:.2f}',
+            f'{recd_sites / recd:.2f}x', 'RTF >= 1.0'),
         *[row(f'real time, 1 kHz plant timer (10 s), {label}: control period',
               f"jitter p50 {r.get('jit50_ms', nan):.3f} ms, p99 {r.get('jit99_ms', nan):.3f} ms; "
               f"period max {r.get('max_ms', nan):.1f} ms, {r.get('missed', -1)} of {r.get('ticks', -1)} "

@@ -24,6 +24,7 @@ setup(
         'console_scripts': [
             'teleop-launch = teleop_bringup.launch:main',
             'teleop-params = teleop_bringup.launch:params_main',
+            'site = teleop_bringup.site:main',
         ],
     },
 )

@@ -16,7 +16,7 @@ from ament_index_python.packages import get_package_prefix
 ABORT = ('terminate called', 'Fatal Python error', 'Traceback')
 NODES = [('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
          ('teleop_master', 'master_controller'), ('teleop_slave', 'slave_controller'),
-         ('teleop_bag', 'recorder')]
+         ('teleop_bag', 'recorder'), ('teleop_bringup', 'site')]
 COMMANDS = [('teleop_core', 'teleop-sim'), ('teleop_core', 'teleop-compare'),
             ('teleop_core', 'teleop-check-gains'), ('teleop_core', 'teleop-sweep'),
             ('teleop_core', 'teleop-benchmark'), ('teleop_core', 'teleop-tune'),
@@ -89,6 +89,10 @@ def test_every_command_ends_a_normal_run_with_status_0(tmp_path, domain_id):
     _ok([cli, 'recover', str(bag), '--out', str(tmp_path / 'recovered')])
     _ok([exe('teleop_bringup', 'teleop-launch'), '--duration', '0.3', '--out',
          str(tmp_path / 'collected'), '--domain-id', str(domain_id), '--quiet', '--no-figures'])
+    # a process per site, each started from its executable (ros2 run's path)
+    _ok([exe('teleop_bringup', 'teleop-launch'), '--duration', '0.3', '--set', 'graph.sites=true',
+         '--exec-nodes', '--out', str(tmp_path / 'sites'), '--domain-id', str(domain_id),
+         '--quiet', '--no-figures'])
     _ok([exe('teleop_core', 'teleop-sim'), '--set', 'duration_s=0.5', '--out', str(tmp_path / 'sim')])
     _ok([exe('teleop_core', 'teleop-benchmark'), '--controllers', 'nuno', 'tdpa', '--scenarios',
          'free', '--delays', 'const:0', '--no-bisect', '--no-figures', '--jobs', '2', '--set',
@@ -96,6 +100,13 @@ def test_every_command_ends_a_normal_run_with_status_0(tmp_path, domain_id):
     _ok([exe('teleop_core', 'teleop-tune'), '--controller', 'nuno', '--trials', '2', '--set',
          'duration_s=0.5', '--out', str(tmp_path / 'tune')])
     _ok([exe('teleop_bringup', 'teleop-params'), '-o', str(tmp_path / 'p.yaml')])
+
+
+def test_site_without_its_side_is_refused():
+    for argv in ([], ['left'], ['master', 'slave']):
+        p = subprocess.run([exe('teleop_bringup', 'site'), *argv, '--ros-args'],
+                           capture_output=True, text=True, timeout=120)
+        assert p.returncode == 2 and 'give the side, master or slave' in p.stderr, p.stderr
 
 
 def test_endless_run_without_a_bag_is_refused():

@@ -48,17 +48,20 @@ def _alive(pids) -> list[int]:
 
 
 def test_multiprocess_lockstep_equals_monolithic_and_repeats(tmp_path, domain_id):
-    """Two multi-process runs of the paper scenario (2 s) are identical, and equal the
+    """Three multi-process runs of the paper scenario (2 s) are identical, and equal the
     monolithic simulation in every joint at every step (within 1e-9 rad): the first with the
     nodes forked from the launcher (the default), the second with each node started from its
     executable and a plant process per side (graph.plant_per_side: the two loops step in
-    parallel)."""
+    parallel), the third with a process per site (graph.sites: each side's plant and
+    controller in one process, and the relay)."""
     runs = []
-    for i, (per_side, start) in enumerate((('false', []), ('true', ['--exec-nodes']))):
+    layouts = (('false', 'false', []), ('true', 'false', ['--exec-nodes']),
+               ('false', 'true', []))
+    for i, (per_side, sites, start) in enumerate(layouts):
         out = tmp_path / f'run{i}'
         p = _launch(['--duration', '2', '--out', str(out), '--domain-id', str(domain_id),
-                     '--set', f'graph.plant_per_side={per_side}', *start, '--no-figures',
-                     '--quiet'])
+                     '--set', f'graph.plant_per_side={per_side}', '--set', f'graph.sites={sites}',
+                     *start, '--no-figures', '--quiet'])
         assert p.returncode == 0, p.stdout + p.stderr
         assert 'real-time factor' in p.stdout
         runs.append(_series(out))
@@ -68,7 +71,15 @@ def test_multiprocess_lockstep_equals_monolithic_and_repeats(tmp_path, domain_id
         log = (tmp_path / 'run1' / 'logs' / f'plant_{side}.log').read_text()
         assert f'the {side} arm only' in log and 'done: 2 s simulated' in log, log
     assert not (tmp_path / 'run1' / 'logs' / 'plant_sim.log').exists()
+    logs = tmp_path / 'run2' / 'logs'
+    assert sorted(f.name for f in logs.glob('*.log')) == ['relay.log', 'site_master.log',
+                                                          'site_slave.log']
+    for side in ('master', 'slave'):
+        log = (logs / f'site_{side}.log').read_text()
+        assert f'[plant_{side}]' in log and f'[{side}_controller]' in log, log
+        assert 'done: 2 s simulated' in log, log
     np.testing.assert_array_equal(runs[0], runs[1])
+    np.testing.assert_array_equal(runs[0], runs[2])
     mono = simulate(load_scenario('paper', ['duration_s=2']))
     n = 2
     q_m = runs[0][:, 1:1 + n]
@@ -88,11 +99,13 @@ def test_multiprocess_lockstep_runs_each_family_as_the_monolithic_run(tmp_path, 
             'operator.force.t_rise_end_s=0.3']
     over = [f'controller.name={law}', 'duration_s=1.2', *wall]
     bag = tmp_path / 'bag'
-    # the wave run with a plant process per side, beside the recorder
+    # beside the recorder: the wave run with a plant process per side, the TDPA run with a
+    # process per site
     per_side = 'true' if law == 'wave' else 'false'
+    sites = 'true' if law == 'tdpa' else 'false'
     args = ['--scenario', 'wall', '--duration', '1.2', '--set', f'controller.name={law}',
             *[a for w in wall for a in ('--set', w)],
-            '--set', f'graph.plant_per_side={per_side}',
+            '--set', f'graph.plant_per_side={per_side}', '--set', f'graph.sites={sites}',
             '--record', str(bag), '--out', str(tmp_path), '--domain-id', str(domain_id),
             '--no-figures', '--quiet']
     p = _launch(args)

@@ -66,7 +66,7 @@ def _independent_count(bag: Path) -> int:
         return sum(1 for _ in make_reader(fh).iter_messages())
 
 
-def _run_and_stop(tmp: Path, mode: str, sig: int) -> dict[str, int]:
+def _run_and_stop(tmp: Path, mode: str, sig: int, sites: bool = False) -> int:
     duration = '60' if mode == 'lockstep' else '.inf'
     scn = load_scenario('paper', [f'graph.mode={mode}', f'duration_s={duration}',
                                   'graph.expected_observers=1'])
@@ -75,7 +75,11 @@ def _run_and_stop(tmp: Path, mode: str, sig: int) -> dict[str, int]:
     procs: dict[str, subprocess.Popen] = {}
     logs = {}
     cmds = {name: [exe(pkg, name), '--ros-args', '--params-file', str(params)]
-            for pkg, name in NODES}
+            for pkg, name in NODES if not sites or name == 'relay'}
+    if sites:  # a process per site: each side's plant and controller (teleop_bringup.site)
+        for side in ('master', 'slave'):
+            cmds[f'site_{side}'] = [exe('teleop_bringup', 'site'), side, '--ros-args',
+                                    '--params-file', str(params)]
     cmds['recorder'] = [exe('teleop_bag', 'recorder'), '--ros-args', '--params-file',
                         str(params), '-p', f'bag:={tmp / "bag"}']
     try:
@@ -84,7 +88,7 @@ def _run_and_stop(tmp: Path, mode: str, sig: int) -> dict[str, int]:
             with logs[label].open('w') as fh:
                 procs[label] = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT,
                                                 start_new_session=True)
-        _wait_for(logs['plant_sim'], 'stepping')
+        _wait_for(logs['site_master' if sites else 'plant_sim'], 'stepping')
         _wait_for_recording(logs['recorder'], 101)
         time.sleep(random.uniform(0.0, 1.2))  # busy: every node is handling messages
         for p in procs.values():
@@ -132,6 +136,18 @@ def test_busy_graph_stops_cleanly(mode, sig, tmp_path, domain_id):
     # a hung middleware teardown, ended by the stop deadline, was seen once in hundreds of
     # stops: tolerated once here, a pattern is a failure
     assert forced <= 1, f'{forced} of {(len(NODES) + 1) * REPEATS} stops needed the stop deadline'
+    _analyzed(tmp_path, mode)
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_busy_sites_stop_cleanly(sig, tmp_path, domain_id):
+    """The same with a process per site (each side's plant and controller in one), in
+    lock-step: both sites, the relay and the recorder end with status 0 and no traceback."""
+    assert _run_and_stop(tmp_path, 'lockstep', sig, sites=True) <= 1
+    assert _independent_count(tmp_path / 'bag') > 100
+
+
+def _analyzed(tmp_path: Path, mode: str) -> None:
     # the bag recorded as the docs say holds its scenario: analysis needs nothing else
     out = tmp_path / 'analysis'
     p = subprocess.run([BAGCLI, 'analyze', str(tmp_path / 'run0' / 'bag'), '--out', str(out)],

@@ -226,5 +226,6 @@
     graph.realtime_reliability: reliable
     graph.plant_sides: both
     graph.plant_per_side: false
+    graph.sites: false
     graph.lookahead: true
     graph.master_from_bag: ''

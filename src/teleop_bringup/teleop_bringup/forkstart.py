@@ -54,6 +54,7 @@ ENTRY_POINTS = {
     'master_controller': 'teleop_master.master_node:main',
     'slave_controller': 'teleop_slave.slave_node:main',
     'recorder': 'teleop_bag.recorder:main',
+    'site': 'teleop_bringup.site:main',
 }
 
 

@@ -81,7 +81,7 @@ def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (),
             if on_live is not None:
                 on_live(live)
         collector = Collector(scn, live=live, context=ctx)
-        if scn.graph.plant_per_side:
+        if scn.graph.plant_per_side or scn.graph.sites:  # (a site's plant is one side's)
             plants = [PlantSim(f'plant_{side}', context=ctx, parameter_overrides=[
                 p for p in params if p.name != 'graph.plant_sides'] + [
                 Parameter('graph.plant_sides', value=side)]) for side in ('master', 'slave')]

@@ -13,7 +13,9 @@ with ``--respawn`` (real time, as ``respawn=True`` in ros2 launch) a node other 
 plant_sim that dies is started again and the run goes on. Each child's pid is in
 DIR/logs/<node>.pid. With ``graph.plant_per_side`` two
 plants run, ``plant_master`` and ``plant_slave`` (``graph.plant_sides`` set for each), and the
-run ends when both have.
+run ends when both have. With ``graph.sites`` a process per site: ``site_master`` and
+``site_slave`` (teleop_bringup.site: each side's plant and controller in one process) and the
+relay; the sites own the run, and with ``--respawn`` only the relay is started again.
 
 ``teleop-params --scenario X [--set k=v ...] [-o FILE]`` writes the params YAML that
 configures the whole graph for a scenario.
@@ -43,7 +45,7 @@ if TYPE_CHECKING:
 NODES = (('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
          ('teleop_master', 'master_controller'), ('teleop_slave', 'slave_controller'))
 
-__all__ = ['main', 'params_main', 'executable', 'Graph']
+__all__ = ['main', 'params_main', 'executable', 'Graph', 'plant_labels']
 
 #: run()'s status after SIGINT or SIGTERM: every node stopped cleanly, no result to report
 INTERRUPTED = -2
@@ -77,7 +79,7 @@ class Graph:
     def __init__(self, params_file: Path, env: dict[str, str], log_dir: Path,
                  extra_args: Sequence[str] = (), recorder_params: Path | None = None,
                  skip: Sequence[str] = (), respawn: bool = False,
-                 plant_per_side: bool = False, fork: bool = False) -> None:
+                 plant_per_side: bool = False, fork: bool = False, sites: bool = False) -> None:
         self.children: list[Child] = []
         self.env, self.log_dir, self.respawn = env, log_dir, respawn
         #: start each node by forking this process (teleop_bringup.forkstart: call preload
@@ -87,14 +89,20 @@ class Graph:
         #: (teleop_bringup.forkstart.Standby), used for its first restart
         self.standbys: dict[str, Any] = {}
         #: the plant processes, which own the run: one, or one per side (graph.plant_per_side)
-        self.plants = ('plant_master', 'plant_slave') if plant_per_side else ('plant_sim',)
+        #: (with sites: the site processes, each a side's plant and controller)
+        self.plants = plant_labels(plant_per_side, sites)
         log_dir.mkdir(parents=True, exist_ok=True)
         if recorder_params is not None:
             # first, so that it is up when the plant counts its observers
             self._start('recorder', [str(executable('teleop_bag', 'recorder')), '--ros-args',
                                      '--params-file', str(recorder_params)], 'recorder')
+        if sites:
+            for side in ('master', 'slave'):
+                self._start(f'site_{side}', [str(executable('teleop_bringup', 'site')), side,
+                                             '--ros-args', '--params-file', str(params_file),
+                                             *extra_args], 'site')
         for package, exe in NODES:
-            if exe in skip:
+            if exe in skip or (sites and exe != 'relay'):
                 continue
             cmd = [str(executable(package, exe)), '--ros-args', '--params-file',
                    str(params_file), *extra_args]
@@ -238,6 +246,14 @@ def prepare(args: argparse.Namespace) -> tuple[Scenario, Path]:
     return scn, out
 
 
+def plant_labels(plant_per_side: bool, sites: bool) -> tuple[str, ...]:
+    """The labels (log and pid file names) of the processes that own a run: the plant, a
+    plant per side, or the two sites; the first one's log has the run's real-time factor."""
+    if sites:
+        return ('site_master', 'site_slave')
+    return ('plant_master', 'plant_slave') if plant_per_side else ('plant_sim',)
+
+
 def _skipped(scn: Scenario) -> tuple[str, ...]:
     """With the master replayed from a bag, no master controller runs."""
     return ('master_controller',) if scn.graph.master_from_bag else ()
@@ -284,7 +300,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
                   recorder_params=recorder_params(scn, bag, out / 'recorder_params.yaml',
                                                   annotate),
                   skip=_skipped(scn), respawn=respawn, plant_per_side=scn.graph.plant_per_side,
-                  fork=fork)
+                  fork=fork, sites=scn.graph.sites)
     from teleop_ros.runner import StopFlag
     flag = StopFlag().install() if stop is None else None
     stop = flag if stop is None else stop
@@ -410,7 +426,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
         preload(scn)
     # the nodes first: a fork must come before this process has a ROS context or a thread
     graph = Graph(params, env, out / 'logs', skip=_skipped(scn), respawn=respawn,
-                  plant_per_side=scn.graph.plant_per_side, fork=fork)
+                  plant_per_side=scn.graph.plant_per_side, fork=fork, sites=scn.graph.sites)
     try:
         ctx = _ros_context(domain_id)
         live = _live_server(scn, foxglove_port) if foxglove_port is not None else None
@@ -579,7 +595,7 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
             metrics = result_metrics(res)
             write_metrics(metrics, out / 'metrics.json')
             write_timeseries(res, out / 'timeseries.csv')
-        plant = 'plant_master' if scn.graph.plant_per_side else 'plant_sim'
+        plant = plant_labels(scn.graph.plant_per_side, scn.graph.sites)[0]
         plant_log = (out / 'logs' / f'{plant}.log').read_text()
         rtf = plant_log.split('real-time factor ')[-1].split(')')[0] if 'real-time factor' in plant_log else '?'
         print(f'[teleop-launch] recorded to {args.record}; real-time factor {rtf} while stepping')

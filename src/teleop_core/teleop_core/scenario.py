@@ -315,6 +315,10 @@ class GraphConfig:
                                  'plant_sim per side (plant_master, plant_slave), so that in '
                                  'lock-step with lookahead the two plant-controller loops step '
                                  'in parallel; false: one plant_sim for both arms')
+    sites: bool = param(False, '', 'teleop-launch: a process per site: each side\'s plant and '
+                        'controller in one process (site_master, site_slave; a plant per '
+                        'side), as a robot\'s driver and its controller share one, and the '
+                        'relay in its own; a message within a site wakes no other process')
     lookahead: bool = param(True, '', 'lock-step: the relay answers a step as soon as the '
                             "delay's lower bound d_min makes its sample certain, up to "
                             'd_min / control_period_s steps ahead (conservative lookahead: the '
@@ -516,8 +520,10 @@ def validate(scn: Scenario) -> None:
     if math.isinf(scn.duration_s) and scn.graph.mode != 'realtime':
         raise ScenarioError('duration_s', scn.duration_s, 'a finite number (.inf, until '
                             'stopped, needs graph.mode: realtime)')
-    if scn.graph.master_from_bag and (scn.graph.plant_per_side or scn.graph.plant_sides != 'both'):
-        key = 'graph.plant_per_side' if scn.graph.plant_per_side else 'graph.plant_sides'
+    if scn.graph.master_from_bag and (scn.graph.plant_per_side or scn.graph.sites
+                                      or scn.graph.plant_sides != 'both'):
+        key = ('graph.plant_per_side' if scn.graph.plant_per_side else 'graph.sites'
+               if scn.graph.sites else 'graph.plant_sides')
         raise ScenarioError(key, getattr(scn.graph, key.split('.')[1]),
                             "false / 'both' with graph.master_from_bag (the replayed master "
                             'and the simulated slave share one plant_sim)')
