@@ -82,3 +82,14 @@ def dask_runner():
     runner = Runner(workers=2)
     with runner:
         yield runner
+
+
+@pytest.fixture
+def ctx(domain_id):
+    """An rclpy context of this test's own, in its own domain; shut down after the test."""
+    import rclpy
+    from rclpy.context import Context
+    c = Context()
+    rclpy.init(context=c, domain_id=domain_id)
+    yield c
+    rclpy.try_shutdown(context=c)

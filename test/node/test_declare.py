@@ -3,21 +3,11 @@
 from __future__ import annotations
 
 import pytest
-import rclpy
-from rclpy.context import Context
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from teleop_core.scenario import load_scenario, scenario_dict
 from teleop_ros.params import ParameterError, declare_scenario, scenario_params
-
-
-@pytest.fixture
-def ctx(domain_id):
-    c = Context()
-    rclpy.init(context=c, domain_id=domain_id)
-    yield c
-    rclpy.try_shutdown(context=c)
 
 
 def test_declared_parameters_rebuild_the_scenario(ctx):

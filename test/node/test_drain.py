@@ -6,9 +6,6 @@ from __future__ import annotations
 
 import time
 
-import pytest
-import rclpy
-from rclpy.context import Context
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -19,14 +16,6 @@ from teleop_ros.runner import make_executor
 from teleop_ros.wire import decode_joint_state, encode_joint_state
 
 N = 200
-
-
-@pytest.fixture
-def ctx(domain_id):
-    c = Context()
-    rclpy.init(context=c, domain_id=domain_id)
-    yield c
-    rclpy.try_shutdown(context=c)
 
 
 def _spin_until(executor, cond, timeout=30.0):
