@@ -6,8 +6,9 @@ topic of the graph, or to the ``topics`` given, and to any further topic that ap
 message with the time the middleware received it. log_time is that receive time on this node's
 clock: the system clock, or with ``use_sim_time:=true`` (as the launcher sets in lock-step) the
 newest /clock received before it (the node's clock with sim time when /clock is not
-recorded); publish_time is the sender's source timestamp. ``scenario_yaml`` (set by teleop-launch) is stored in the bag for analysis.
-SIGINT or SIGTERM finalises the bag.
+recorded); publish_time is the sender's source timestamp. ``scenario_yaml`` (set by
+teleop-launch) is stored in the bag for analysis. SIGINT or SIGTERM finalises the bag, with
+every message that has arrived.
 """
 
 from __future__ import annotations
