@@ -31,11 +31,15 @@ SECTIONS = {
 _session: dict[str, list[dict[str, Any]]] = {}
 
 
-def record(section: str, test_id: str, row: dict[str, Any]) -> None:
-    """Add one row (a dict of column -> value) under ``section`` for the test ``test_id``."""
+def record(section: str, test_id: str, row: dict[str, Any], case: str = '') -> None:
+    """Add one row (a dict of column -> value) under ``section`` for the test ``test_id``;
+    ``case``: which case of a parametrized test recording under one ``test_id`` (its rows are
+    kept apart, and in the order of ``case``: pytest-xdist runs the cases in several
+    processes, and a test's rows replace that test's rows of an earlier session)."""
     if section not in SECTIONS:
         raise KeyError(f'unknown report section {section!r}')
-    _session.setdefault(f'{section}|{test_id}', []).append(row)
+    key = f'{section}|{test_id}' + (f'|{case}' if case else '')
+    _session.setdefault(key, []).append(row)
 
 
 def _cell(v: Any) -> str:
@@ -68,6 +72,7 @@ def _merge_and_write(modules_run: set[str] | frozenset[str]) -> None:
         store = {}
     stamp = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
     for key, rows in _session.items():
+        store.pop(key.rsplit('|', 1)[0] if key.count('|') == 2 else '', None)  # (kept whole)
         store[key] = {'rows': rows, 'when': stamp}
     STORE.write_text(json.dumps(store, indent=1))
     out = ['# Reliability report', '',
@@ -88,7 +93,7 @@ def _merge_and_write(modules_run: set[str] | frozenset[str]) -> None:
         by_columns: dict[tuple[str, ...], list[tuple[str, dict[str, Any]]]] = {}
         for k in keys:
             for row in store[k]['rows']:
-                by_columns.setdefault(tuple(row), []).append((k.split('|', 1)[1], row))
+                by_columns.setdefault(tuple(row), []).append((k.split('|')[1], row))
         for cols, rows in by_columns.items():
             out.append('| test | ' + ' | '.join(cols) + ' |')
             out.append('|---' * (len(cols) + 1) + '|')
