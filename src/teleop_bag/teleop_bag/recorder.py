@@ -178,6 +178,8 @@ class Recorder(Node):
         self.closed = False
         self.done, self.exit_code = False, 0
         self.last_command: dict[str, float] = {s: -1.0 for s in SIDES}
+        self.command_topics: dict[str, str | None] = {}
+        self.stop_ns = int(round(self.stop_at * 1e9)) - 1000  # a stamp at the last step [ns]
         self.end_timer: Any = None
         self.fallback_since = 0.0
         # the stamped topics that carry every step; the bag ends once each has the last one
@@ -302,24 +304,34 @@ class Recorder(Node):
         self.received += 1
         if self.annotator is not None:
             self._annotate(topic, data, now)
-        if topic.endswith('/effort_command'):
-            side = topic.strip('/').split('/')[0]
-            if side in self.last_command and src is not None:
-                self.last_command[side] = src * 1e-9
-        if self.stop_at >= 0 and topic in self.counted and topic in self.final_pending:
+        side = self._command_side(topic)
+        if side is not None and src is not None:
+            self.last_command[side] = src * 1e-9
+        if self.stop_at < 0 or topic not in self.final_pending:
+            return
+        if topic in self.counted:
             self.counted[topic] += 1
             if self.counted[topic] >= self.last_index + 1:
                 self.final_pending.discard(topic)
-        elif self.stop_at >= 0 and src is not None and topic in self.final_pending:
-            if src >= int(round(self.stop_at * 1e9)) - 1000:
-                self.final_pending.discard(topic)
-        if self.stop_at >= 0 and not self.final_pending and self.end_timer is None:
+        elif src is not None and src >= self.stop_ns:
+            self.final_pending.discard(topic)
+        if not self.final_pending and self.end_timer is None:
             # every per-step topic has its last step: take stragglers, then finish
             self.end_timer = self.create_timer(0.2, self._finish, clock=self.wall)
-        if (self.stop_at >= 0 and self.end_timer is None and self.final_pending
+        if (side is not None and self.end_timer is None and self.final_pending
                 and all(v >= self.stop_at - 1e-9 for s, v in self.last_command.items()
                         if s in self.waiting_for)):
             self.fallback_since = self.fallback_since or time.monotonic()
+
+    def _command_side(self, topic: str) -> str | None:
+        """The side whose effort command ``topic`` carries, else None (once per topic)."""
+        try:
+            return self.command_topics[topic]
+        except KeyError:
+            side = topic.strip('/').split('/')[0] if topic.endswith('/effort_command') else None
+            side = side if side in self.last_command else None
+            self.command_topics[topic] = side
+            return side
 
     def check_fallback(self) -> None:
         # a topic that never reaches the end (not published in this run) must not block
