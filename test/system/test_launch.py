@@ -184,21 +184,27 @@ def test_bad_scenario_exits_2(tmp_path):
 
 
 @pytest.mark.timing
-def test_realtime_mode_runs(tmp_path, domain_id):
-    """Real time: the plant steps on the wall clock; the run completes and stays bounded."""
+@pytest.mark.parametrize('sites', ['false', 'true'], ids=['nodes', 'sites'])
+def test_realtime_mode_runs(sites, tmp_path, domain_id):
+    """Real time: the plant steps on the wall clock; the run completes and stays bounded;
+    with a process per node and with a process per site."""
     p = _launch(['--real-time', '--duration', '2', '--out', str(tmp_path), '--domain-id',
-                 str(domain_id), '--no-figures', '--quiet'])
+                 str(domain_id), '--set', f'graph.sites={sites}', '--no-figures', '--quiet'])
     assert p.returncode == 0, p.stdout + p.stderr
     data = _series(tmp_path)
     assert np.all(np.isfinite(data[:, 1:5]))
     # the plant keeps to the wall clock: its stamps span the run even where a late tick
-    # advanced several periods and published once (this machine is loaded)
-    assert data[-1, 0] - data[0, 0] > 1.9, data[-1, 0] - data[0, 0]
+    # advanced several periods and published once (this machine is loaded). With a plant
+    # per site the rows are as many as the side that published fewer states has (each
+    # plant skips its own late periods), on the master's stamps, so they span less; the
+    # log's account below checks the wall clock there
+    span = 1.5 if sites == 'true' else 1.9
+    assert data[-1, 0] - data[0, 0] > span, data[-1, 0] - data[0, 0]
     assert data.shape[0] > 400
     periods = np.diff(data[:, 0])
     assert np.median(periods) > 0.0005  # wall-clock stepping, not as fast as possible
     # sim time kept to wall time: the periods simulated plus those dropped (counted) fill it
-    log = (tmp_path / 'logs' / 'plant_sim.log').read_text()
+    log = (tmp_path / 'logs' / ('site_master.log' if sites == 'true' else 'plant_sim.log')).read_text()
     sim, wall = (float(v) for v in re.search(r'done: (\S+) s simulated in (\S+) s wall', log).groups())
     lost = float(re.search(r'; (\S+) s dropped', log).group(1))
     assert (sim + lost) / wall > 0.95, log[-1500:]
