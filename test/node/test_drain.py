@@ -98,3 +98,14 @@ def test_destroy_takes_what_is_waiting(ctx):
     assert got == list(range(N))
     obs.destroy_node()
     pub_node.destroy_node()
+
+
+def test_a_drain_after_an_external_shutdown_takes_nothing_and_raises_nothing(ctx):
+    import rclpy
+    obs = Node('drain_obs3', context=ctx)
+    drain = Drain(obs)
+    drain.subscribe(JointState, 'drained/gone', OBSERVER, lambda data, ns: None)
+    rclpy.shutdown(context=ctx)
+    assert drain.drain() == 0
+    drain.destroy()
+    obs.destroy_node()
