@@ -44,7 +44,8 @@ def test_lockstep_graph_equals_monolithic(domain_id):
 
 def test_relay_answers_in_batches_and_one_step_at_a_time_without_lookahead(domain_id):
     """With lookahead (paper: 200 and 100 steps) the relay sends its answers in batches of
-    ANSWER_BATCH steps; without it, one per step. Both runs are the monolithic run."""
+    ANSWER_BATCH steps, and reads its inputs in batches (a drain: it took every state);
+    without it, one per step, each state on arrival. Both runs are the monolithic run."""
     from delay_channel.relay_node import ANSWER_BATCH
 
     for lookahead in ('true', 'false'):
@@ -53,7 +54,8 @@ def test_relay_answers_in_batches_and_one_step_at_a_time_without_lookahead(domai
         def inspect(nodes):
             relay = nodes['delay_channel']
             seen.update(batches=dict(relay.batches), answered=dict(relay.answered),
-                        batch=dict(relay.batch))
+                        batch=dict(relay.batch),
+                        drained=None if relay.drain is None else relay.drain.taken)
 
         over = ['duration_s=1', f'graph.lookahead={lookahead}']
         res = run_graph('paper', over, domain_id=domain_id, inspect=inspect)
@@ -65,7 +67,11 @@ def test_relay_answers_in_batches_and_one_step_at_a_time_without_lookahead(domai
             # one flushed at the end
             for d in ('forward', 'backward'):
                 assert 1000 // ANSWER_BATCH - 20 <= seen['batches'][d] <= 1000 // ANSWER_BATCH
+            # both sides' states, up to the last step less the lookahead at least (the last
+            # answers need no later one; a few may still wait when the run is complete)
+            assert 2 * 901 <= seen['drained'] <= 2 * 1001
         else:
+            assert seen['drained'] is None
             assert seen['batch'] == {'forward': 1, 'backward': 1}
             assert seen['batches'] == {'forward': 1001, 'backward': 1001}
 

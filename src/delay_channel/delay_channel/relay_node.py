@@ -16,8 +16,10 @@ step k is in, L = :func:`~teleop_core.delay.lookahead_steps` of the direction's 
 lower bound in control periods): no later sample can be visible by then, so the answer is
 the monolithic run's and the relay is off the critical path (each side's plant-controller
 loop runs without waiting for it). It answers in batches of up to ``ANSWER_BATCH`` steps
-(at most L / 2), which its receiver takes in one wake-up. L = 0 (zero delay): one step at a
-time. Real time: a wall-clock timer at twice the control rate forwards each sample when it
+(at most L / 2), which its receiver takes in one wake-up. With L at least
+``DRAIN_LOOKAHEAD_S`` in both directions (0.05 s; the paper's is 0.1 s) it also reads its
+inputs in batches, every 5 ms (:mod:`teleop_ros.drain`): it is off the critical path, so one
+wake-up per incoming state would buy nothing. L = 0 (zero delay): one step at a time. Real time: a wall-clock timer at twice the control rate forwards each sample when it
 becomes visible.
 
 A law that sends more than its arm's state (wave variables, TDPA, four-channel) has its
@@ -45,6 +47,7 @@ from teleop_core.scenario import build
 from teleop_ros import qos, topics
 from teleop_ros.channel import decode_payload, input_topic, payload_bytes, sends_state
 from teleop_ros.conversions import joint_state_bytes, side_joint_names, stamp_parts
+from teleop_ros.drain import DRAIN_PERIOD_S, Drain
 from teleop_ros.params import declare_scenario
 from teleop_ros.runner import realtime_priority, run_node
 from teleop_ros.validation import InputGuard
@@ -55,6 +58,12 @@ from teleop_ros.wire import decode_joint_state, encode_vector3_stamped
 #: receiving controller in one wake-up instead of one per step: the same messages, fewer
 #: thread switches. The run's last step is answered at once.
 ANSWER_BATCH = 10
+#: Lock-step: with a lookahead of at least this long in both directions [s], the relay reads
+#: its inputs in batches (teleop_ros.drain, every DRAIN_PERIOD_S) instead of one wake-up per
+#: message: it then answers at most a drain period late, while the receivers are L steps
+#: from needing an answer (a graph would have to step faster than this / DRAIN_PERIOD_S
+#: times real time, 10x, to wait for it)
+DRAIN_LOOKAHEAD_S = 10 * DRAIN_PERIOD_S
 
 # direction: (sender side, receiver side)
 DIRECTIONS = {'forward': ('master', 'slave'), 'backward': ('slave', 'master')}
@@ -83,6 +92,9 @@ class Relay(Node):
                           if scn.graph.lookahead else 0 for d in DIRECTIONS}
         self.batch = {d: max(1, min(ANSWER_BATCH, la // 2)) for d, la in self.lookahead.items()}
         self.batches = {d: 0 for d in DIRECTIONS}  # lock-step: answer batches sent
+        drained = (self.mode == 'lockstep' and
+                   min(self.lookahead.values()) * self.tc >= DRAIN_LOOKAHEAD_S - 1e-12)
+        self.drain = Drain(self) if drained else None
         # the run's last step (none for an endless run): a computed payload's answer to the
         # last state would be for a step that never comes
         self.final_step = (round(scn.duration_s / self.tc) if math.isfinite(scn.duration_s)
@@ -114,20 +126,30 @@ class Relay(Node):
             self.pub_delay[direction] = self.create_publisher(Vector3Stamped,
                                                               topics.delays_to(dst), q)
             self.last_sent[direction] = -math.inf
-            self.create_subscription(JointState, input_topic(law, src),
-                                     lambda m, d=direction: self.on_state(d, m),
-                                     qos.reader_for_mode(self.mode, reliability=rel,
-                                                         fresh=True), raw=True)
+            reader = qos.reader_for_mode(self.mode, reliability=rel, fresh=True)
+            if self.drain is not None:
+                self.drain.subscribe(JointState, input_topic(law, src), reader,
+                                     lambda m, _ns, d=direction: self.on_state(d, m))
+            else:
+                self.create_subscription(JointState, input_topic(law, src),
+                                         lambda m, d=direction: self.on_state(d, m), reader,
+                                         raw=True)
         if self.scenario.graph.mode == 'realtime':
             realtime_priority(self, self.scenario.graph.realtime_priority)
         if self.mode == 'realtime':
             # release due samples at twice the control rate: at most half a period late
             self.create_timer(self.tc / 2.0, self.realtime_tick)
         ahead = (f', lookahead {self.lookahead["forward"]}/{self.lookahead["backward"]} steps'
+                 + (', inputs read in batches' if self.drain is not None else '')
                  if self.mode == 'lockstep' else '')
         self.get_logger().info(f'relay: d_m {setup.forward_delay.describe()}, d_s '
                                f'{setup.backward_delay.describe()}, {scn.delay.semantics} '
                                f'semantics, {self.mode}{ahead}')
+
+    def destroy_node(self) -> None:
+        if self.drain is not None:  # (what is still waiting would answer no one now)
+            self.drain.destroy(take=False)
+        super().destroy_node()
 
     @property
     def rejected(self) -> int:

@@ -98,10 +98,12 @@ class Drain:
         self.taken += len(batch)
         return len(batch)
 
-    def destroy(self) -> None:
-        """Take what is waiting, then destroy the subscriptions and the timer."""
+    def destroy(self, take: bool = True) -> None:
+        """Take what is waiting (unless not ``take``), then destroy the subscriptions and
+        the timer."""
         try:
-            self.drain()
+            if take:
+                self.drain()
         finally:
             for sub in self.subscriptions:
                 sub.destroy()
