@@ -194,12 +194,9 @@ def test_realtime_mode_runs(sites, tmp_path, domain_id):
     data = _series(tmp_path)
     assert np.all(np.isfinite(data[:, 1:5]))
     # the plant keeps to the wall clock: its stamps span the run even where a late tick
-    # advanced several periods and published once (this machine is loaded). With a plant
-    # per site the rows are as many as the side that published fewer states has (each
-    # plant skips its own late periods), on the master's stamps, so they span less; the
-    # log's account below checks the wall clock there
-    span = 1.5 if sites == 'true' else 1.9
-    assert data[-1, 0] - data[0, 0] > span, data[-1, 0] - data[0, 0]
+    # advanced several periods and published once (this machine is loaded; with a plant per
+    # site, each skips its own late periods, and the rows are the master's)
+    assert data[-1, 0] - data[0, 0] > 1.9, data[-1, 0] - data[0, 0]
     assert data.shape[0] > 400
     periods = np.diff(data[:, 0])
     assert np.median(periods) > 0.0005  # wall-clock stepping, not as fast as possible

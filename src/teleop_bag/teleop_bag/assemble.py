@@ -191,14 +191,7 @@ class RunAssembler:
             tau = data['tau_m']
             tau[-1] = tau[-2]
         if not self.lockstep:
-            rows = min(len(self.state_times['master']), len(self.state_times['slave']),
-                       self.steps + 1)
-            data = {k: v[:rows].copy() for k, v in self.data.items()}
-            for tag in ('m', 's'):
-                tau = data[f'tau_{tag}']
-                if rows > 1:
-                    tau[-1] = tau[-2]
-            t = np.array(self.state_times['master'][:rows]) - self.state_times['master'][0]
+            data, t = self._realtime_rows()
         rows = t.size
         norms = data['norms'].copy()
         for j in range(4):
@@ -217,6 +210,27 @@ class RunAssembler:
                          idx_f[:rows], idx_b[:rows], norms, (0, 0), 0.0, ctrl.estimate_labels,
                          {'state_times': self.state_times, 'rows_missing': self.steps + 1 - rows,
                           'delay_pairs': self.delay_pairs})
+
+    def _realtime_rows(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """Real time: a row per master state received, on its stamp (t from the first), with
+        the slave's newest state stamped at or before it. One plant stamps both sides alike;
+        two plants (one per side or per host) each skip their own late periods, so their k-th
+        states need not be of the same time. Master rows before the slave's first state are
+        left out."""
+        tm = np.array(self.state_times['master'][:self.steps + 1])
+        ts = np.array(self.state_times['slave'][:self.steps + 1])
+        order = np.argsort(ts, kind='stable')  # (received in stamp order, but not relied on)
+        pos = np.searchsorted(ts[order], tm, side='right') - 1
+        rows_m = np.nonzero(pos >= 0)[0]
+        rows_s = order[pos[rows_m]]
+        slave = ('q_s', 'qd_s', 'tau_s', 'f_e')
+        data = {k: v[rows_s if k in slave else rows_m].copy() for k, v in self.data.items()}
+        for tag in ('m', 's'):
+            tau = data[f'tau_{tag}']
+            if rows_m.size > 1:
+                tau[-1] = tau[-2]
+        t = tm[rows_m] - tm[rows_m[0]] if rows_m.size else np.zeros(0)
+        return data, t
 
     def handler(self, topic: str):  # noqa: ANN201
         """The method that takes messages of a graph topic (None for other topics)."""
