@@ -92,6 +92,7 @@ class Relay(Node):
                           if scn.graph.lookahead else 0 for d in DIRECTIONS}
         self.batch = {d: max(1, min(ANSWER_BATCH, la // 2)) for d, la in self.lookahead.items()}
         self.batches = {d: 0 for d in DIRECTIONS}  # lock-step: answer batches sent
+        self.observed = scn.graph.expected_observers > 0  # the delay records are for them
         drained = (self.mode == 'lockstep' and
                    min(self.lookahead.values()) * self.tc >= DRAIN_LOOKAHEAD_S - 1e-12)
         self.drain = Drain(self) if drained else None
@@ -225,9 +226,13 @@ class Relay(Node):
         (when it counts as sent: a computed payload a period after its state), -inf for the
         initial one. z is the stamp of its state (the initial one's is 0 for a measured payload,
         -T for a computed one: it stands for the step before the first). Not built when no
-        one listens (a graph without observers: two messages a step saved; observers are
-        matched before step 0, plant_sim waits for them)."""
-        if self.pub_delay[direction].get_subscription_count() == 0:
+        one listens and no observer is expected (``graph.expected_observers``; a graph
+        without observers: two messages a step saved). An expected observer counts even
+        before this writer has matched it: plant_sim waits until its own writers have, and a
+        reader that has matched this writer may not yet be matched from this side (with
+        lookahead the first L records are sent at step 0); the writer's transient-local
+        history keeps them for it."""
+        if not self.observed and self.pub_delay[direction].get_subscription_count() == 0:
             return
         lag = self.laws[DIRECTIONS[direction][0]].lag * self.tc
         sent = 0.0 if stamp == -math.inf else stamp
