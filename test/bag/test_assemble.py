@@ -33,7 +33,8 @@ def test_one_plant_pairs_each_tick_with_itself():
     res = _run(ticks, ticks)
     np.testing.assert_array_equal(res.q_m[:, 0], ticks)
     np.testing.assert_array_equal(res.q_s[:, 0], ticks)
-    np.testing.assert_allclose(res.t, np.array(ticks) * 1e-3, atol=1e-6)  # (stamps as float seconds since 1970)
+    # (stamps as float seconds since 1970: about 0.2 us apart)
+    np.testing.assert_allclose(res.t, np.array(ticks) * 1e-3, atol=1e-6)
     assert res.extra['rows_missing'] == 101 - len(ticks)
 
 
@@ -46,7 +47,7 @@ def test_two_plants_are_aligned_by_stamp_not_by_count():
     np.testing.assert_array_equal(res.q_m[:, 0], range(3, 40))
     want = [max(s for s in slave if s <= m) for m in range(3, 40)]
     np.testing.assert_array_equal(res.q_s[:, 0], want)
-    np.testing.assert_allclose(res.t, np.arange(37) * 1e-3, atol=1e-6)  # (stamps as float seconds since 1970)
+    np.testing.assert_allclose(res.t, np.arange(37) * 1e-3, atol=1e-6)
 
 
 def test_no_slave_state_gives_no_rows():

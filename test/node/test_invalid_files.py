@@ -150,8 +150,8 @@ def test_invalid_input_is_named_without_traceback(case, workdir, domain_id):
     out = p.stdout + p.stderr
     record('files', 'test_invalid_input_is_named_without_traceback', {
         'input': name, 'command': f'{tool} {" ".join(args)}', 'exit status': p.returncode,
-        'error line': next((ln for ln in p.stderr.splitlines() if expected in ln), '(missing)')[:140]},
-        case=f'{CASES.index(case):03d}')
+        'error line': next((ln for ln in p.stderr.splitlines() if expected in ln),
+                           '(missing)')[:140]}, case=f'{CASES.index(case):03d}')
     assert p.returncode != 0, out
     assert 'Traceback' not in out, out
     assert expected in p.stderr, out

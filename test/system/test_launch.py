@@ -201,7 +201,8 @@ def test_realtime_mode_runs(sites, tmp_path, domain_id):
     periods = np.diff(data[:, 0])
     assert np.median(periods) > 0.0005  # wall-clock stepping, not as fast as possible
     # sim time kept to wall time: the periods simulated plus those dropped (counted) fill it
-    log = (tmp_path / 'logs' / ('site_master.log' if sites == 'true' else 'plant_sim.log')).read_text()
+    plant = 'site_master' if sites == 'true' else 'plant_sim'
+    log = (tmp_path / 'logs' / f'{plant}.log').read_text()
     sim, wall = (float(v) for v in re.search(r'done: (\S+) s simulated in (\S+) s wall', log).groups())
     lost = float(re.search(r'; (\S+) s dropped', log).group(1))
     assert (sim + lost) / wall > 0.95, log[-1500:]

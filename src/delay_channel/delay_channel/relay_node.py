@@ -19,8 +19,9 @@ loop runs without waiting for it). It answers in batches of up to ``ANSWER_BATCH
 (at most L / 2), which its receiver takes in one wake-up. With L at least
 ``DRAIN_LOOKAHEAD_S`` in both directions (0.05 s; the paper's is 0.1 s) it also reads its
 inputs in batches, every 5 ms (:mod:`teleop_ros.drain`): it is off the critical path, so one
-wake-up per incoming state would buy nothing. L = 0 (zero delay): one step at a time. Real time: a wall-clock timer at twice the control rate forwards each sample when it
-becomes visible.
+wake-up per incoming state would buy nothing. L = 0 (zero delay): one step at a time.
+Real time: a wall-clock timer at twice the control rate forwards each sample when it becomes
+visible.
 
 A law that sends more than its arm's state (wave variables, TDPA, four-channel) has its
 controller publish ``channel/from_<side>``; the relay then delays that instead, through the
