@@ -31,10 +31,12 @@ import math
 import sys
 import time
 from collections import deque
+from typing import Sequence
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -49,7 +51,7 @@ from teleop_ros.conversions import (joint_state_bytes, side_joint_names, stamp_p
                                     tip_frame_id, wrench_bytes)
 from teleop_ros.loopload import LoopLoad
 from teleop_ros.params import ParameterError, declare_scenario
-from teleop_ros.runner import realtime_priority, run_node
+from teleop_ros.runner import delivered, realtime_priority, run_node
 from teleop_ros.validation import InputGuard
 from teleop_ros.wire import decode_joint_state, encode_clock
 
@@ -368,12 +370,10 @@ class PlantSim(Node):
         self.t_end_wall = time.monotonic()
         self.load.stop()
         # every subscriber must have the last steps before this process may go away
-        from rclpy.duration import Duration
         # (an acknowledgement answers a heartbeat: teleop_ros/fastdds_profile.xml makes that
         # 50 ms, where Fast DDS's default of 3 s kept every run waiting here)
         clock = () if self.pub_clock is None else (self.pub_clock,)
-        for pub in (*self.pub_js.values(), *self.pub_w.values(), *clock):
-            pub.wait_for_all_acked(Duration(seconds=5))
+        delivered((*self.pub_js.values(), *self.pub_w.values(), *clock))
         self.report()
         self.done = True
 
@@ -411,6 +411,15 @@ class PlantSim(Node):
         except Exception:  # noqa: BLE001  the context may already be gone
             pass
         super().destroy_node()
+
+
+def side_plant(side: str, parameter_overrides: Sequence[Parameter] = (),
+               **kwargs: object) -> PlantSim:
+    """``plant_<side>``: a plant_sim of one side's arm (``graph.plant_sides`` set to it over
+    whatever ``parameter_overrides`` say), as a plant per side and a site run it."""
+    return PlantSim(f'plant_{side}', parameter_overrides=[
+        *(p for p in parameter_overrides if p.name != 'graph.plant_sides'),
+        Parameter('graph.plant_sides', value=side)], **kwargs)
 
 
 def main(args: list[str] | None = None) -> int:

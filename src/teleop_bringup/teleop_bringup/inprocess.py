@@ -23,7 +23,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from delay_channel.relay_node import Relay
-from plant_sim.plant_node import PlantSim
+from plant_sim.plant_node import PlantSim, side_plant
 from teleop_core.errors import TeleopError
 from teleop_core.scenario import Scenario, apply_overrides, load_scenario
 from teleop_core.simulation import SimResult
@@ -82,9 +82,7 @@ def run_graph(scenario: str | Scenario = 'paper', overrides: Sequence[str] = (),
                 on_live(live)
         collector = Collector(scn, live=live, context=ctx)
         if scn.graph.plant_per_side or scn.graph.sites:  # (a site's plant is one side's)
-            plants = [PlantSim(f'plant_{side}', context=ctx, parameter_overrides=[
-                p for p in params if p.name != 'graph.plant_sides'] + [
-                Parameter('graph.plant_sides', value=side)]) for side in ('master', 'slave')]
+            plants = [side_plant(side, params, context=ctx) for side in ('master', 'slave')]
         else:
             plants = [PlantSim(**kw)]
         nodes = [collector, *plants, Relay(**kw), MasterController(**kw), SlaveController(**kw)]

@@ -24,7 +24,6 @@ from __future__ import annotations
 import sys
 
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 
 from teleop_ros.runner import run_node, wants_help
 
@@ -42,15 +41,13 @@ def site_help() -> str:
 
 def build_site(side: str, **kwargs: object) -> list[Node]:
     """The side's plant and controller (the plant first: it owns the run)."""
-    from plant_sim.plant_node import PlantSim
+    from plant_sim.plant_node import side_plant
     if side == 'master':
         from teleop_master.master_node import MasterController as Controller
     else:
         from teleop_slave.slave_node import SlaveController as Controller
     overrides = list(kwargs.pop('parameter_overrides', None) or [])  # type: ignore[call-overload]
-    plant = PlantSim(f'plant_{side}', parameter_overrides=[
-        *(p for p in overrides if p.name != 'graph.plant_sides'),
-        Parameter('graph.plant_sides', value=side)], **kwargs)
+    plant = side_plant(side, overrides, **kwargs)
     try:
         controller = Controller(parameter_overrides=overrides, **kwargs)
     except BaseException:

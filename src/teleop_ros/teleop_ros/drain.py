@@ -19,7 +19,7 @@ The readers' history must hold what arrives in one period (the observers' QoS ke
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Callable
 
 from rclpy.clock import Clock, ClockType
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -91,8 +91,7 @@ class Drain:
         for sub in self.subscriptions:
             if not sub.destroyed:
                 sub.take(batch)
-        if len(batch) > 1:
-            batch.sort(key=_order)
+        batch.sort()  # by receive time, then arrival here (unique: nothing further compared)
         for received, _, cb, data in batch:
             cb(data, received)
         self.taken += len(batch)
@@ -108,7 +107,3 @@ class Drain:
             for sub in self.subscriptions:
                 sub.destroy()
             self.node.destroy_timer(self.timer)
-
-
-def _order(item: tuple[int, int, Any, bytes]) -> tuple[int, int]:
-    return item[0], item[1]

@@ -36,13 +36,14 @@ import sys
 import threading
 import time
 from types import FrameType
-from typing import Callable, Sequence
+from typing import Callable, Iterable, Sequence
 
 import rclpy
 from rclpy.context import Context
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
+from rclpy.publisher import Publisher
 from rclpy.signals import SignalHandlerOptions
 
 from teleop_core.errors import TeleopError
@@ -239,18 +240,17 @@ def spin(executor: Executor, node: Node, stop: 'StopFlag') -> None:
 DELIVERY_WAIT_S = 5.0
 
 
-def delivered(nodes: Sequence[Node], timeout_s: float = DELIVERY_WAIT_S) -> bool:
-    """Wait until every reader has acknowledged what the nodes' publishers sent (reliable
-    ones; best-effort publishers wait for nothing), at most ``timeout_s`` in all: when the
-    node that owns the run is done, the others in its process are destroyed with it, and a
-    reader still behind (a recorder) would lose what they sent last. True if all were."""
+def delivered(publishers: Iterable[Publisher], timeout_s: float = DELIVERY_WAIT_S) -> bool:
+    """Wait until every reader has acknowledged what the publishers sent (reliable ones;
+    best-effort publishers wait for nothing), at most ``timeout_s`` in all, before a process
+    whose run is over goes away: a reader still behind (a recorder) would lose what they
+    sent last. True if all were."""
     from rclpy.duration import Duration
     end = time.monotonic() + timeout_s
     ok = True
-    for node in nodes:
-        for pub in node.publishers:
-            left = max(0.0, end - time.monotonic())
-            ok = pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and ok
+    for pub in publishers:
+        left = max(0.0, end - time.monotonic())
+        ok = pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9))) and ok
     return ok
 
 
@@ -284,8 +284,8 @@ def _run(factory: Callable[[], Node | Sequence[Node]], name: str, args: list[str
             executor.add_node(node)
         try:
             spin(executor, nodes[0], stop)
-            if not stop:
-                delivered(nodes[1:])
+            if not stop:  # the others go with the owner: what they sent must be in first
+                delivered(pub for node in nodes[1:] for pub in node.publishers)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         finally:
