@@ -131,15 +131,16 @@ _PRELUDE = ('import ctypes, threading, time\n'
 
 
 def _stopped(rest: str) -> tuple[int, str, float]:
-    """Run ``_PRELUDE`` and then ``rest``, send it SIGTERM once ready: its status, stderr and
-    the seconds it took to end after the signal."""
+    """Run ``_PRELUDE`` and then ``rest``, send it SIGTERM once ready: its status, what it
+    printed after "ready" (stdout, then stderr) and the seconds it took to end after the
+    signal."""
     proc = subprocess.Popen([sys.executable, '-c', _PRELUDE + rest], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == 'ready'
     t0 = time.monotonic()
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=20)
-    return proc.returncode, err, time.monotonic() - t0
+    out, err = proc.communicate(timeout=20)
+    return proc.returncode, out + err, time.monotonic() - t0
 
 
 def test_a_hung_shutdown_ends_at_the_stop_deadline():
@@ -155,8 +156,10 @@ def test_a_hung_shutdown_ends_at_the_stop_deadline():
 def test_a_shutdown_hung_holding_the_interpreter_lock_is_ended_with_its_stacks():
     """A teardown stuck in C while holding the interpreter lock (a mutex locked twice through
     ctypes.PyDLL, which keeps the lock) blocks the stop deadline's own thread too;
-    faulthandler's thread ends the process (status 1) with every thread's stack, instead of a
-    process that never exits."""
+    faulthandler's thread prints every thread's stack and the C library's timers the warning,
+    and end the process with status 0, as the countdown would have, instead of a process
+    that never exits."""
+    assert runner_c_timers()
     status, err, took = _stopped('while not stop:\n'
                                  '    time.sleep(0.01)\n'
                                  'deadline.arm_hard_stop()\n'
@@ -165,6 +168,13 @@ def test_a_shutdown_hung_holding_the_interpreter_lock_is_ended_with_its_stacks()
                                  'libc.pthread_mutex_init(mutex, None)\n'
                                  'libc.pthread_mutex_lock(mutex)\n'
                                  'libc.pthread_mutex_lock(mutex)\n')
-    assert status == 1, err
+    assert status == 0, err
     assert took < 10.0
     assert 'Timeout (0:00:01)!' in err and 'File "<string>", line 14' in err, err
+    assert ('[stuck] shutdown still not finished 1 s after the stop signal, the interpreter '
+            'lock held') in err, err
+
+
+def runner_c_timers() -> bool:
+    from teleop_ros.runner import CTimers
+    return CTimers.available()

@@ -19,9 +19,13 @@ once in many hundred stops, a relay in lock-step after SIGTERM, never reproduced
 countdown runs in a thread woken through ``signal.set_wakeup_fd``, so it starts even when the
 main thread is blocked inside the middleware and no Python handler can run. A teardown that
 hangs while holding the interpreter lock stops that thread too (seen once, a controller in a
-busy real-time graph after SIGTERM): for that, faulthandler's own thread, which needs no
-lock, prints every stack and ends the process with status 1 ``HARD_STOP_MARGIN_S`` later.
-The recorder has no deadline: it may be writing a large bag's index.
+busy real-time graph after SIGTERM, and a plant_sim after SIGINT): for that, faulthandler's
+own thread, which needs no lock, prints every stack ``HARD_STOP_MARGIN_S`` later, and timers
+of the C library (:class:`CTimers`: ``timer_create`` with ``SIGEV_THREAD``, each calling one
+libc function in a thread of its own) print the same warning and end the process with status
+0, as the countdown would have. Where those timers are missing (not glibc), faulthandler ends
+the process itself, with status 1. The recorder has no deadline: it may be writing a large
+bag's index.
 
 Executor: rclpy's EventsExecutor (experimental in Jazzy), about ten times faster than the
 SingleThreadedExecutor for our message rates; ``TELEOP_EXECUTOR=single`` selects the latter.
@@ -29,6 +33,8 @@ SingleThreadedExecutor for our message rates; ``TELEOP_EXECUTOR=single`` selects
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import faulthandler
 import os
 import signal
@@ -60,6 +66,77 @@ STOP_DEADLINE_S = 10.0
 HARD_STOP_MARGIN_S = 5.0
 
 
+class _SigEvent(ctypes.Structure):
+    """``struct sigevent`` of Linux (64 bytes): the value, signal, notification and, for
+    ``SIGEV_THREAD``, the function called with the value in a new thread."""
+    _fields_ = [('value', ctypes.c_void_p), ('signo', ctypes.c_int), ('notify', ctypes.c_int),
+                ('function', ctypes.c_void_p), ('attribute', ctypes.c_void_p),
+                ('_pad', ctypes.c_int * 8)]
+
+
+class _ITimerSpec(ctypes.Structure):
+    _fields_ = [('interval_s', ctypes.c_long), ('interval_ns', ctypes.c_long),
+                ('value_s', ctypes.c_long), ('value_ns', ctypes.c_long)]
+
+
+class CTimers:
+    """One-shot timers that call a C library function of one argument, in a thread the C
+    library starts, with no Python and no interpreter lock involved: what still runs when a
+    thread stuck in C holds the interpreter lock. ``CTimers.available()`` says whether this
+    C library has them (glibc's ``timer_create`` with ``SIGEV_THREAD``)."""
+
+    SIGEV_THREAD = 2
+    CLOCK_MONOTONIC = 1
+
+    def __init__(self) -> None:
+        self._libc = ctypes.CDLL(None, use_errno=True)
+        if not hasattr(self._libc, 'timer_create'):  # glibc before 2.34 keeps it in librt
+            self._libc = ctypes.CDLL(ctypes.util.find_library('rt'), use_errno=True)
+        self._libc.timer_create.argtypes = [ctypes.c_int, ctypes.POINTER(_SigEvent),
+                                            ctypes.POINTER(ctypes.c_void_p)]
+        self._libc.timer_settime.argtypes = [ctypes.c_void_p, ctypes.c_int,
+                                             ctypes.POINTER(_ITimerSpec), ctypes.c_void_p]
+        self._libc.timer_delete.argtypes = [ctypes.c_void_p]
+        self._timers: list[ctypes.c_void_p] = []
+        self._kept: list[object] = []  # arguments the timers' calls point at
+
+    @staticmethod
+    def available() -> bool:
+        if not sys.platform.startswith('linux') or ctypes.sizeof(_SigEvent) != 64:
+            return False
+        try:
+            CTimers()
+        except (OSError, AttributeError, TypeError):
+            return False
+        return True
+
+    def call_later(self, delay_s: float, function: str, argument: int | bytes | None) -> None:
+        """Call libc's ``function`` with ``argument`` (an int, a string or NULL) in
+        ``delay_s`` seconds."""
+        if isinstance(argument, bytes):
+            buf = ctypes.create_string_buffer(argument)
+            self._kept.append(buf)
+            value = ctypes.addressof(buf)
+        else:
+            value = argument or None
+        ev = _SigEvent(value=value, notify=self.SIGEV_THREAD,
+                       function=ctypes.cast(getattr(self._libc, function), ctypes.c_void_p))
+        timer = ctypes.c_void_p()
+        if self._libc.timer_create(self.CLOCK_MONOTONIC, ctypes.byref(ev), ctypes.byref(timer)):
+            raise OSError(ctypes.get_errno(), f'timer_create for {function}')
+        self._timers.append(timer)
+        whole = int(delay_s)
+        spec = _ITimerSpec(value_s=whole, value_ns=int((delay_s - whole) * 1e9) or 1)
+        if self._libc.timer_settime(timer, 0, ctypes.byref(spec), None):
+            raise OSError(ctypes.get_errno(), f'timer_settime for {function}')
+
+    def cancel(self) -> None:
+        for timer in self._timers:
+            self._libc.timer_delete(timer)
+        self._timers.clear()
+        self._kept.clear()
+
+
 class StopDeadline:
     """Forces the exit of a process whose shutdown hangs (see the module docstring)."""
 
@@ -67,6 +144,7 @@ class StopDeadline:
         self.name, self.deadline_s = name, deadline_s
         self.finished = threading.Event()
         self.hard_armed = False
+        self._timers: CTimers | None = None
         self._old_fd: int | None = None
         r, w = os.pipe()
         os.set_blocking(w, False)
@@ -94,15 +172,32 @@ class StopDeadline:
     def arm_hard_stop(self) -> None:
         """The last resort, armed before the teardown that follows a stop signal: should the
         teardown hang while holding the interpreter lock (the countdown thread then cannot
-        run either), faulthandler's own thread prints every thread's stack and exits with
-        status 1, ``HARD_STOP_MARGIN_S`` after the countdown would have."""
-        faulthandler.dump_traceback_later(self.deadline_s + HARD_STOP_MARGIN_S, exit=True,
-                                          file=sys.stderr)
+        run either), ``HARD_STOP_MARGIN_S`` after the countdown would have ended it,
+        faulthandler's own thread prints every thread's stack, and C library timers print
+        the countdown's warning and exit with status 0 (status 1, from faulthandler, where
+        the C library has no such timers)."""
+        at = self.deadline_s + HARD_STOP_MARGIN_S
+        timers = CTimers() if CTimers.available() else None
+        if timers is not None:
+            warning = (f'[{self.name}] shutdown still not finished {at:g} s after the stop '
+                       'signal, the interpreter lock held (every stack on stderr); exiting '
+                       'anyway (status 0: the node had stopped)')
+            try:
+                timers.call_later(at + 0.05, 'puts', warning.encode())
+                timers.call_later(at + 0.10, 'fflush', None)  # every stream, before _exit
+                timers.call_later(at + 0.20, '_exit', 0)
+            except OSError:  # no timer to be had: faulthandler ends the process instead
+                timers.cancel()
+                timers = None
+        faulthandler.dump_traceback_later(at, exit=timers is None, file=sys.stderr)
+        self._timers = timers
         self.hard_armed = True
 
     def done(self) -> None:
         if self.hard_armed:
             faulthandler.cancel_dump_traceback_later()
+            if self._timers is not None:
+                self._timers.cancel()
             self.hard_armed = False
         self.finished.set()
         if self._old_fd is not None:
