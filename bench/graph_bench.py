@@ -290,6 +290,12 @@ def codec_cost(n: int = 20000) -> dict[str, float]:
     }
 
 
+def _median_run(runs: list[dict[str, float]]) -> dict[str, float]:
+    """Each figure's median over the runs (a figure a run lacks counts as NaN)."""
+    keys = {k for r in runs for k in r}
+    return {k: float(np.median([r.get(k, float('nan')) for r in runs])) for k in keys}
+
+
 def rows(reps: int) -> list[dict[str, str]]:
     from bench import row
     bare = [bare_round_trip() for _ in range(max(1, reps // 3))]
@@ -317,7 +323,11 @@ def rows(reps: int) -> list[dict[str, str]]:
           ('to_step0_s', 'stepping_s', 'after_s', 'total_s')}
     ex = [launch_phases(exec_nodes=True) for _ in range(max(1, reps // 2))]
     ph_exec = {k: statistics.median(x.get(k, nan) for x in ex) for k in ('to_step0_s', 'total_s')}
-    rt = graph_alone(10.0, 'realtime')
+    # normal scheduling with the default graph.nice (5) and with 0, alternated
+    pairs = [(graph_alone(10.0, 'realtime'), graph_alone(10.0, 'realtime', over=('graph.nice=0',)))
+             for _ in range(max(2, reps // 2))]
+    rt = _median_run([a for a, _ in pairs])
+    rt0 = _median_run([b for _, b in pairs])
     rtp = graph_alone(10.0, 'realtime', priority=80)
     hop = relay_hop()
     pc_ours, pc_none = publish_costs(max(2, reps // 2))
@@ -381,15 +391,27 @@ def rows(reps: int) -> list[dict[str, str]]:
             f'{recd_sites / recd:.2f}x', 'RTF >= 1.0'),
         *[row(f'real time, 1 kHz plant timer (10 s), {label}: control period',
               f"jitter p50 {r.get('jit50_ms', nan):.3f} ms, p99 {r.get('jit99_ms', nan):.3f} ms; "
-              f"period max {r.get('max_ms', nan):.1f} ms, {r.get('missed', -1)} of {r.get('ticks', -1)} "
+              f"period max {r.get('max_ms', nan):.1f} ms, {r.get('missed', nan):.0f} of {r.get('ticks', nan):.0f} "
               'missed (period > 2 ms)', f'bare round trip {rtt * 1e3:.3f} ms',
-              f"p99 jitter = {r.get('jit99_ms', nan) * 1e-3 / rtt:.1f} round trips", 'jitter p99 <= 1 ms')
-          for label, r in (('normal scheduling', rt), ('plant and relay SCHED_FIFO 80', rtp))],
+              f"p99 jitter = {r.get('jit99_ms', nan) * 1e-3 / rtt:.1f} round trips", bar)
+          for label, r, bar in (
+              (f'normal scheduling, relay and controllers at niceness 5 (graph.nice, the '
+               f'default; medians of {len(pairs)} runs)', rt,
+               'jitter p99 <= 0.5 ms, none over 2 ms'),
+              ('plant and relay SCHED_FIFO 80', rtp, 'jitter p99 <= 0.5 ms'))],
+        row('the same, normal scheduling, graph.nice: 0 (every node at the same niceness; '
+            'alternated with the row above)',
+            f"jitter p99 {rt0.get('jit99_ms', nan):.3f} ms; period max "
+            f"{rt0.get('max_ms', nan):.1f} ms, {rt0.get('missed', nan):.0f} of "
+            f"{rt0.get('ticks', nan):.0f} missed",
+            f"graph.nice 5: p99 {rt.get('jit99_ms', nan):.3f} ms, {rt.get('missed', nan):.0f} "
+            'missed', f"graph.nice 5: {rt0.get('missed', nan) / max(rt.get('missed', nan), 1):.1f}x "
+            'fewer missed'),
         *[row(f'the same, {label}: where the control period went (plant_sim\'s own account)',
               f"tick work p50 {r.get('work50_ms', nan):.3f} ms, p99 {r.get('work99_ms', nan):.3f} "
-              f"ms; {r.get('gc_n', -1)} garbage collections, {r.get('gc_ms', nan):.2f} ms in all "
+              f"ms; {r.get('gc_n', nan):.0f} garbage collections, {r.get('gc_ms', nan):.2f} ms in all "
               f"(longest {r.get('gc_max_ms', nan):.2f} ms); plant process {r.get('cpu', nan):.0%} "
-              f"of a core", f"the machine's {r.get('cores', -1)} cores {r.get('busy', nan):.0%} busy",
+              f"of a core", f"the machine's {r.get('cores', nan):.0f} cores {r.get('busy', nan):.0%} busy",
               f"jitter p99 {r.get('jit99_ms', nan):.3f} ms")
           for label, r in (('normal scheduling', rt), ('plant and relay SCHED_FIFO 80', rtp))],
         row('one hop through the relay (zero delay), publish -> forwarded receive',

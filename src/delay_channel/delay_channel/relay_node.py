@@ -50,7 +50,7 @@ from teleop_ros.channel import decode_payload, input_topic, payload_bytes, sends
 from teleop_ros.conversions import joint_state_bytes, side_joint_names, stamp_parts
 from teleop_ros.drain import DRAIN_PERIOD_S, Drain
 from teleop_ros.params import declare_scenario
-from teleop_ros.runner import realtime_priority, run_node
+from teleop_ros.runner import give_way_to_the_clock, realtime_priority, run_node
 from teleop_ros.validation import InputGuard
 from teleop_ros.wire import decode_joint_state, encode_vector3_stamped
 
@@ -256,7 +256,7 @@ class Relay(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(Relay, 'delay_channel', args)
+    return run_node(lambda: give_way_to_the_clock(Relay()), 'delay_channel', args)
 
 
 if __name__ == '__main__':

@@ -223,6 +223,7 @@
     graph.startup_timeout_s: 60.0
     graph.step_timeout_s: 10.0
     graph.realtime_priority: 0
+    graph.nice: 5
     graph.realtime_reliability: reliable
     graph.plant_sides: both
     graph.plant_per_side: false

@@ -303,6 +303,10 @@ class GraphConfig:
     realtime_priority: int = param(0, '1', 'real time: SCHED_FIFO priority for plant_sim and the '
                                    'relay (1-99; needs the privilege; 0: normal scheduling)',
                                    lo=0, hi=99)
+    nice: int = param(5, '1', 'real time: niceness the relay and the controllers add to '
+                      'their processes at start (0-19; raising it needs no privilege), so that '
+                      "under contention for the cores the plant's tick goes first; not for a "
+                      'process under SCHED_FIFO or one that hosts a plant (a site)', lo=0, hi=19)
     realtime_reliability: str = param('reliable', '', 'real time: QoS reliability of the '
                                       "graph's topics; best_effort avoids head-of-line blocking "
                                       'on lossy links (a lost sample stays lost)',

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from teleop_ros.controller_node import ControllerNode
-from teleop_ros.runner import run_node
+from teleop_ros.runner import give_way_to_the_clock, run_node
 
 
 class MasterController(ControllerNode):
@@ -14,7 +14,7 @@ class MasterController(ControllerNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(MasterController, 'master_controller', args)
+    return run_node(lambda: give_way_to_the_clock(MasterController()), 'master_controller', args)
 
 
 if __name__ == '__main__':

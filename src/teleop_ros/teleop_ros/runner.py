@@ -57,7 +57,7 @@ from teleop_core.errors import TeleopError
 from .params import ParameterError
 
 __all__ = ['run_node', 'make_executor', 'StopFlag', 'realtime_priority', 'wants_help',
-           'init_quietly', 'STOP_DEADLINE_S']
+           'give_way_to_the_clock', 'init_quietly', 'STOP_DEADLINE_S']
 
 #: seconds from the first SIGINT or SIGTERM to a forced exit of a hung shutdown
 STOP_DEADLINE_S = 10.0
@@ -275,6 +275,19 @@ def realtime_priority(node: Node, priority: int) -> None:
         node.get_logger().info(f'SCHED_FIFO priority {priority}')
     except (PermissionError, OSError) as exc:
         node.get_logger().warn(f'cannot set SCHED_FIFO priority {priority}: {exc}')
+
+
+def give_way_to_the_clock(node: Node) -> Node:
+    """Real time under normal scheduling: add ``graph.nice`` to this process's niceness
+    (raising it needs no privilege), so that when the cores are contended the kernel runs
+    the plant's tick first. For the ``main`` of a process that hosts no plant (the relay, a
+    controller); a process already under SCHED_FIFO is left as it is. Returns the node."""
+    graph = node.scenario.graph  # type: ignore[attr-defined]
+    if graph.mode != 'realtime' or graph.nice <= 0 or os.sched_getscheduler(0) != os.SCHED_OTHER:
+        return node
+    now = os.nice(graph.nice)
+    node.get_logger().info(f'niceness {now} (graph.nice): the plant\'s tick goes first')
+    return node
 
 
 def make_executor(context: Context | None = None) -> Executor:

@@ -137,6 +137,7 @@ graph:                      # the ROS graph; the monolithic simulation ignores i
   startup_timeout_s: 60.0
   step_timeout_s: 10.0
   realtime_priority: 0
+  nice: 5
   realtime_reliability: reliable
   plant_sides: both
   master_from_bag: ''
