@@ -33,6 +33,11 @@ def _exe(name: str) -> str:
     return str(Path(get_package_prefix('teleop_core')) / 'lib' / 'teleop_core' / name)
 
 
+def _on_path(name: str) -> str:
+    """The command as a user without ros2cli runs it: install/teleop_core/bin, on PATH."""
+    return str(Path(get_package_prefix('teleop_core')) / 'bin' / name)
+
+
 def _sweep(runner, store=None, chunk=2, **kw):
     base = load_scenario('paper', ['duration_s=2'])
     return run_sweep(base, [parse_vary(a) for a in AXES], ['proposed', 'nuno'], runner=runner,
@@ -166,11 +171,25 @@ def test_bad_campaign_options(tmp_path, capsys, argv, expected):
     assert time.monotonic() - start < 30
 
 
+def test_sweep_on_workers_from_the_command_on_path(tmp_path):
+    """teleop-sweep --workers 2 as README shows it, from install/teleop_core/bin: the Dask
+    workers start (a spawned worker imports the command's own script, which must not run the
+    sweep again) and the sweep ends with status 0."""
+    out = tmp_path / 's'
+    p = subprocess.run([_on_path('teleop-sweep'), '--set', 'duration_s=1', '--vary', 'kp=2:4:2',
+                        '--workers', '2', '--out', str(out)], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert 'Traceback' not in p.stderr, p.stderr
+    assert (out / 'sweep.csv').exists()
+
+
 def test_benchmark_cli_on_workers_and_resume(tmp_path):
-    """teleop-benchmark --workers 2 ends with status 0 and a clean stderr (the local cluster
-    stopped with it), writes campaign.json(l); --resume reruns nothing."""
+    """teleop-benchmark --workers 2, from the command on PATH, ends with status 0 and a clean
+    stderr (the local cluster stopped with it), writes campaign.json(l); --resume reruns
+    nothing."""
     out = tmp_path / 'b'
-    args = [_exe('teleop-benchmark'), '--controllers', 'tdpa', '--scenarios', 'free',
+    args = [_on_path('teleop-benchmark'), '--controllers', 'tdpa', '--scenarios', 'free',
             '--delays', 'const:0', 'paper:1', '--no-bisect', '--no-figures', '--out', str(out)]
     p = subprocess.run([*args, '--workers', '2'], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
