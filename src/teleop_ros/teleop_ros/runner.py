@@ -281,7 +281,8 @@ def give_way_to_the_clock(node: Node) -> Node:
     """Real time under normal scheduling: add ``graph.nice`` to this process's niceness
     (raising it needs no privilege), so that when the cores are contended the kernel runs
     the plant's tick first. For the ``main`` of a process that hosts no plant (the relay, a
-    controller); a process already under SCHED_FIFO is left as it is. Returns the node."""
+    controller); a process under another policy than SCHED_OTHER (SCHED_FIFO from
+    ``graph.realtime_priority``, or one its user chose) is left as it is. Returns the node."""
     graph = node.scenario.graph  # type: ignore[attr-defined]
     if graph.mode != 'realtime' or graph.nice <= 0 or os.sched_getscheduler(0) != os.SCHED_OTHER:
         return node
