@@ -57,3 +57,22 @@ def test_safe_mode_hold_holds_against_gravity():
         [0.3, 0.1], [0.0, 0.0]), [1.0, 1.0])
     with pytest.raises(ValueError, match='gravity'):
         SafeMode('hold', 2.0, 50.0, 100.0, 2)
+
+
+def test_safe_mode_warm_up_runs_the_model_and_leaves_the_mode_as_built():
+    """warm_up calls the gravity model (its compiled code loads then, not at the first
+    watchdog trip) and leaves no held position behind: the first real trip holds where it
+    happens, as without the warm-up."""
+    calls = []
+
+    def g(q):
+        calls.append(q.copy())
+        return np.array([10.0 * np.cos(q[0]), 2.0])
+    sm = SafeMode('hold', 2.0, 50.0, 100.0, 2, gravity=g)
+    sm.warm_up([0.0, 0.0], [0.0, 0.0])
+    assert calls and sm.q_hold is None
+    fresh = SafeMode('hold', 2.0, 50.0, 100.0, 2, gravity=g)
+    for m in (sm, fresh):
+        m.enter(np.array([0.3, 0.1]))
+    np.testing.assert_array_equal(sm.torque([0.31, 0.1], [1.0, 0.0]),
+                                  fresh.torque([0.31, 0.1], [1.0, 0.0]))

@@ -75,6 +75,16 @@ class SafeMode:
         self.limit, self.n, self.gravity = limit, n, gravity
         self.q_hold: np.ndarray | None = None
 
+    def warm_up(self, q: npt.ArrayLike, qd: npt.ArrayLike) -> None:
+        """Compute the safe torque once at (q, qd) and forget it: the gravity model's compiled
+        code is loaded before the first trip of the watchdog needs it (a first call took
+        13 ms inside a real-time controller's callback, and in a site the plant's tick waited
+        for it). Leaves the safe mode as it was built."""
+        held = self.q_hold
+        self.torque(q, qd)
+        self.torque(None, qd)
+        self.q_hold = held
+
     def enter(self, q: npt.ArrayLike | None) -> None:
         q = None if q is None else np.asarray(q, dtype=np.float64)
         ok = q is not None and q.shape == (self.n,) and bool(np.all(np.isfinite(q)))

@@ -89,6 +89,7 @@ class ControllerNode(Node):
                                      and self.scenario.delay.packet.ordering == 'reorder')
         self.watchdog = Watchdog(self.safety.watchdog_timeout_s)
         self.safe = safe_mode_for(self.scenario, side, self.controller.arm)
+        self.safe.warm_up(own_cfg.q0_rad, own_cfg.qd0_rad_s)  # as the law, before any endpoint
         self.safe_mode: bool | None = None
         self.safe_outputs = 0
         self.topic_state = self.resolve_topic_name(topics.joint_states(side))
