@@ -82,7 +82,6 @@ class SafeMode:
         for it). Leaves the safe mode as it was built."""
         held = self.q_hold
         self.torque(q, qd)
-        self.torque(None, qd)
         self.q_hold = held
 
     def enter(self, q: npt.ArrayLike | None) -> None:

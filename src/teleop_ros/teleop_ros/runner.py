@@ -100,15 +100,19 @@ class CTimers:
         self._timers: list[ctypes.c_void_p] = []
         self._kept: list[object] = []  # arguments the timers' calls point at
 
+    @classmethod
+    def make(cls) -> 'CTimers | None':
+        """The timers, or None where this C library has none."""
+        if not sys.platform.startswith('linux') or ctypes.sizeof(_SigEvent) != 64:
+            return None
+        try:
+            return cls()
+        except (OSError, AttributeError, TypeError):
+            return None
+
     @staticmethod
     def available() -> bool:
-        if not sys.platform.startswith('linux') or ctypes.sizeof(_SigEvent) != 64:
-            return False
-        try:
-            CTimers()
-        except (OSError, AttributeError, TypeError):
-            return False
-        return True
+        return CTimers.make() is not None
 
     def call_later(self, delay_s: float, function: str, argument: int | bytes | None) -> None:
         """Call libc's ``function`` with ``argument`` (an int, a string or NULL) in
@@ -177,7 +181,7 @@ class StopDeadline:
         the countdown's warning and exit with status 0 (status 1, from faulthandler, where
         the C library has no such timers)."""
         at = self.deadline_s + HARD_STOP_MARGIN_S
-        timers = CTimers() if CTimers.available() else None
+        timers = CTimers.make()
         if timers is not None:
             warning = (f'[{self.name}] shutdown still not finished {at:g} s after the stop '
                        'signal, the interpreter lock held (every stack on stderr); exiting '
