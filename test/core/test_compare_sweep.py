@@ -40,6 +40,23 @@ def test_batch_member_equals_single_run():
     assert not b.diverged.any()
 
 
+@pytest.mark.parametrize('law', ['tdpa', 'wave', 'fourchannel'])
+def test_batch_member_equals_single_run_payload_laws(law):
+    """Laws that send a payload and fill aux (the batch keeps one row of aux, velocities and
+    forces): each batch row still equals the same scenario run alone."""
+    over = [[], ['delay.semantics=packet', 'delay.packet.loss_probability=0.2',
+                 'operator.force.amplitude_n=[3, -2]']]
+    scns = [load_scenario('paper', ['duration_s=3', f'controller.name={law}'] + o)
+            for o in over]
+    b = simulate_batch(scns)
+    for i, s in enumerate(scns):
+        r = simulate(s)
+        e = np.abs(r.q_m - r.q_s)
+        np.testing.assert_array_equal(b.final_abs_error_rad[i], e[-1])
+        np.testing.assert_array_equal(b.max_abs_error_rad[i], e.max(axis=0))
+        assert b.peak_torque_nm[i, 1] == np.abs(r.tau_s).max()
+
+
 def test_batch_flags_divergence():
     scns = [load_scenario('paper', ['duration_s=2', 'controller.name=nuno', 'plant_dt_s=0.01',
                                     'control_period_s=0.01', f'controller.nuno.stiffness={p}',

@@ -47,26 +47,29 @@ def _k_batch(kind, needs, lag, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim
              lim_s, init, pay0_m, pay0_s, idx_f, idx_b, dt, sub, tc, K, window_rows, band,
              status, summ):
     """summ[b] rows: final |e|, RMS over the window, max |e|, IAE, settling time (per joint),
-    then peak |tau| master, slave."""
+    then peak |tau| master, slave. Only the records the summaries read are kept row by row
+    (``_k_run`` with ``full`` False)."""
     B = status.shape[0]
     n = init.shape[2]
     for b in prange(B):
         rows = K + 1
+        # the records the summaries do not read (velocities, forces, norms, aux): one row each,
+        # written over at every step
         r_qm = np.full((rows, n), np.nan)
-        r_qdm = np.full((rows, n), np.nan)
+        r_qdm = np.full((1, n), np.nan)
         r_taum = np.full((rows, n), np.nan)
         r_qs = np.full((rows, n), np.nan)
-        r_qds = np.full((rows, n), np.nan)
+        r_qds = np.full((1, n), np.nan)
         r_taus = np.full((rows, n), np.nan)
-        r_fh = np.full((rows, 2), np.nan)
-        r_fe = np.full((rows, 2), np.nan)
-        r_norm = np.full((rows, 4), np.nan)
+        r_fh = np.full((1, 2), np.nan)
+        r_fe = np.full((1, 2), np.nan)
+        r_norm = np.full((1, 4), np.nan)
         r_pm = np.full((rows + 1, pay0_m.shape[1]), np.nan)
         r_ps = np.full((rows + 1, pay0_s.shape[1]), np.nan)
         r_pm[0] = pay0_m[b]
         r_ps[0] = pay0_s[b]
-        r_am = np.full((rows, n + 3), np.nan)
-        r_as = np.full((rows, n + 3), np.nan)
+        r_am = np.full((1, n + 3), np.nan)
+        r_as = np.full((1, n + 3), np.nan)
         sat = np.zeros(2, dtype=np.int64)
         n_plant = K * sub
         fh = np.empty((2 * n_plant + 3, 2))
@@ -83,7 +86,7 @@ def _k_batch(kind, needs, lag, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim
                      (kind, p_s[b], st_s[b].copy(), lim_s[b], needs, lag), dt, sub, tc,
                      idx_f[b], idx_b[b], state,
                      (r_qm, r_qdm, r_taum, r_qs, r_qds, r_taus, r_fh, r_fe, r_norm, sat, r_pm,
-                      r_ps, r_am, r_as), 0, K + 1, K)
+                      r_ps, r_am, r_as), 0, K + 1, K, False)
         status[b] = bad
         if bad >= 0:
             for c in range(summ.shape[1]):

@@ -53,7 +53,7 @@ def _k_finite(*arrays):
     return acc == 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _k_law_inputs(needs, masses, lengths, g, q, no_grav, no_reg):
     """What the planar model gives a law besides J^T F (:func:`_k_force_jtf`): G(q) and Y(q)
     where the law needs them."""
@@ -62,11 +62,16 @@ def _k_law_inputs(needs, masses, lengths, g, q, no_grav, no_reg):
     return grav, reg
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx_b,
-           state, rec, k0, k1, k_last):
+           state, rec, k0, k1, k_last, full):
     """Control steps k0 .. k1-1 (and the final record at k_last). Returns -1, or the control
     step at which a value stopped being finite.
+
+    ``full``: every record row by row. Otherwise (a batch's summaries) only positions,
+    torques and payloads are kept per step; the velocities, forces and ``aux`` rows are
+    written to row 0 and the estimates' norms are not computed. What is computed is the same
+    either way.
 
     Payload rows (``r_pay_*``, K + 2 of them): row 0 the initial payload, row j + 1 the one
     sent at step j; the side at step k reads the other's row ``idx[k] + 1``. A measured
@@ -91,20 +96,22 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
     jtf_m = np.empty(n)
     jtf_s = np.empty(n)
     for k in range(k0, k1):
+        kr = k if full else 0  # the row of the records a batch does not keep
         r_qm[k] = qm
-        r_qdm[k] = qdm
+        r_qdm[kr] = qdm
         r_qs[k] = qs
-        r_qds[k] = qds
+        r_qds[kr] = qds
         i0 = (k - k0) * sub  # plant step index within this chunk
-        f_h, f_e = r_fh[k], r_fe[k]  # written in place, with the laws' J^T F
+        f_h, f_e = r_fh[kr], r_fe[kr]  # written in place, with the laws' J^T F
         _k_force_jtf(m_len, qm, qdm, bh, kh, x0h, wh, fh[2 * i0], f_h, jtf_m)
         _k_force_jtf(s_len, qs, qds, be, ke, x0e, we, zero2, f_e, jtf_s)
-        _dispatch._k_estimate_norms(kind_m, p_m, st_m, n, norms)
-        r_norm[k, 0] = norms[0]
-        r_norm[k, 1] = norms[1]
-        _dispatch._k_estimate_norms(kind_s, p_s, st_s, n, norms)
-        r_norm[k, 2] = norms[0]
-        r_norm[k, 3] = norms[1]
+        if full:
+            _dispatch._k_estimate_norms(kind_m, p_m, st_m, n, norms)
+            r_norm[k, 0] = norms[0]
+            r_norm[k, 1] = norms[1]
+            _dispatch._k_estimate_norms(kind_s, p_s, st_s, n, norms)
+            r_norm[k, 2] = norms[0]
+            r_norm[k, 3] = norms[1]
         grav_m, reg_m = _k_law_inputs(needs_m, m_mass, m_len, g, qm, no_grav, no_reg)
         grav_s, reg_s = _k_law_inputs(needs_s, s_mass, s_len, g, qs, no_grav, no_reg)
         if lag_m == 0:
@@ -112,9 +119,9 @@ def _k_run(arm_m, arm_s, g, op, env, fh, ctrl_m, ctrl_s, dt, sub, tc, idx_f, idx
         if lag_s == 0:
             _dispatch._k_emit(kind_s, p_s, st_s, qs, qds, jtf_s, r_ps[k + 1])
         r_sat[0] += _dispatch._k_control(kind_m, p_m, st_m, qm, qdm, r_ps[idx_b[k] + 1],
-                                         jtf_m, grav_m, reg_m, tc, lim_m, tau_m, r_am[k])
+                                         jtf_m, grav_m, reg_m, tc, lim_m, tau_m, r_am[kr])
         r_sat[1] += _dispatch._k_control(kind_s, p_s, st_s, qs, qds, r_pm[idx_f[k] + 1],
-                                         jtf_s, grav_s, reg_s, tc, lim_s, tau_s, r_as[k])
+                                         jtf_s, grav_s, reg_s, tc, lim_s, tau_s, r_as[kr])
         if lag_m != 0:
             _dispatch._k_emit(kind_m, p_m, st_m, qm, qdm, jtf_m, r_pm[k + 1])
         if lag_s != 0:
@@ -370,7 +377,7 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
                           (cm.kind, cm.params, ctrl_states[0], cm.limit, cm.needs, cm.lag),
                           (cs.kind, cs.params, ctrl_states[1], cs.limit, cs.needs, cs.lag),
                           scn.plant_dt_s, sub,
-                          tc, idx_f, idx_b, st, rc, k0, k1, k_last))
+                          tc, idx_f, idx_b, st, rc, k0, k1, k_last, True))
 
     # compile (or load from cache) on scratch copies, so the timing below is the run alone
     start = time.perf_counter()

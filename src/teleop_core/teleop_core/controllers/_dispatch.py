@@ -4,6 +4,13 @@ The fused simulation and the batch sweeps (planar arms) call :func:`_k_control`;
 :class:`~teleop_core.controllers.base.Controller` calls its own law's kernel and the same
 :func:`~teleop_core.controllers.base._k_clip`, so both run the same arithmetic. The arrows point
 one way: this module imports the laws, the laws import ``base``, ``base`` imports neither.
+
+The laws' kernels are inlined into :func:`_k_control` and :func:`_k_emit` (Numba's
+``inline='always'``: the arrays they take are then not reference-counted at every call), and
+:func:`_k_estimate_norms` into the fused loop. Every kernel here compiles with
+NumPy's error model, as the engines' do: inlined code takes its caller's, so the standalone
+kernel a Controller calls and the inlined one stay the same code (a division by zero gives
+inf or NaN, a diverged run or a safe torque, in both).
 """
 
 from __future__ import annotations
@@ -22,7 +29,7 @@ from .tdpa import _k_tdpa_emit, _k_tdpa_step
 from .wave import _k_wave_emit, _k_wave_step
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_control(kind, p, s, q, qd, rem, jtf, grav, reg, dt, limit, tau, aux):
     """Fill ``tau`` [N m] and ``aux`` and advance the law's state ``s`` by one control period
     ``dt`` [s], for the delivered remote payload ``rem``.
@@ -51,7 +58,7 @@ def _k_control(kind, p, s, q, qd, rem, jtf, grav, reg, dt, limit, tau, aux):
     return _k_clip(tau, limit)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_emit(kind, p, s, q, qd, jtf, out):
     """This side's channel payload into ``out`` (see ``base``)."""
     if kind == 5:
@@ -64,7 +71,7 @@ def _k_emit(kind, p, s, q, qd, jtf, out):
         _k_emit_state(p, s, q, qd, jtf, out)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_estimate_norms(kind, p, s, n, out):
     """The two adaptive-estimate norms of a law (0 for laws without estimates)."""
     if kind == 0:

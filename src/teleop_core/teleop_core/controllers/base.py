@@ -70,7 +70,7 @@ def joint_stiffness(default: float = 5.0) -> Any:
                  'value: every joint)', lo=0.0, min_length=1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_clip(tau, limit):
     """Clip ``tau`` to +-``limit`` in place; returns how many joints saturated."""
     saturated = 0
@@ -84,7 +84,7 @@ def _k_clip(tau, limit):
     return saturated
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_emit_state(p, s, q, qd, jtf, out):
     """The P+d family's payload: [q, qd]."""
     n = q.shape[0]
@@ -93,13 +93,13 @@ def _k_emit_state(p, s, q, qd, jtf, out):
         out[n + i] = qd[i]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_no_norms(p, s, n, out):
     out[0] = 0.0
     out[1] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_frobenius(s):
     a = 0.0
     for v in s:
@@ -107,7 +107,7 @@ def _k_frobenius(s):
     return math.sqrt(a)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_frobenius_norms(p, s, n, out):
     """One estimate (the whole state): its Frobenius norm."""
     out[0] = _k_frobenius(s)

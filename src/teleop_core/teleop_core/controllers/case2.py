@@ -44,7 +44,7 @@ class Case2Gains:
 
 
 # p layout: [Gamma, sigma, s_F, K (n), P (n)]; s: theta_hat (p, the model's parameters)
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_case2_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
     qr = rem[:n]

@@ -65,7 +65,7 @@ def rule_centers(inputs: int, count: int, span: float) -> np.ndarray:
     return np.array(list(itertools.product(levels, repeat=inputs)), dtype=np.float64)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy')
 def _k_fuzzy_basis(centers, width, x):
     rules = centers.shape[0]
     xi = np.empty(rules)
@@ -95,7 +95,7 @@ def fuzzy_basis(centers: np.ndarray, width: float, x: np.ndarray) -> np.ndarray:
 
 # p layout: [rules, width, 1/Lambda, 1/K_leak, K (n), P (n), D (n), centers (rules * 2n)]
 # s layout: Theta_hat (rules * n, row-major rules x n)
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_case3_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
     qr = rem[:n]

@@ -55,7 +55,7 @@ class FourChannelGains:
 
 
 # p layout: [g_c, c_f, P (n), D (n), B (n)]
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_fourchannel_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
     gc, cf = p[0], p[1]
@@ -69,7 +69,7 @@ def _k_fourchannel_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     aux[n + 2] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_fourchannel_emit(p, s, q, qd, jtf, out):
     n = q.shape[0]
     for i in range(n):

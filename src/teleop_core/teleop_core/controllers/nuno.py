@@ -28,7 +28,7 @@ class NunoGains:
 
 
 # p layout: [g_c, K (n), P (n)]; no state
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_nuno_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
     qr = rem[:n]

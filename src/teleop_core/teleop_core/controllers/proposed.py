@@ -66,7 +66,7 @@ class ProposedGains:
 _HEAD = 10
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_proposed_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
     qr = rem[:n]
@@ -120,7 +120,7 @@ def _k_proposed_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
         b_hat[i] += dt * (-ilb * qd[i] - ikb * b_hat[i])
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_proposed_norms(p, s, n, out):
     nodes = int(p[0])
     a = 0.0

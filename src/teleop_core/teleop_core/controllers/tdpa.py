@@ -62,7 +62,7 @@ class TdpaGains:
 
 # p layout: [g_c, pc on, P (n), D (n), B (n)]
 # s layout: [E_in, E_out, E_in_remote (largest received), dissipated total]
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_tdpa_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
     gc, pc = p[0], p[1]
@@ -100,7 +100,7 @@ def _k_tdpa_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     aux[n + 2] = violated
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_tdpa_emit(p, s, q, qd, jtf, out):
     n = q.shape[0]
     for i in range(n):

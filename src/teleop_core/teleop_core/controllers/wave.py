@@ -74,7 +74,7 @@ class WaveGains:
 # p layout: [g_c, drift, cap^2, scaling, a (filter pole; 0: none), b (n), B (n)]
 # s layout: [step of the last sample received, own step count, w_out (n), w_f (n)]
 # payload: [q (n), qd (n), w_out (n), step]
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_wave_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     n = q.shape[0]
     gc, drift, cap2, scaling, a = p[0], p[1], p[2], p[3], p[4]
@@ -104,7 +104,7 @@ def _k_wave_step(p, s, q, qd, rem, jtf, grav, reg, dt, tau, aux):
     s[1] += 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_wave_emit(p, s, q, qd, jtf, out):
     n = q.shape[0]
     for i in range(n):

@@ -6,7 +6,9 @@ and the external force at t, t + dt/2 and t + dt. Two-link arms take a closed fo
 array allocation, and the sine and cosine of q1 + q2 by angle addition in the RK4 stages; the
 fused simulation calls the same kernels. The kernels use NumPy's error model: a division by
 zero (a degenerate arm) gives inf or NaN, which the simulation reports as a diverged run,
-instead of an exception check at every division.
+instead of an exception check at every division. The two-link kernels are inlined into their
+callers (Numba's ``inline='always'``): an array passed to a compiled call is reference-counted
+at each call, which the fused loop paid several times per stage.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from .base import Engine
 __all__ = ['BuiltinEngine']
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_wall(wall, x0, x1, xd0, xd1):
     """The push of a unilateral wall, lambda >= 0 [N], and its normal: ``wall`` = [k, b, p_x,
     p_y, n_x, n_y] (k = 0: no wall). Depth d = (p - X) . n (n out of the wall), d_dot =
@@ -58,7 +60,7 @@ def _k_force(lengths, q, qd, b, k, x0, wall, fext):
     return f
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_tip2(l1, l2, q1, q2, v1, v2, b, k, x0, x1, wall, fx, fy):
     """A two-link arm's tip force (f_x, f_y) [N] (as :func:`_k_force`), its Jacobian (j11,
     j12, j21, j22) and cos q1, cos(q1 + q2), without array allocation."""
@@ -67,7 +69,7 @@ def _k_tip2(l1, l2, q1, q2, v1, v2, b, k, x0, x1, wall, fx, fy):
     return _k_tip2t(l1, l2, s1, co1, s12, co12, v1, v2, b, k, x0, x1, wall, fx, fy)
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_tip2t(l1, l2, s1, co1, s12, co12, v1, v2, b, k, x0, x1, wall, fx, fy):
     """:func:`_k_tip2` from the sines and cosines of q1 and q1 + q2."""
     # kinematics: X, J, Xdot
@@ -93,7 +95,7 @@ def _k_force2(l1, l2, q1, q2, v1, v2, b, k, x0, wall, fext):
     return f
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_force_jtf(lengths, q, qd, b, k, x0, wall, fext, f, jtf):
     """The tip force F [N] into ``f`` and J(q)^T F [N m] into ``jtf``: the numbers of
     :func:`_k_force` and :func:`~teleop_core.models.planar._k_jtf`, a two-link arm's from one
@@ -117,12 +119,12 @@ def _k_deriv(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, fext):
     return _k_accel(masses, lengths, g, visc, coul, q, qd, tau - jac.T @ f)
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', inline='always')
 def _sgn(v):
     return 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, q1, q2, v1, v2, t1, t2, b, k, x0, x1, wall,
               fx, fy):
     """Two-link closed form of :func:`_k_deriv` (same model, no array allocation)."""
@@ -147,7 +149,7 @@ def _k_deriv2(m1, m2, l1, l2, g, b1, b2, c1, c2, q1, q2, v1, v2, t1, t2, b, k, x
     return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
 
 
-@njit(cache=True, error_model='numpy')
+@njit(cache=True, error_model='numpy', inline='always')
 def _k_rk4_arm2(masses, lengths, g, visc, coul, q, qd, tau, b, k, x0, wall, f0, fh, f1, dt):
     m1, m2, l1, l2 = masses[0], masses[1], lengths[0], lengths[1]
     b1, b2, c1, c2 = visc[0], visc[1], coul[0], coul[1]
