@@ -38,7 +38,7 @@ def bench_simulation(reps: int, with_peers: bool) -> list[dict[str, str]]:
     med = median_time(lambda: simulate(scn).wall_time_s, reps)
     rows = [row('monolithic paper scenario, 20 s, RK4 at 1 ms (fused compiled kernel)',
                 f'{med:.4f} s ({scn.steps / med:,.0f} steps/s, {scn.duration_s / med:,.0f}x real time)',
-                bar='<= 1 s')]
+                bar='<= 0.04 s')]
     short = load_scenario('paper', ['duration_s=2'])
     simulate_stepwise(short, steps=10)
     sw = median_time(lambda: _timed(lambda: simulate_stepwise(short)), max(1, reps // 3))
@@ -74,7 +74,7 @@ def bench_batch(reps: int) -> list[dict[str, str]]:
     return [row('sweep batch: 256 paper scenarios (20 s each at 1 ms), 2 threads',
                 f'{med:.2f} s = {rate:,.0f} scenario-s per wall-s',
                 f'256 single runs {256 * single:.2f} s', f'{256 * single / med:.2f}x',
-                '>= 200 scenario-s/s')]
+                '>= 1,200 scenario-s/s')]
 
 
 def table(rows: list[dict[str, str]]) -> str:
