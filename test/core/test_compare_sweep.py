@@ -29,7 +29,10 @@ def test_batch_member_equals_single_run():
             ['controller.proposed.damping=[20, 5]', 'delay.semantics=packet',
              'delay.packet.loss_probability=0.3'],
             ['operator.force.amplitude_n=[2, -1]', 'slave.q0_rad=[0.5, 0.2]']]
-    scns = [load_scenario('paper', ['duration_s=4'] + o) for o in over]
+    _assert_rows_equal_single_runs([load_scenario('paper', ['duration_s=4'] + o) for o in over])
+
+
+def _assert_rows_equal_single_runs(scns):
     b = simulate_batch(scns)
     for i, s in enumerate(scns):
         r = simulate(s)
@@ -37,6 +40,7 @@ def test_batch_member_equals_single_run():
         np.testing.assert_array_equal(b.final_abs_error_rad[i], e[-1])
         np.testing.assert_array_equal(b.max_abs_error_rad[i], e.max(axis=0))
         assert b.peak_torque_nm[i, 0] == np.abs(r.tau_m).max()
+        assert b.peak_torque_nm[i, 1] == np.abs(r.tau_s).max()
     assert not b.diverged.any()
 
 
@@ -46,15 +50,8 @@ def test_batch_member_equals_single_run_payload_laws(law):
     forces): each batch row still equals the same scenario run alone."""
     over = [[], ['delay.semantics=packet', 'delay.packet.loss_probability=0.2',
                  'operator.force.amplitude_n=[3, -2]']]
-    scns = [load_scenario('paper', ['duration_s=3', f'controller.name={law}'] + o)
-            for o in over]
-    b = simulate_batch(scns)
-    for i, s in enumerate(scns):
-        r = simulate(s)
-        e = np.abs(r.q_m - r.q_s)
-        np.testing.assert_array_equal(b.final_abs_error_rad[i], e[-1])
-        np.testing.assert_array_equal(b.max_abs_error_rad[i], e.max(axis=0))
-        assert b.peak_torque_nm[i, 1] == np.abs(r.tau_s).max()
+    _assert_rows_equal_single_runs(
+        [load_scenario('paper', ['duration_s=3', f'controller.name={law}'] + o) for o in over])
 
 
 def test_batch_flags_divergence():
