@@ -7,10 +7,11 @@ one way: this module imports the laws, the laws import ``base``, ``base`` import
 
 The laws' kernels are inlined into :func:`_k_control` and :func:`_k_emit` (Numba's
 ``inline='always'``: the arrays they take are then not reference-counted at every call), and
-:func:`_k_estimate_norms` into the fused loop. Every kernel here compiles with
-NumPy's error model, as the engines' do: inlined code takes its caller's, so the standalone
-kernel a Controller calls and the inlined one stay the same code (a division by zero gives
-inf or NaN, a diverged run or a safe torque, in both).
+:func:`_k_estimate_norms` into the fused loop. Every law kernel and every kernel of this
+module compiles with NumPy's error model, as the engines' do: inlined code takes its
+caller's error model, so the standalone kernel a Controller calls and the inlined one stay
+the same code (a division by zero gives inf or NaN, a diverged run or a safe torque, in
+both).
 """
 
 from __future__ import annotations
