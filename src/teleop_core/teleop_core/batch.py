@@ -53,8 +53,8 @@ def _k_batch(kind, needs, lag, arm_m, arm_s, grav, op, env, trap, p_m, st_m, lim
     n = init.shape[2]
     for b in prange(B):
         rows = K + 1
-        # the records the summaries do not read (velocities, forces, norms, aux): one row each,
-        # written over at every step
+        # positions, torques and payloads row by row; the records the summaries do not read
+        # (velocities, forces, norms, aux) one row each, written over at every step
         r_qm = np.full((rows, n), np.nan)
         r_qdm = np.full((1, n), np.nan)
         r_taum = np.full((rows, n), np.nan)
