@@ -44,14 +44,21 @@ demo: $(BUILT)
 #    of one recorded run (test_record) share a worker;
 # 3. the tests marked `timing` (real-time graphs, replay rates, signals mid-run, two hosts),
 #    one at a time, as their timing needs.
+# In every pass a test still running after 240 s (the slowest takes about 80 s, with a cold
+# kernel cache) has every thread's stack printed (pytest's faulthandler_timeout); after 300 s
+# its process is ended (pytest-timeout) and the test fails: passes 1 and 2 go on in a new
+# worker, pass 3 ends there. A pass still running after 20 minutes is ended (exit status 124).
+# Each pass lists its ten slowest tests.
+CHECKS := -o faulthandler_timeout=240 --timeout 300 --timeout-method thread --durations 10
+PASS := timeout -k 30 1200 python -m pytest
 NO_GRAPH := test/node/test_fuzz.py test/node/test_wire.py
 GRAPHS := test/node test/system test/multihost $(addprefix --ignore=,$(NO_GRAPH))
 test: $(BUILT)
-	$(ENV) { python -m pytest test/core test/bag $(NO_GRAPH) -n 2 --dist loadgroup $(PYTEST_ARGS); s=$$?; \
+	$(ENV) { $(PASS) test/core test/bag $(NO_GRAPH) -n 2 --dist loadgroup $(CHECKS) $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
-	  python -m pytest $(GRAPHS) -m 'not timing' -n 2 --dist loadgroup $(PYTEST_ARGS); s=$$?; \
+	  $(PASS) $(GRAPHS) -m 'not timing' -n 2 --dist loadgroup $(CHECKS) $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
-	  python -m pytest $(GRAPHS) -m timing $(PYTEST_ARGS); s=$$?; \
+	  $(PASS) $(GRAPHS) -m timing $(CHECKS) $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; }
 
 bench: $(BUILT)
