@@ -1,7 +1,9 @@
 """``ros2 run delay_channel relay``: the communication channel between the two sides.
 
 Forwards ``master/joint_states`` to ``channel/to_slave/joint_states`` delayed by d_m(t), and
-``slave/joint_states`` to ``channel/to_master/joint_states`` delayed by d_s(t), through the
+``slave/joint_states`` to ``channel/to_master/joint_states`` delayed by d_s(t) (in lock-step,
+the state part of ``<side>/lockstep_input``, the same message:
+:mod:`teleop_ros.lockstep_input`), through the
 core's :class:`~teleop_core.delay.DelayLine` (the monolithic simulation's rule). A delayed
 message keeps the sender's stamp, so receive time minus stamp is the delay applied. For every
 message it forwards, it publishes ``channel/delays/to_<side>`` (geometry_msgs/Vector3Stamped,
@@ -49,6 +51,7 @@ from teleop_ros import qos, topics
 from teleop_ros.channel import decode_payload, input_topic, payload_bytes, sends_state
 from teleop_ros.conversions import joint_state_bytes, side_joint_names, stamp_parts
 from teleop_ros.drain import DRAIN_PERIOD_S, Drain
+from teleop_ros.lockstep_input import split, state_bytes
 from teleop_ros.params import declare_scenario
 from teleop_ros.runner import give_way_to_the_clock, realtime_priority, run_node
 from teleop_ros.validation import InputGuard
@@ -81,8 +84,11 @@ class Relay(Node):
         self.names = {side: side_joint_names(setup.scenario, side) for side in ('master', 'slave')}
         self.guard = InputGuard(self, scn)
         self.laws = {'master': setup.master_controller, 'slave': setup.slave_controller}
-        self.topic_in = {d: self.resolve_topic_name(input_topic(self.laws[src], src))
-                         for d, (src, _) in DIRECTIONS.items()}
+        # lock-step: a state comes with its wrench (teleop_ros.lockstep_input)
+        self.combined = self.mode == 'lockstep' and scn.graph.lockstep_input
+        self.inputs = {d: input_topic(self.laws[src], src, self.combined)
+                       for d, (src, _) in DIRECTIONS.items()}
+        self.topic_in = {d: self.resolve_topic_name(t) for d, t in self.inputs.items()}
         self.last_step = {d: -1 for d in DIRECTIONS}
         # lock-step: the last step answered per direction (a computed payload's step 0 is the
         # receiver's initial one) and how far ahead of the incoming step it may answer
@@ -130,10 +136,10 @@ class Relay(Node):
             self.last_sent[direction] = -math.inf
             reader = qos.reader_for_mode(self.mode, reliability=rel, fresh=True)
             if self.drain is not None:
-                self.drain.subscribe(JointState, input_topic(law, src), reader,
+                self.drain.subscribe(JointState, self.inputs[direction], reader,
                                      lambda m, _ns, d=direction: self.on_state(d, m))
             else:
-                self.create_subscription(JointState, input_topic(law, src),
+                self.create_subscription(JointState, self.inputs[direction],
                                          lambda m, d=direction: self.on_state(d, m), reader,
                                          raw=True)
         if self.scenario.graph.mode == 'realtime':
@@ -173,7 +179,8 @@ class Relay(Node):
             self.last_step[direction] = k
             t = k * self.tc  # the grid time, as the core has it
             lag = self.laws[src].lag * self.tc  # a computed payload leaves a period later
-            if self._valid(topic, msg, src):
+            data = self._checked(topic, msg, src, data)
+            if data is not None:
                 self.guard.accept(topic)
                 if lag:
                     line.push(t + lag, data)
@@ -200,7 +207,7 @@ class Relay(Node):
             self.answered[direction] = max(self.answered[direction], last)
             return
         ns = self.guard.stamp_ok(topic, msg.header.stamp)
-        if ns is None or not self._valid(topic, msg, src):
+        if ns is None or self._checked(topic, msg, src, data) is None:
             return
         self.guard.accept(topic, ns)
         stamp = ns * 1e-9
@@ -209,11 +216,21 @@ class Relay(Node):
         sent = stamp - self.t0 + self.laws[src].lag * self.tc
         line.push(sent, data, line.profile.at(sent) if line.semantics == 'packet' else None)
 
-    def _valid(self, topic: str, msg: JointState, src: str) -> bool:
+    def _checked(self, topic: str, msg: JointState, src: str, data: bytes) -> bytes | None:
+        """What to delay of a valid incoming message (the bytes as they came; of a lock-step
+        input, its state as plant_sim's joint states), or None (rejected and counted)."""
         law = self.laws[src]
-        if sends_state(law):
-            return self.guard.joint_values(topic, msg, self.names[src], src) is not None
-        return decode_payload(self.guard, topic, msg, law, self.names[src], src) is not None
+        if not sends_state(law):
+            ok = decode_payload(self.guard, topic, msg, law, self.names[src], src) is not None
+            return data if ok else None
+        if self.combined:
+            parts = split(self.guard, topic, msg)
+            if parts is None:
+                return None
+            msg, data = parts[0], None
+        if self.guard.joint_values(topic, msg, self.names[src], src) is None:
+            return None
+        return state_bytes(msg) if data is None else data
 
     def _forward(self, direction: str, t: float, recv_t: float, stamp: float,
                  msg: bytes) -> None:

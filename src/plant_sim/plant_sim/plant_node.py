@@ -3,7 +3,10 @@
 A thin shell over :class:`teleop_core.simulation.Plant`. Publishes ``<side>/joint_states``
 (position [rad], velocity [rad/s], effort = the torque being applied [N m]), ``<side>/wrench``
 (F_h on the master, F_e on the slave [N]) and, in lock-step, ``/clock``. It applies
-``<side>/effort_command`` with a zero-order hold.
+``<side>/effort_command`` with a zero-order hold. In lock-step (``graph.lockstep_input``, the
+default) the controllers and the relay read ``<side>/lockstep_input``, the state and wrench
+of a step in one message (:mod:`teleop_ros.lockstep_input`), and the joint states and
+wrenches go to their subscribers only (observers: recorders, Foxglove, a collector).
 
 Lock-step: once the graph is connected, it publishes step 0 and then advances one control
 period each time both commands stamped with the current step have arrived, until the scenario's
@@ -53,7 +56,9 @@ from teleop_ros.loopload import LoopLoad
 from teleop_ros.params import ParameterError, declare_scenario
 from teleop_ros.runner import delivered, realtime_priority, run_node
 from teleop_ros.validation import InputGuard
-from teleop_ros.wire import decode_joint_state, encode_clock
+from teleop_ros.lockstep_input import input_bytes
+from teleop_ros.wire import (decode_joint_state, decode_wrench, encode_clock, encode_joint_state,
+                             encode_wrench)
 
 SIDES = ('master', 'slave')
 #: real time: the most control periods one late tick may advance (the rest is dropped)
@@ -95,6 +100,11 @@ class PlantSim(Node):
                        for s in self.simulated}
         self.pub_w = {s: self.create_publisher(WrenchStamped, topics.wrench(s), q)
                       for s in self.simulated}
+        # lock-step: state and wrench in one message for the controllers and the relay; the
+        # two topics above then go to their own subscribers only (teleop_ros.lockstep_input)
+        self.combined = self.mode == 'lockstep' and self.scenario.graph.lockstep_input
+        self.pub_in = ({s: self.create_publisher(JointState, topics.lockstep_input(s), q)
+                        for s in self.simulated} if self.combined else {})
         self.pub_clock = (self.create_publisher(Clock, topics.CLOCK, q)
                           if self.mode == 'lockstep' and 'master' in self.simulated else None)
         # each URDF arm's description, as robot_state_publisher publishes it (a bag carries it),
@@ -153,6 +163,14 @@ class PlantSim(Node):
         if last < self.steps:
             self.get_logger().warn(f'the bag covers {last * self.tc:g} s; running that long')
             self.steps = last
+        if self.combined:  # the recorded state and wrench of each step in one message
+            out['in'] = {}
+            for k in range(last + 1):
+                js, w = decode_joint_state(out['js'][k]), decode_wrench(out['w'][k])
+                f, tq = w.wrench.force, w.wrench.torque
+                out['in'][k] = input_bytes(js.name, w.header.frame_id, js.header.stamp.sec,
+                                           js.header.stamp.nanosec, js.position, js.velocity,
+                                           js.effort, (f.x, f.y, f.z), (tq.x, tq.y, tq.z))
         self.get_logger().info(f'master side replayed from {bag} ({last + 1} steps)')
         return out
 
@@ -189,10 +207,17 @@ class PlantSim(Node):
         # the relay reads the states only for a law that sends them (the P+d family); the
         # others' controllers send their payload (teleop_ros.channel)
         relay = 1 if sends_state(self.law) else 0
-        ok = all(self.pub_js[s].get_subscription_count()
-                 >= (relay + own if s == 'master' else relay + 1) + extra
-                 for s in self.simulated)
-        ok = ok and all(self.pub_w[s].get_subscription_count() >= 1 + extra for s in self.sides)
+        graph = {s: (relay + own if s == 'master' else relay + 1) for s in self.simulated}
+        if self.combined:  # the graph reads the lock-step input; the observers the rest
+            ok = all(self.pub_in[s].get_subscription_count() >= graph[s] for s in self.simulated)
+            ok = ok and all(self.pub_js[s].get_subscription_count() >= extra
+                            and self.pub_w[s].get_subscription_count() >= extra
+                            for s in self.simulated)
+        else:
+            ok = all(self.pub_js[s].get_subscription_count() >= graph[s] + extra
+                     for s in self.simulated)
+            ok = ok and all(self.pub_w[s].get_subscription_count() >= 1 + extra
+                            for s in self.sides)
         ok = ok and (self.pub_clock is None or self.pub_clock.get_subscription_count() >= extra)
         ok = ok and all(self.subs[s].get_publisher_count() >= 1 for s in self.sides)
         if ok:
@@ -211,9 +236,13 @@ class PlantSim(Node):
                 self.create_timer(self.tc, self.realtime_tick)
         elif time.monotonic() - self.t_wait > self.scenario.graph.startup_timeout_s:
             missing = [f'{s} controller' for s in self.sides if self.subs[s].get_publisher_count() < 1]
-            if any(self.pub_js[s].get_subscription_count() < relay + 1 + extra
+            readers = self.pub_in if self.combined else self.pub_js
+            if any(readers[s].get_subscription_count() < relay + 1 + (0 if self.combined
+                                                                      else extra)
                    for s in self.simulated):
-                missing.append('delay_channel relay or observers')
+                missing.append('delay_channel relay')
+            if any(self.pub_js[s].get_subscription_count() < extra for s in self.simulated):
+                missing.append(f'observers ({extra} expected)')
             self.get_logger().error('graph did not connect within '
                                     f'{self.scenario.graph.startup_timeout_s:g} s: missing '
                                     + ', '.join(missing))
@@ -227,6 +256,9 @@ class PlantSim(Node):
         if self.pub_clock is not None and self.pub_clock.get_subscription_count():
             # (no one on /clock in a graph without observers: no message to build)
             self.pub_clock.publish(encode_clock(*stamp_parts(t)))
+        if self.combined:
+            self._publish_combined(t, f_h, f_e)
+            return
         if self.replay is not None:
             self.pub_js['master'].publish(self.replay['js'][p.k])
         elif 'master' in self.simulated:
@@ -241,6 +273,32 @@ class PlantSim(Node):
             self.pub_w['master'].publish(wrench_bytes(self.frames['master'], t, f_h))
         if 'slave' in self.simulated:
             self.pub_w['slave'].publish(wrench_bytes(self.frames['slave'], t, f_e))
+        self.t_wait = time.monotonic()
+
+    def _publish_combined(self, t: float, f_h: np.ndarray, f_e: np.ndarray) -> None:
+        """Lock-step with ``graph.lockstep_input``: the joint states and wrenches to whoever
+        subscribes to them, then each side's input. (In that order, a recorder stopped
+        mid-run holds no command whose state it lacks: a command needs the input.)"""
+        p = self.plant
+        sec, nsec = stamp_parts(t)
+        parts = {'master': (p.qm, p.qdm, f_h), 'slave': (p.qs, p.qds, f_e)}
+        replayed = self.replay is not None
+        for s in self.simulated:
+            q, qd, f = parts[s]
+            if self.pub_js[s].get_subscription_count():
+                self.pub_js[s].publish(self.replay['js'][p.k] if replayed and s == 'master' else
+                                       encode_joint_state(self.names[s], sec, nsec, q, qd,
+                                                          self.applied[s]))
+            if self.pub_w[s].get_subscription_count():
+                self.pub_w[s].publish(self.replay['w'][p.k] if replayed and s == 'master' else
+                                      encode_wrench(self.frames[s], sec, nsec, f))
+        for s in self.simulated:
+            if replayed and s == 'master':
+                self.pub_in[s].publish(self.replay['in'][p.k])
+            else:
+                q, qd, f = parts[s]
+                self.pub_in[s].publish(input_bytes(self.names[s], self.frames[s], sec, nsec,
+                                                   q, qd, self.applied[s], f))
         self.t_wait = time.monotonic()
 
     def _velocity(self, side: str) -> np.ndarray:
@@ -373,7 +431,7 @@ class PlantSim(Node):
         # (an acknowledgement answers a heartbeat: teleop_ros/fastdds_profile.xml makes that
         # 50 ms, where Fast DDS's default of 3 s kept every run waiting here)
         clock = () if self.pub_clock is None else (self.pub_clock,)
-        delivered((*self.pub_js.values(), *self.pub_w.values(), *clock))
+        delivered((*self.pub_in.values(), *self.pub_js.values(), *self.pub_w.values(), *clock))
         self.report()
         self.done = True
 

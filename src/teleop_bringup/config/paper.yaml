@@ -229,4 +229,5 @@
     graph.plant_per_side: false
     graph.sites: false
     graph.lookahead: true
+    graph.lockstep_input: true
     graph.master_from_bag: ''

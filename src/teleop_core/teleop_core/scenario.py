@@ -328,6 +328,12 @@ class GraphConfig:
                             'd_min / control_period_s steps ahead (conservative lookahead: the '
                             'relay leaves the critical path; zero delay: none); false: one '
                             'step behind the other')
+    lockstep_input: bool = param(True, '', 'lock-step: plant_sim sends each step\'s state and '
+                                 'wrench to the controller (and the relay) as one message, '
+                                 '<side>/lockstep_input, and publishes <side>/joint_states '
+                                 'and <side>/wrench only to their subscribers; false: the '
+                                 'controllers read those two (a controller of your own that '
+                                 'reads them in lock-step)')
     master_from_bag: str = param('', '', 'lock-step: replay the master side (joint states and '
                                  'wrench) from this bag instead of simulating it; no master '
                                  'controller runs')

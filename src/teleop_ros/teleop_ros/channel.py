@@ -54,9 +54,13 @@ def sends_state(ctrl: Controller | type[Controller]) -> bool:
     return ctrl.channel_signal is None and not ctrl.channel_scalars and ctrl.lag == 0
 
 
-def input_topic(ctrl: Controller | type[Controller], side: str) -> str:
-    """The topic the relay delays for ``side``'s law."""
-    return topics.joint_states(side) if sends_state(ctrl) else topics.from_side(side)
+def input_topic(ctrl: Controller | type[Controller], side: str, lockstep_input: bool = False
+                ) -> str:
+    """The topic the relay delays for ``side``'s law (``lockstep_input``: a state comes with
+    its wrench, :mod:`teleop_ros.lockstep_input`)."""
+    if not sends_state(ctrl):
+        return topics.from_side(side)
+    return topics.lockstep_input(side) if lockstep_input else topics.joint_states(side)
 
 
 def payload_names(ctrl: Controller | type[Controller], joint_names: list[str]) -> list[str]:

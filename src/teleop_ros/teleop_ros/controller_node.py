@@ -1,7 +1,8 @@
 """The controller node of one side (teleop_master, teleop_slave): a thin shell over a core
 :class:`~teleop_core.controllers.Controller`.
 
-Inputs: ``<side>/joint_states`` and ``<side>/wrench`` from plant_sim, and
+Inputs: ``<side>/joint_states`` and ``<side>/wrench`` from plant_sim (in lock-step both in one
+message, ``<side>/lockstep_input``: :mod:`teleop_ros.lockstep_input`), and
 ``channel/to_<side>/joint_states`` (the other side's state, or its law's payload, delayed by the
 relay). A law that sends more than its state (wave, TDPA, four-channel) publishes its payload
 on ``channel/from_<side>`` once per step (:mod:`teleop_ros.channel`): a measured one as soon as
@@ -45,6 +46,7 @@ from teleop_core.scenario import build, torque_limits
 from . import qos, topics
 from .channel import decode_payload, payload_bytes, sends_state
 from .conversions import from_stamp, side_joint_names, stamp_ns, step_of, wrench_force
+from .lockstep_input import split
 from .params import declare_scenario
 from .validation import MAX_STEPS_AHEAD, InputGuard
 from .wire import decode_joint_state, decode_wrench, encode_joint_state
@@ -92,8 +94,14 @@ class ControllerNode(Node):
         self.safe.warm_up(own_cfg.q0_rad, own_cfg.qd0_rad_s)  # as the law, before any endpoint
         self.safe_mode: bool | None = None
         self.safe_outputs = 0
-        self.topic_state = self.resolve_topic_name(topics.joint_states(side))
-        self.topic_wrench = self.resolve_topic_name(topics.wrench(side))
+        # lock-step: the state and wrench of a step in one message (teleop_ros.lockstep_input)
+        self.combined = self.mode == 'lockstep' and self.scenario.graph.lockstep_input
+        if self.combined:
+            self.topic_state = self.topic_wrench = self.resolve_topic_name(
+                topics.lockstep_input(side))
+        else:
+            self.topic_state = self.resolve_topic_name(topics.joint_states(side))
+            self.topic_wrench = self.resolve_topic_name(topics.wrench(side))
         self.topic_remote = self.resolve_topic_name(topics.to_side(side))
         rel = self.scenario.graph.realtime_reliability
         q = qos.for_mode(self.mode, rel)
@@ -113,15 +121,20 @@ class ControllerNode(Node):
             DiagnosticArray, topics.controller_mode_events(side), qos.EVENTS)
         self.guard = InputGuard(self, self.scenario, self._status)
         self.states: dict[int, JointState] = {}
-        self.wrenches: dict[int, WrenchStamped] = {}
+        # (None: the step's lock-step input was rejected as a whole; its state is the message)
+        self.wrenches: dict[int, WrenchStamped | None] = {}
         self.remotes: deque[JointState] = deque()
         self.next_step = 0
         qn = qos.reader_for_mode(self.mode, newest=True, reliability=rel, fresh=True)
         # raw: the bytes are decoded by teleop_ros.wire (a third of rclpy's cost per message)
-        self.create_subscription(JointState, topics.joint_states(side), self.on_state, qn,
-                                 raw=True)
-        self.create_subscription(WrenchStamped, topics.wrench(side), self.on_wrench, qn,
-                                 raw=True)
+        if self.combined:
+            self.create_subscription(JointState, topics.lockstep_input(side), self.on_input,
+                                     qn, raw=True)
+        else:
+            self.create_subscription(JointState, topics.joint_states(side), self.on_state, qn,
+                                     raw=True)
+            self.create_subscription(WrenchStamped, topics.wrench(side), self.on_wrench, qn,
+                                     raw=True)
         self.create_subscription(JointState, topics.to_side(side), self.on_remote, qn, raw=True)
         self.get_logger().info(f'{side} controller {self.controller.name} ready ({self.mode}); '
                                f'torque limits {list(self.limit)} N m, watchdog '
@@ -171,6 +184,19 @@ class ControllerNode(Node):
             self._publish_safe(self.get_clock().now().to_msg())
             return
         self._answer(msg, self._now())
+
+    def on_input(self, data: bytes) -> None:
+        """Lock-step: a step's state and wrench in one message (``graph.lockstep_input``)."""
+        msg = self.guard.decode(self.topic_state, decode_joint_state, data)
+        if msg is None:
+            return
+        k = self._lockstep_key(self.topic_state, msg, self.states)
+        if k is None:
+            return
+        parts = split(self.guard, self.topic_state, msg)
+        # not of the input's layout (rejected): the step is answered with the safe torque
+        self.states[k], self.wrenches[k] = (msg, None) if parts is None else parts
+        self._lockstep()
 
     def on_wrench(self, data: bytes) -> None:
         msg = self.guard.decode(self.topic_wrench, decode_wrench, data)
@@ -235,20 +261,28 @@ class ControllerNode(Node):
             remote = self.remotes.popleft() if self.remotes and not (
                 self.lag and k == 0 and not sends_state(self.remote_law)) else None
             t_k = k * self.tc
-            f = self.guard.force(self.topic_wrench, wrench, self.dim)
+            f = None if wrench is None else self.guard.force(self.topic_wrench, wrench, self.dim)
             if f is not None:
-                self.guard.accept(self.topic_wrench)
+                if not self.combined:  # (a lock-step input is counted with its state)
+                    self.guard.accept(self.topic_wrench)
                 self.force = f
             if remote is not None:
                 self._take_remote(remote, t_k)
             else:
                 self.watchdog.feed(t_k)
-            self._answer(state, t_k)
+            if wrench is None:  # a rejected lock-step input: no state to use
+                self._publish_safe(state.header.stamp)
+                self._send_computed(state.header.stamp)
+            else:
+                self._answer(state, t_k)
             self.next_step = k + 1
 
-    def _measured_payload(self, state: JointState, wrench: WrenchStamped) -> np.ndarray:
+    def _measured_payload(self, state: JointState, wrench: WrenchStamped | None
+                          ) -> np.ndarray:
         """This side's measured payload (lag 0) from a state and wrench not yet validated:
         the last one sent when they are not usable (the guard judges them when answered)."""
+        if wrench is None:
+            return self.last_payload
         try:
             q = np.array(state.position, dtype=np.float64)
             qd = np.array(state.velocity, dtype=np.float64)

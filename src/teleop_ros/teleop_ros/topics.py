@@ -14,6 +14,12 @@ def wrench(side: str) -> str:
     return f'{side}/wrench'
 
 
+def lockstep_input(side: str) -> str:
+    """Lock-step: a step's state and wrench in one JointState, what the side's controller
+    reads (:mod:`teleop_ros.lockstep_input` documents the fields)."""
+    return f'{side}/lockstep_input'
+
+
 def effort_command(side: str) -> str:
     return f'{side}/effort_command'
 
