@@ -35,6 +35,7 @@ from reliability_report import record
 from teleop_core.scenario import load_scenario
 from teleop_ros.controller_node import ControllerNode
 from teleop_ros.conversions import joint_names, make_joint_state, make_wrench, to_stamp
+from teleop_ros.lockstep_input import WRENCH_NAMES
 from teleop_ros.params import scenario_params
 from teleop_ros.validation import REASONS
 from teleop_ros import wire
@@ -130,6 +131,20 @@ def _js(names: list[str], t: float, q: Any, qd: Any, eff: Any = None) -> JointSt
                             None if eff is None else np.asarray(eff))
 
 
+def _combine(state: JointState, wrench: WrenchStamped | None = None) -> JointState:
+    """A lock-step input (teleop_ros.lockstep_input) of a state and a wrench, each as given
+    (mutated or not)."""
+    w = wrench or make_wrench('tool', 0.0, np.array([0.5, -0.5]))
+    f, tq = w.wrench.force, w.wrench.torque
+    msg = JointState()
+    msg.header.stamp = state.header.stamp
+    msg.name = [*state.name, *WRENCH_NAMES]
+    msg.position = [*state.position, f.x, f.y, f.z]
+    msg.velocity = [*state.velocity, 0.0, 0.0, 0.0]
+    msg.effort = [*state.effort, tq.x, tq.y, tq.z]
+    return msg
+
+
 def _mutate_js(msg: JointState, kind: str, seed: int, vals: list[float], name: str,
                wrong_clock_t: float, backwards_t: float, field: str = 'position') -> JointState:
     rng = np.random.default_rng(seed)
@@ -168,9 +183,11 @@ def _wrong_clock_lockstep(seed: int, t: float, tc: float) -> float:
 
 # ---------------------------------------------------------------- controllers, lock-step
 @settings(max_examples=55, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
-@given(evts=events, side=st.sampled_from(['master', 'slave']))
-def _fuzz_controller_lockstep(evts, side):
-    node = ControllerNode(side, context=_ctx, parameter_overrides=_params('lockstep'))
+@given(evts=events, side=st.sampled_from(['master', 'slave']), combined=st.booleans())
+def _fuzz_controller_lockstep(evts, side, combined):
+    # combined: the state and wrench of a step in one message (graph.lockstep_input)
+    node = ControllerNode(side, context=_ctx, parameter_overrides=_params(
+        'lockstep', (f'graph.lockstep_input={str(combined).lower()}',)))
     out: list[JointState] = []
     _capture(node.pub, out)
     c = Counts()
@@ -209,6 +226,9 @@ def _fuzz_controller_lockstep(evts, side):
                         wrench.wrench.torque.z = math.nan
                     elif kind == 'out_of_limits':
                         wrench.wrench.force.y = -1e7
+                    elif combined and kind in ('joint_names', 'joint_count'):
+                        # the input's layout: its wrench entries
+                        wrench = 'names' if kind == 'joint_names' else 'count'
                     else:
                         kind = 'valid'  # counts/names have no meaning for a wrench
                 else:
@@ -222,13 +242,27 @@ def _fuzz_controller_lockstep(evts, side):
                             remote.header.stamp = to_stamp(node.guard.last_stamp[node.topic_remote]
                                                            * 1e-9 - tc)
             order = [(0, state), (1, wrench), (2, remote)]
+            if combined:
+                layout = wrench if isinstance(wrench, str) else None
+                order = [(0, _combine(state, None if layout else wrench)), (2, remote)]
+                if layout == 'names':
+                    order[0][1].name = [*state.name, 'wrench/x', 'wrench/z', 'wrench/y']
+                elif layout == 'count':
+                    order[0][1].effort = [0.0] * (seed % 3)
+                if extra is not None:  # an extra input, with the bad stamp
+                    bad = extra[1]
+                    extra = (0, _combine(bad) if extra[0] == 0 else
+                             _combine(_js(names, 0.0, [0.3, 0.2], [0.1, -0.1]), bad))
+                    extra[1].header.stamp = bad.header.stamp
             if kind == 'undecodable':
-                extra = (which, _junk(seed))
+                extra = (0 if combined and which == 1 else which, _junk(seed))
             if extra is not None:
-                order.insert(seed % 4, extra)
+                order.insert(seed % (len(order) + 1), extra)
             c.add(kind, len(order))
+            handlers = (node.on_input if combined else node.on_state, node.on_wrench,
+                        node.on_remote)
             for w, msg in order:
-                (node.on_state, node.on_wrench, node.on_remote)[w](_wire(msg))
+                handlers[w](_wire(msg))
             assert node.next_step == k + 1, f'step {k} not answered once ({kind})'
         assert len(out) == len(evts)  # one command per step, a bad step's the safe torque
         for k, cmd in enumerate(out):
@@ -309,13 +343,16 @@ def _fuzz_controller_realtime(evts, side):
 
 # ---------------------------------------------------------------- plant_sim, lock-step
 @settings(max_examples=65, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
-@given(evts=events)
-def _fuzz_plant_lockstep(evts):
-    node = PlantSim(context=_ctx, parameter_overrides=_params('lockstep'))
-    js: list[JointState] = []
+@given(evts=events, combined=st.booleans())
+def _fuzz_plant_lockstep(evts, combined):
+    node = PlantSim(context=_ctx, parameter_overrides=_params(
+        'lockstep', (f'graph.lockstep_input={str(combined).lower()}',)))
+    js: list[JointState] = []  # what the controllers read: each side's state once a step
     for s in ('master', 'slave'):
-        _capture(node.pub_js[s], js)
-        _capture(node.pub_w[s], [])
+        _capture(node.pub_in[s] if combined else node.pub_js[s], js)
+        _capture(node.pub_js[s] if combined else node.pub_w[s], [])
+        if combined:
+            _capture(node.pub_w[s], [])
     _capture(node.pub_clock, [])
     c = Counts()
     tc = node.tc
@@ -430,12 +467,14 @@ def _valid_forward(m: JointState, names: list[str]) -> bool:
 
 
 @settings(max_examples=80, deadline=None, suppress_health_check=list(HealthCheck), derandomize=True)
-@given(evts=events, mode=st.sampled_from(['lockstep', 'realtime']))
-def _fuzz_relay(evts, mode):
-    # zero delays, so that real-time samples are forwarded at once
+@given(evts=events, mode=st.sampled_from(['lockstep', 'realtime']), combined=st.booleans())
+def _fuzz_relay(evts, mode, combined):
+    # zero delays, so that real-time samples are forwarded at once; combined: lock-step, the
+    # states come in lock-step inputs (graph.lockstep_input)
+    combined = combined and mode == 'lockstep'
     node = Relay(context=_ctx, parameter_overrides=_params(mode, (
         'delay.forward.kind=constant', 'delay.forward.offset_s=0', 'delay.backward.kind=constant',
-        'delay.backward.offset_s=0')))
+        'delay.backward.offset_s=0', f'graph.lockstep_input={str(combined).lower()}')))
     fwd: dict[str, list[JointState]] = {'forward': [], 'backward': []}
     for d in fwd:
         _capture(node.pub[d], fwd[d])
@@ -468,6 +507,11 @@ def _fuzz_relay(evts, mode):
                                          'velocity' if seed % 2 else 'position')
             if kind == 'undecodable':
                 extra = _junk(seed)
+            if combined:
+                msgs = {d: _combine(m) for d, m in msgs.items()}
+                if isinstance(extra, JointState):
+                    stamp, extra = extra.header.stamp, _combine(extra)
+                    extra.header.stamp = stamp
             seq = [(d, msgs[d]) for d in fwd]
             if extra is not None:
                 seq.insert(seed % 3, (d_bad, extra))

@@ -193,3 +193,44 @@ def test_every_cut_of_a_message_raises_wire_error():
     for cut in range(full):
         with pytest.raises(wire.WireError):
             wire.decode_joint_state(data[:cut])
+
+
+def test_a_lockstep_input_carries_the_joint_state_and_the_wrench_of_its_step():
+    """teleop_ros.lockstep_input: the state part re-serialized is plant_sim's joint_states
+    message byte for byte, the wrench part reads as its wrench message does; a message whose
+    last entries are not the wrench's is rejected, by reason."""
+    from teleop_ros import lockstep_input as li
+    from teleop_ros.conversions import joint_state_bytes, wrench_bytes
+
+    class Guard:
+        def __init__(self):
+            self.rejected = []
+
+        def reject(self, topic, reason, detail):
+            self.rejected.append(reason)
+
+    for n, force in ((2, (1.5, -2.25)), (7, (0.1, 1e-300, -3.0))):
+        names = [f'j{i}' for i in range(n)]
+        q, qd, tau = _values(n), _values(n), _values(n)
+        t = RNG.uniform(0, 100)
+        sec, nsec = divmod(int(round(t * 1e9)), 1_000_000_000)
+        data = li.input_bytes(names, 'master/tool', sec, nsec, q, qd, tau, force)
+        g = Guard()
+        state, wrench = li.split(g, 't', wire.decode_joint_state(data))
+        assert li.state_bytes(state) == joint_state_bytes(names, t, q, qd, tau)
+        ref = wire.decode_wrench(wrench_bytes('master/tool', t, force))
+        for part in ('force', 'torque'):
+            a, b = getattr(wrench.wrench, part), getattr(ref.wrench, part)
+            assert (a.x, a.y, a.z) == (b.x, b.y, b.z)
+        assert wrench.header.frame_id == 'master/tool' and not g.rejected
+        # the layout
+        bad_names = wire.encode_joint_state([*names, 'wrench/x', 'wrench/z', 'wrench/y'], sec,
+                                            nsec, [0.0] * (n + 3), [0.0] * (n + 3),
+                                            [0.0] * (n + 3))
+        short = wire.encode_joint_state([*names, *li.WRENCH_NAMES], sec, nsec,
+                                        [0.0] * (n + 3), [0.0] * (n + 3), [0.0] * 2)
+        plain = joint_state_bytes(names, t, q, qd, tau)
+        for data, reason in ((bad_names, 'joint_names'), (short, 'joint_count'),
+                             (plain, 'joint_names')):
+            assert li.split(g, 't', wire.decode_joint_state(data)) is None
+            assert g.rejected[-1] == reason

@@ -76,6 +76,34 @@ def test_relay_answers_in_batches_and_one_step_at_a_time_without_lookahead(domai
             assert seen['batches'] == {'forward': 1001, 'backward': 1001}
 
 
+@pytest.mark.parametrize('combined', [True, False], ids=['lockstep-input', 'separate'])
+def test_who_reads_the_states_and_wrenches_in_lockstep(domain_id, combined):
+    """graph.lockstep_input (the default): the controllers and the relay read each side's
+    lock-step input, and only the observer (the collector) joint_states and wrench, which it
+    gets in full (the monolithic run's); false: the graph reads those two."""
+    seen = {}
+
+    def inspect(nodes):
+        node = nodes['plant_sim']
+        for s in ('master', 'slave'):
+            for t in (f'/{s}/lockstep_input', f'/{s}/joint_states', f'/{s}/wrench'):
+                seen[t] = sorted(i.node_name for i in node.get_subscriptions_info_by_topic(t))
+
+    over = ['duration_s=0.5', f'graph.lockstep_input={str(combined).lower()}']
+    res = run_graph('paper', over, domain_id=domain_id, inspect=inspect)
+    _assert_equal_to_monolithic(res, over, tol=0.0)
+    graph = {'master': ['delay_channel', 'master_controller'],
+             'slave': ['delay_channel', 'slave_controller']}
+    for s in ('master', 'slave'):
+        if combined:
+            assert seen[f'/{s}/lockstep_input'] == graph[s]
+            assert seen[f'/{s}/joint_states'] == seen[f'/{s}/wrench'] == ['teleop_collector']
+        else:
+            assert seen[f'/{s}/lockstep_input'] == []
+            assert seen[f'/{s}/joint_states'] == sorted(graph[s] + ['teleop_collector'])
+            assert seen[f'/{s}/wrench'] == sorted([f'{s}_controller', 'teleop_collector'])
+
+
 def test_lockstep_graph_repeats_exactly(domain_id):
     over = ['duration_s=1.5']
     a = run_graph('paper', over, domain_id=domain_id)
@@ -91,13 +119,15 @@ def test_lockstep_graph_repeats_exactly(domain_id):
     ['duration_s=1.5', 'controller.name=case3'],
     ['duration_s=1.5', 'controller.name=case2', 'master.torque_limit_nm=[12, 4]'],
     ['duration_s=1.5', 'graph.lookahead=false'],
+    ['duration_s=1.5', 'graph.lockstep_input=false'],
     ['duration_s=1.5', 'delay.forward.kind=trace',
      'delay.forward.trace_file=' + str(Path(__file__).parent.parent / 'data' / 'trace.csv')],
 ])
 def test_graph_equals_monolithic_variants(domain_id, over):
     """Packet semantics with seeded loss and reordering (the lookahead path: the relay
     answers up to 200 and 100 steps ahead), the baselines, torque limits, the relay one step
-    at a time (no lookahead), a trace's lower bound."""
+    at a time (no lookahead), the controllers and the relay reading joint_states and wrench
+    (no lock-step input), a trace's lower bound."""
     res = run_graph('paper', over, domain_id=domain_id)
     _assert_equal_to_monolithic(res, over)
 
@@ -221,11 +251,15 @@ def test_lockstep_graph_with_the_stiff_wall_equals_monolithic(domain_id):
     ('tdpa', ['delay.semantics=packet', 'delay.packet.loss_probability=0.2']),
     ('fourchannel', ['delay.forward.kind=constant', 'delay.backward.kind=constant',
                      'delay.forward.offset_s=0', 'delay.backward.offset_s=0']),
-], ids=['wave', 'tdpa-loss', 'fourchannel-zero-delay'])
+    ('fourchannel', ['delay.forward.kind=constant', 'delay.backward.kind=constant',
+                     'delay.forward.offset_s=0', 'delay.backward.offset_s=0',
+                     'graph.lockstep_input=false']),
+], ids=['wave', 'tdpa-loss', 'fourchannel-zero-delay', 'fourchannel-separate-inputs'])
 def test_lockstep_graph_runs_each_family_as_the_monolithic_run(domain_id, law, extra):
     """Each family's payload (teleop_ros.channel) crosses the one relay: in contact with the
     wall, the graph equals the monolithic run within 1e-9 (computed payloads one period late,
-    TDPA's energies through 20 % loss, the four-channel forces at zero delay)."""
+    TDPA's energies through 20 % loss, the four-channel forces at zero delay, those also with
+    the state and the wrench on their own topics: graph.lockstep_input false)."""
     over = [f'controller.name={law}', 'duration_s=1.2'] + WALL_NEAR + extra
     _assert_wall_run_equals_monolithic(run_graph('wall', over, domain_id=domain_id), over)
 

@@ -25,14 +25,18 @@ from teleop_core.simulation import simulate
 from teleop_ros import qos
 from teleop_ros.conversions import to_stamp
 
-# topic -> (type, the node that reads it)
+# topic -> (type, the nodes that read it); the collector reads the joint states, wrenches and
+# commands (an observer: the graph itself reads each side's lock-step input instead)
 TARGETS = {
-    '/master/joint_states': (JointState, ('master_controller', 'delay_channel')),
-    '/slave/joint_states': (JointState, ('slave_controller', 'delay_channel')),
-    '/slave/wrench': (WrenchStamped, ('slave_controller',)),
+    '/master/lockstep_input': (JointState, ('master_controller', 'delay_channel')),
+    '/slave/lockstep_input': (JointState, ('slave_controller', 'delay_channel')),
+    '/master/joint_states': (JointState, ()),
+    '/slave/wrench': (WrenchStamped, ()),
     '/master/effort_command': (JointState, ('plant_sim',)),
     '/slave/effort_command': (JointState, ('plant_sim',)),
 }
+COLLECTED = {'/master/joint_states', '/slave/wrench', '/master/effort_command',
+             '/slave/effort_command'}
 PER_TOPIC = 60          # messages with a stamp, per topic
 RAW_PER_TOPIC = 20      # undecodable byte strings, per topic
 STAMPS = [1.8e9, 0.0005, 0.0105, 1e4, -1.0]  # wall clock, off the grid (twice), past the run, negative
@@ -62,6 +66,8 @@ class Injector(Node):
             if cls is JointState:
                 side = t.split('/')[1]
                 msg.name = [f'{side}_joint1', f'{side}_joint2']
+                if t.endswith('lockstep_input'):  # (its layout: teleop_ros.lockstep_input)
+                    msg.name += ['wrench/x', 'wrench/y', 'wrench/z']
                 bad = [math.nan, 1e308, 0.1][i % 3]
                 msg.position, msg.velocity, msg.effort = [bad, 0.0], [0.0, bad], [1e6, -bad]
             else:
@@ -92,8 +98,10 @@ def test_junk_on_the_wire_changes_nothing(domain_id):
     res = run_graph('paper', over, domain_id=domain_id, extra_nodes=[factory], inspect=inspect)
     inj = injectors[0]
     undecodable, ignored = seen.pop('collector undecodable'), seen.pop('collector ignored')
-    assert undecodable == inj.raw  # the observer's raw subscriptions see them: skipped, counted
-    assert ignored == sum(inj.sent.values())  # and the junk with stamps: not in the result
+    # the observer's raw subscriptions see those on its topics: skipped, counted
+    assert undecodable == RAW_PER_TOPIC * len(COLLECTED)
+    # and the junk with stamps: not in the result
+    assert ignored == sum(n for t, n in inj.sent.items() if t in COLLECTED)
     assert inj.i == PER_TOPIC  # everything was sent while the graph ran
     mono = simulate(load_scenario('paper', over))
     for f in ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s'):

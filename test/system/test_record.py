@@ -20,6 +20,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.context import Context
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from sensor_msgs.msg import JointState
@@ -501,7 +502,9 @@ def _stepped_slave_commands(bag: Path, domain_id: int) -> list[tuple[int, tuple[
     obs = Node('command_observer', context=ctx)
     obs.create_subscription(JointState, '/slave/effort_command', lambda m: got.append(
         (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, tuple(m.effort))), qos.LOCKSTEP_READER)
-    ctrl = ControllerNode('slave', context=ctx)
+    # (it reads the recorded joint states and wrenches, not plant_sim's lock-step input)
+    ctrl = ControllerNode('slave', context=ctx, parameter_overrides=[
+        Parameter('graph.lockstep_input', value=False)])
     player = Player(bag, PlayOptions(step=True, topics=[
         '/slave/joint_states', '/slave/wrench', '/channel/to_slave/joint_states']), context=ctx)
     with _spinning(ctx, obs, ctrl, player):
