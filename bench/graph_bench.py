@@ -90,7 +90,9 @@ def relay_hop() -> dict[str, float]:
                                       '-p', 'delay.forward.kind:=constant',
                                       '-p', 'delay.forward.offset_s:=0.0',
                                       '-p', 'delay.backward.kind:=constant',
-                                      '-p', 'delay.backward.offset_s:=0.0'], env=env,
+                                      '-p', 'delay.backward.offset_s:=0.0',
+                                      # (the pinger sends a plain joint state)
+                                      '-p', 'graph.lockstep_input:=false'], env=env,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
             res = subprocess.run([sys.executable, str(HERE / 'relay_hop.py'), 'ping', '3000'],
