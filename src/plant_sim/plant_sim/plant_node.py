@@ -52,11 +52,11 @@ from teleop_ros import qos, topics
 from teleop_ros.channel import sends_state
 from teleop_ros.conversions import (joint_state_bytes, side_joint_names, stamp_parts, step_of,
                                     tip_frame_id, wrench_bytes)
+from teleop_ros.lockstep_input import input_bytes
 from teleop_ros.loopload import LoopLoad
 from teleop_ros.params import ParameterError, declare_scenario
 from teleop_ros.runner import delivered, realtime_priority, run_node
 from teleop_ros.validation import InputGuard
-from teleop_ros.lockstep_input import input_bytes
 from teleop_ros.wire import (decode_joint_state, decode_wrench, encode_clock, encode_joint_state,
                              encode_wrench)
 
