@@ -223,14 +223,14 @@ class Relay(Node):
         if not sends_state(law):
             ok = decode_payload(self.guard, topic, msg, law, self.names[src], src) is not None
             return data if ok else None
-        if self.combined:
-            parts = split(self.guard, topic, msg)
-            if parts is None:
-                return None
-            msg, data = parts[0], None
-        if self.guard.joint_values(topic, msg, self.names[src], src) is None:
+        if not self.combined:
+            ok = self.guard.joint_values(topic, msg, self.names[src], src) is not None
+            return data if ok else None
+        parts = split(self.guard, topic, msg)
+        if parts is None or self.guard.joint_values(topic, parts[0], self.names[src],
+                                                     src) is None:
             return None
-        return state_bytes(msg) if data is None else data
+        return state_bytes(parts[0])
 
     def _forward(self, direction: str, t: float, recv_t: float, stamp: float,
                  msg: bytes) -> None:

@@ -50,15 +50,13 @@ from teleop_core.scenario import build, torque_limits
 from teleop_core.simulation import Plant
 from teleop_ros import qos, topics
 from teleop_ros.channel import sends_state
-from teleop_ros.conversions import (joint_state_bytes, side_joint_names, stamp_parts, step_of,
-                                    tip_frame_id, wrench_bytes)
+from teleop_ros.conversions import side_joint_names, stamp_parts, step_of, tip_frame_id
 from teleop_ros.lockstep_input import input_bytes
 from teleop_ros.loopload import LoopLoad
 from teleop_ros.params import ParameterError, declare_scenario
 from teleop_ros.runner import delivered, realtime_priority, run_node
 from teleop_ros.validation import InputGuard
-from teleop_ros.wire import (decode_joint_state, decode_wrench, encode_clock, encode_joint_state,
-                             encode_wrench)
+from teleop_ros.wire import decode_joint_state, encode_clock, encode_joint_state, encode_wrench
 
 SIDES = ('master', 'slave')
 #: real time: the most control periods one late tick may advance (the rest is dropped)
@@ -149,11 +147,13 @@ class PlantSim(Node):
         if self.mode != 'lockstep':
             raise ParameterError('graph.master_from_bag', bag, 'lock-step mode')
         out: dict[str, dict[int, bytes]] = {'js': {}, 'w': {}}
+        parsed: dict[str, dict[int, object]] = {'js': {}, 'w': {}}
         try:
             for raw in BagReader(bag).raw(topics=['/master/joint_states', '/master/wrench']):
                 cls = JointState if raw.topic.endswith('joint_states') else WrenchStamped
                 msg = deserialize_message(raw.data, cls)
-                out['js' if cls is JointState else 'w'][step_of(msg.header.stamp, self.tc)] = raw.data
+                key, k = 'js' if cls is JointState else 'w', step_of(msg.header.stamp, self.tc)
+                out[key][k], parsed[key][k] = raw.data, msg
         except Exception as exc:  # noqa: BLE001  any unreadable bag is a bad parameter
             raise ParameterError('graph.master_from_bag', bag, f'a readable bag ({exc})') from None
         last = min(max(out['js'], default=-1), max(out['w'], default=-1))
@@ -166,7 +166,7 @@ class PlantSim(Node):
         if self.combined:  # the recorded state and wrench of each step in one message
             out['in'] = {}
             for k in range(last + 1):
-                js, w = decode_joint_state(out['js'][k]), decode_wrench(out['w'][k])
+                js, w = parsed['js'][k], parsed['w'][k]
                 f, tq = w.wrench.force, w.wrench.torque
                 out['in'][k] = input_bytes(js.name, w.header.frame_id, js.header.stamp.sec,
                                            js.header.stamp.nanosec, js.position, js.velocity,
@@ -236,9 +236,8 @@ class PlantSim(Node):
                 self.create_timer(self.tc, self.realtime_tick)
         elif time.monotonic() - self.t_wait > self.scenario.graph.startup_timeout_s:
             missing = [f'{s} controller' for s in self.sides if self.subs[s].get_publisher_count() < 1]
-            readers = self.pub_in if self.combined else self.pub_js
-            if any(readers[s].get_subscription_count() < relay + 1 + (0 if self.combined
-                                                                      else extra)
+            readers, observers = (self.pub_in, 0) if self.combined else (self.pub_js, extra)
+            if any(readers[s].get_subscription_count() < graph[s] + observers
                    for s in self.simulated):
                 missing.append('delay_channel relay')
             if any(self.pub_js[s].get_subscription_count() < extra for s in self.simulated):
@@ -252,53 +251,31 @@ class PlantSim(Node):
         p = self.plant
         t = p.t if stamp_t is None else stamp_t
         f_h, f_e = p.forces()
+        sec, nsec = stamp_parts(t)
         # serialized here (teleop_ros.wire): a third of the cost of rclpy's message objects
         if self.pub_clock is not None and self.pub_clock.get_subscription_count():
             # (no one on /clock in a graph without observers: no message to build)
-            self.pub_clock.publish(encode_clock(*stamp_parts(t)))
-        if self.combined:
-            self._publish_combined(t, f_h, f_e)
-            return
-        if self.replay is not None:
-            self.pub_js['master'].publish(self.replay['js'][p.k])
-        elif 'master' in self.simulated:
-            self.pub_js['master'].publish(joint_state_bytes(self.names['master'], t, p.qm, p.qdm,
-                                                            self.applied['master']))
-        if 'slave' in self.simulated:
-            self.pub_js['slave'].publish(joint_state_bytes(self.names['slave'], t, p.qs, p.qds,
-                                                           self.applied['slave']))
-        if self.replay is not None:
-            self.pub_w['master'].publish(self.replay['w'][p.k])
-        elif 'master' in self.simulated:
-            self.pub_w['master'].publish(wrench_bytes(self.frames['master'], t, f_h))
-        if 'slave' in self.simulated:
-            self.pub_w['slave'].publish(wrench_bytes(self.frames['slave'], t, f_e))
-        self.t_wait = time.monotonic()
-
-    def _publish_combined(self, t: float, f_h: np.ndarray, f_e: np.ndarray) -> None:
-        """Lock-step with ``graph.lockstep_input``: the joint states and wrenches to whoever
-        subscribes to them, then each side's input. (In that order, a recorder stopped
-        mid-run holds no command whose state it lacks: a command needs the input.)"""
-        p = self.plant
-        sec, nsec = stamp_parts(t)
+            self.pub_clock.publish(encode_clock(sec, nsec))
         parts = {'master': (p.qm, p.qdm, f_h), 'slave': (p.qs, p.qds, f_e)}
-        replayed = self.replay is not None
+        replayed = {s: self.replay is not None and s == 'master' for s in self.simulated}
+        # with the lock-step input, the joint states and wrenches go to whoever subscribes to
+        # them, and before the inputs: a recorder stopped mid-run then holds no command whose
+        # state it lacks (a command needs the input)
         for s in self.simulated:
-            q, qd, f = parts[s]
-            if self.pub_js[s].get_subscription_count():
-                self.pub_js[s].publish(self.replay['js'][p.k] if replayed and s == 'master' else
+            if not self.combined or self.pub_js[s].get_subscription_count():
+                q, qd, _ = parts[s]
+                self.pub_js[s].publish(self.replay['js'][p.k] if replayed[s] else
                                        encode_joint_state(self.names[s], sec, nsec, q, qd,
                                                           self.applied[s]))
-            if self.pub_w[s].get_subscription_count():
-                self.pub_w[s].publish(self.replay['w'][p.k] if replayed and s == 'master' else
-                                      encode_wrench(self.frames[s], sec, nsec, f))
         for s in self.simulated:
-            if replayed and s == 'master':
-                self.pub_in[s].publish(self.replay['in'][p.k])
-            else:
-                q, qd, f = parts[s]
-                self.pub_in[s].publish(input_bytes(self.names[s], self.frames[s], sec, nsec,
-                                                   q, qd, self.applied[s], f))
+            if not self.combined or self.pub_w[s].get_subscription_count():
+                self.pub_w[s].publish(self.replay['w'][p.k] if replayed[s] else
+                                      encode_wrench(self.frames[s], sec, nsec, parts[s][2]))
+        for s, pub in self.pub_in.items():
+            q, qd, f = parts[s]
+            pub.publish(self.replay['in'][p.k] if replayed[s] else
+                        input_bytes(self.names[s], self.frames[s], sec, nsec, q, qd,
+                                    self.applied[s], f))
         self.t_wait = time.monotonic()
 
     def _velocity(self, side: str) -> np.ndarray:
