@@ -172,7 +172,7 @@ def rows(reps: int) -> list[dict[str, str]]:
         lat = replay_lateness(Path(tmp) / 'ours0', two)
         at_sub = [(replay_at_subscriber(Path(tmp) / 'ours0', two, 10.0, 'ours'),
                    replay_at_subscriber(Path(tmp) / 'ours0', two, 10.0, 'bare'))
-                  for _ in range(max(1, reps // 3))]
+                  for _ in range(max(3, reps // 2))]  # (its p99 follows the machine's hiccups)
     o, t, p = statistics.median(ours), statistics.median(theirs), statistics.median(plain)
     rb, mc = statistics.median(r_rb), statistics.median(r_mc)
     from bench import row
@@ -187,7 +187,7 @@ def rows(reps: int) -> list[dict[str, str]]:
             f'rosbags AnyReader {n / rb:,.0f} msg/s', f'mcap-ros2 takes {mc / rb:.2f}x as long',
             'both read every message (tests)'),
         row('replay at rate 1, lateness at a subscriber in another process (2 topics at 1 kHz, '
-            '10 s)',
+            f'10 s; alternated with the peer, medians of {len(at_sub)} runs each)',
             f"teleop-bag play p50 {statistics.median(a['p50_ms'] for a, _ in at_sub):.3f} ms, "
             f"p99 {statistics.median(a['p99_ms'] for a, _ in at_sub):.3f} ms, "
             f"{100 * statistics.median(a['over_5ms'] for a, _ in at_sub):.2f} % over 5 ms",

@@ -165,6 +165,15 @@ def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0,
     return out
 
 
+def bare_loop(seconds: float = 10.0) -> dict[str, float]:
+    """The machine's floor for a 1 kHz loop (bench/bare_loop.py: no ROS, no other process):
+    jitter p50, p99 and the longest period [ms], and the periods over 2 ms."""
+    import json
+    out = subprocess.run([sys.executable, str(HERE / 'bare_loop.py'), repr(seconds)],
+                         capture_output=True, text=True, timeout=seconds + 60).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def _plant_log(scn: Any, logs: Path) -> str:
     return (logs / f'{plant_labels(scn.graph.plant_per_side, scn.graph.sites)[0]}.log').read_text()
 
@@ -325,11 +334,16 @@ def rows(reps: int) -> list[dict[str, str]]:
           ('to_step0_s', 'stepping_s', 'after_s', 'total_s')}
     ex = [launch_phases(exec_nodes=True) for _ in range(max(1, reps // 2))]
     ph_exec = {k: statistics.median(x.get(k, nan) for x in ex) for k in ('to_step0_s', 'total_s')}
-    # normal scheduling with the default graph.nice (5) and with 0, alternated
-    pairs = [(graph_alone(10.0, 'realtime'), graph_alone(10.0, 'realtime', over=('graph.nice=0',)))
-             for _ in range(max(2, reps // 2))]
+    # normal scheduling with the default graph.nice (5) and with 0, alternated, and the
+    # machine's floor (a bare loop alone) between them
+    pairs, floors = [], []
+    for _ in range(max(2, reps // 2)):
+        pairs.append((graph_alone(10.0, 'realtime'),
+                      graph_alone(10.0, 'realtime', over=('graph.nice=0',))))
+        floors.append(bare_loop(10.0))
     rt = _median_run([a for a, _ in pairs])
     rt0 = _median_run([b for _, b in pairs])
+    floor = _median_run(floors)
     rtp = graph_alone(10.0, 'realtime', priority=80)
     hop = relay_hop()
     pc_ours, pc_none = publish_costs(max(2, reps // 2))
@@ -401,6 +415,16 @@ def rows(reps: int) -> list[dict[str, str]]:
                f'default; medians of {len(pairs)} runs)', rt,
                'jitter p99 <= 0.5 ms, none over 2 ms'),
               ('plant and relay SCHED_FIFO 80', rtp, 'jitter p99 <= 0.5 ms'))],
+        row('the machine\'s floor: a bare 1 kHz loop alone (bench/bare_loop.py: clock_nanosleep '
+            'to absolute deadlines, no ROS, no other process; 10 s, alternated with the rows '
+            f'above, medians of {len(floors)} runs)',
+            f"jitter p50 {floor.get('jit50_ms', nan):.3f} ms, p99 {floor.get('jit99_ms', nan):.3f} "
+            f"ms; period max {floor.get('max_ms', nan):.1f} ms, {floor.get('missed', nan):.0f} of "
+            f"{floor.get('periods', nan):.0f} over 2 ms",
+            f"plant_sim (normal scheduling): p99 {rt.get('jit99_ms', nan):.3f} ms, "
+            f"{rt.get('missed', nan):.0f} missed",
+            f"plant_sim misses {rt.get('missed', nan) / max(floor.get('missed', nan), 1):.1f}x "
+            'the floor\'s', 'none over 2 ms needs a floor of none'),
         row('the same, normal scheduling, graph.nice: 0 (every node at the same niceness; '
             'alternated with the row above)',
             f"jitter p99 {rt0.get('jit99_ms', nan):.3f} ms; period max "
