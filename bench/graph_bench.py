@@ -443,7 +443,7 @@ def rows(reps: int) -> list[dict[str, str]]:
         row('one hop through the relay (zero delay), publish -> forwarded receive',
             f"ours {hop['ours']['median_s'] * 1e6:.0f} us (p99 {hop['ours']['p99_s'] * 1e6:.0f})",
             f"bare rclpy relay {hop['bare']['median_s'] * 1e6:.0f} us (p99 {hop['bare']['p99_s'] * 1e6:.0f})",
-            f"+{(hop['ours']['median_s'] - hop['bare']['median_s']) * 1e6:.0f} us per hop"),
+            f"{(hop['ours']['median_s'] - hop['bare']['median_s']) * 1e6:+.0f} us per hop"),
         row('delay accuracy, applied - requested per forwarded message',
             f"lock-step {acc['lockstep_min_ms']:.4f}..{acc['lockstep_max_ms']:.4f} ms (< 1 step); real time (FIFO 80) p50 "
             f"{acc['rt_p50_ms']:.3f} ms, p99 {acc['rt_p99_ms']:.3f} ms ({acc['rt_messages']} msgs)",
