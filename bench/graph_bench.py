@@ -56,6 +56,17 @@ def publish_cost(profile: str, count: int = 4000) -> dict[str, float]:
     return res
 
 
+def publish_cost_in_process(count: int = 4000) -> dict[str, float]:
+    """bench/publish_cost.py ``both``: publisher and subscriber in one process (as within a
+    site), the testbed's profile: CPU per message of both ends together."""
+    import json
+    from teleop_ros.runner import DDS_PROFILE
+    env = {**ros_env(_domain()), 'FASTRTPS_DEFAULT_PROFILES_FILE': DDS_PROFILE}
+    out = subprocess.run([sys.executable, str(HERE / 'publish_cost.py'), 'both', str(count)],
+                         env=env, capture_output=True, text=True, timeout=120).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def publish_costs(reps: int) -> tuple[dict[str, float], dict[str, float]]:
     """Per-publish cost with the testbed's profile and with the same profile less its nack
     suppression (Fast DDS's default, 0), alternated; medians."""
@@ -347,6 +358,7 @@ def rows(reps: int) -> list[dict[str, str]]:
     rtp = graph_alone(10.0, 'realtime', priority=80)
     hop = relay_hop()
     pc_ours, pc_none = publish_costs(max(2, reps // 2))
+    pc_in = _median_run([publish_cost_in_process() for _ in range(max(2, reps // 2))])
     acc = delay_accuracy(5.0)
     val = validation_cost()
     cod = codec_cost()
@@ -372,6 +384,13 @@ def rows(reps: int) -> list[dict[str, str]]:
             f"{pc_ours['take_cpu_us']:.1f} us, {pc_ours['take_switches']:.2f} voluntary thread "
             'switches', f"the publish above {pc_ours['cpu_us']:.1f} us",
             f"{pc_ours['take_cpu_us'] / pc_ours['cpu_us']:.1f}x a publish"),
+        row('the same message published and taken in one process (as within a site, '
+            'graph.sites): CPU of the process, both ends',
+            f"{pc_in['cpu_us']:.1f} us, {pc_in['switches']:.2f} voluntary thread switches",
+            f"across two processes: publish {pc_ours['cpu_us']:.1f} us + take "
+            f"{pc_ours['take_cpu_us']:.1f} us",
+            f"{(pc_ours['cpu_us'] + pc_ours['take_cpu_us']) / pc_in['cpu_us']:.1f}x cheaper "
+            '(the 2 kHz sleeps\' own wake-ups in every figure)'),
         row('bare rclpy: two-process publish/answer round trip (JointState)',
             f'median {rtt * 1e6:.0f} us, p99 {p99 * 1e6:.0f} us, {per_s:,.0f}/s',
             bar='the reference for the rows below'),

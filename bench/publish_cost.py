@@ -4,8 +4,9 @@ and what taking one costs the subscribing process (EventsExecutor, raw bytes, a 
 only counts).
 
     python bench/publish_cost.py sub N &      python bench/publish_cost.py pub N
+    python bench/publish_cost.py both N       (publisher and subscriber in one process)
 The Fast DDS profile is the environment's (FASTRTPS_DEFAULT_PROFILES_FILE). Each prints one
-JSON line: cpu_us and switches per message.
+JSON line: cpu_us and switches per message (``both``: the publish and the take together).
 """
 
 from __future__ import annotations
@@ -58,6 +59,8 @@ def main() -> int:
         ex.shutdown()
         return 0
     pub = node.create_publisher(JointState, 'cost', LOCKSTEP)
+    if role == 'both':  # the two ends in one process, as within a site
+        return _both(node, pub, count)
     deadline = time.monotonic() + 60
     while pub.get_subscription_count() < 1:
         time.sleep(0.01)
@@ -74,6 +77,33 @@ def main() -> int:
     # the sleeps' own wake-ups are in both figures, whatever the profile
     cpu = r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
     print(json.dumps({'cpu_us': cpu / count * 1e6, 'switches': (s1 - s0) / count}))
+    return 0
+
+
+def _both(node: Node, pub: object, count: int) -> int:
+    got = [0]
+    node.create_subscription(JointState, 'cost', lambda _b: got.__setitem__(0, got[0] + 1),
+                             LOCKSTEP_READER, raw=True)
+    ex = make_executor()
+    ex.add_node(node)
+    deadline = time.monotonic() + 60
+    while pub.get_subscription_count() < 1:
+        time.sleep(0.01)
+        if time.monotonic() > deadline:
+            print(json.dumps({'error': 'no subscriber'}))
+            return 1
+    time.sleep(0.3)
+    data = encode_joint_state(['j1', 'j2'], 0, 0, [0.1, 0.2], [0.0, 0.0], [0.0, 0.0])
+    r0, s0 = resource.getrusage(resource.RUSAGE_SELF), _switches()
+    for i in range(count):
+        pub.publish(data)
+        while got[0] <= i and time.monotonic() < deadline + 120:
+            ex.spin_once(timeout_sec=0.1)
+        time.sleep(0.0005)
+    r1, s1 = resource.getrusage(resource.RUSAGE_SELF), _switches()
+    cpu = r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
+    print(json.dumps({'cpu_us': cpu / count * 1e6, 'switches': (s1 - s0) / count}))
+    ex.shutdown()
     return 0
 
 
