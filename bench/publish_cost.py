@@ -36,57 +36,45 @@ def _switches() -> int:
     return total
 
 
-def main() -> int:
-    role, count = sys.argv[1], int(sys.argv[2])
-    rclpy.init()
-    node = Node(f'publish_cost_{role}')
-    if role == 'sub':
-        got = [0]
-        node.create_subscription(JointState, 'cost', lambda _b: got.__setitem__(0, got[0] + 1),
-                                 LOCKSTEP_READER, raw=True)
-        ex = make_executor()
-        ex.add_node(node)
-        deadline = time.monotonic() + 120
-        while got[0] < 1 and time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.1)
-        r0, s0, first = resource.getrusage(resource.RUSAGE_SELF), _switches(), got[0]
-        while got[0] < count and time.monotonic() < deadline:
-            ex.spin_once(timeout_sec=0.1)
-        r1, s1 = resource.getrusage(resource.RUSAGE_SELF), _switches()
-        n = max(got[0] - first, 1)
-        cpu = r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
-        print(json.dumps({'cpu_us': cpu / n * 1e6, 'switches': (s1 - s0) / n}))
-        ex.shutdown()
-        return 0
-    pub = node.create_publisher(JointState, 'cost', LOCKSTEP)
-    if role == 'both':  # the two ends in one process, as within a site
-        return _both(node, pub, count)
-    deadline = time.monotonic() + 60
-    while pub.get_subscription_count() < 1:
-        time.sleep(0.01)
-        if time.monotonic() > deadline:
-            print(json.dumps({'error': 'no subscriber'}))
-            return 1
-    time.sleep(0.3)
-    data = encode_joint_state(['j1', 'j2'], 0, 0, [0.1, 0.2], [0.0, 0.0], [0.0, 0.0])
-    r0, s0 = resource.getrusage(resource.RUSAGE_SELF), _switches()
-    for _ in range(count):
-        pub.publish(data)
-        time.sleep(0.0005)
-    r1, s1 = resource.getrusage(resource.RUSAGE_SELF), _switches()
-    # the sleeps' own wake-ups are in both figures, whatever the profile
-    cpu = r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
-    print(json.dumps({'cpu_us': cpu / count * 1e6, 'switches': (s1 - s0) / count}))
-    return 0
-
-
-def _both(node: Node, pub: object, count: int) -> int:
+def _subscribe(node: Node) -> tuple[list[int], object]:
+    """A raw subscription that counts, in an executor of its own."""
     got = [0]
     node.create_subscription(JointState, 'cost', lambda _b: got.__setitem__(0, got[0] + 1),
                              LOCKSTEP_READER, raw=True)
     ex = make_executor()
     ex.add_node(node)
-    deadline = time.monotonic() + 60
+    return got, ex
+
+
+def _usage() -> tuple[float, int]:
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime, _switches()
+
+
+def _report(before: tuple[float, int], n: int) -> None:
+    cpu, switches = _usage()
+    print(json.dumps({'cpu_us': (cpu - before[0]) / n * 1e6,
+                      'switches': (switches - before[1]) / n}))
+
+
+def main() -> int:
+    role, count = sys.argv[1], int(sys.argv[2])
+    rclpy.init()
+    node = Node(f'publish_cost_{role}')
+    deadline = time.monotonic() + 120
+    if role == 'sub':
+        got, ex = _subscribe(node)
+        while got[0] < 1 and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+        before, first = _usage(), got[0]
+        while got[0] < count and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+        _report(before, max(got[0] - first, 1))
+        ex.shutdown()
+        return 0
+    pub = node.create_publisher(JointState, 'cost', LOCKSTEP)
+    # both: the two ends in one process, as within a site; each message taken before the next
+    got, ex = _subscribe(node) if role == 'both' else (None, None)
     while pub.get_subscription_count() < 1:
         time.sleep(0.01)
         if time.monotonic() > deadline:
@@ -94,16 +82,16 @@ def _both(node: Node, pub: object, count: int) -> int:
             return 1
     time.sleep(0.3)
     data = encode_joint_state(['j1', 'j2'], 0, 0, [0.1, 0.2], [0.0, 0.0], [0.0, 0.0])
-    r0, s0 = resource.getrusage(resource.RUSAGE_SELF), _switches()
+    before = _usage()
     for i in range(count):
         pub.publish(data)
-        while got[0] <= i and time.monotonic() < deadline + 120:
+        while got is not None and got[0] <= i and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.1)
         time.sleep(0.0005)
-    r1, s1 = resource.getrusage(resource.RUSAGE_SELF), _switches()
-    cpu = r1.ru_utime + r1.ru_stime - r0.ru_utime - r0.ru_stime
-    print(json.dumps({'cpu_us': cpu / count * 1e6, 'switches': (s1 - s0) / count}))
-    ex.shutdown()
+    # the sleeps' own wake-ups are in every figure, whatever the profile
+    _report(before, count)
+    if ex is not None:
+        ex.shutdown()
     return 0
 
 
