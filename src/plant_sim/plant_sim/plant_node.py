@@ -118,6 +118,8 @@ class PlantSim(Node):
         self.replay: dict[str, dict[int, bytes]] | None = None
         if self.scenario.graph.master_from_bag:
             self.replay = self._load_master(self.scenario.graph.master_from_bag)
+        # the sides published from the bag (the master's, when replayed)
+        self.replayed = {s: self.replay is not None and s == 'master' for s in self.simulated}
         self.topic_cmd = {s: self.resolve_topic_name(topics.effort_command(s)) for s in SIDES}
         self.subs = {s: self.create_subscription(
             JointState, topics.effort_command(s), lambda m, s=s: self.on_command(s, m),
@@ -257,7 +259,7 @@ class PlantSim(Node):
             # (no one on /clock in a graph without observers: no message to build)
             self.pub_clock.publish(encode_clock(sec, nsec))
         parts = {'master': (p.qm, p.qdm, f_h), 'slave': (p.qs, p.qds, f_e)}
-        replayed = {s: self.replay is not None and s == 'master' for s in self.simulated}
+        replayed = self.replayed
         # with the lock-step input, the joint states and wrenches go to whoever subscribes to
         # them, and before the inputs: a recorder stopped mid-run then holds no command whose
         # state it lacks (a command needs the input)
