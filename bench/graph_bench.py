@@ -3,6 +3,7 @@ factor, real-time jitter and deadlines, delay accuracy."""
 
 from __future__ import annotations
 
+import json
 import random
 import re
 import statistics
@@ -25,33 +26,39 @@ def _domain() -> int:
     return random.randint(150, 230)
 
 
+def _last_json(out: str) -> dict[str, Any]:
+    """The one JSON line a bench script prints last."""
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _script(name: str, *args: str, env: dict[str, str] | None = None,
+            timeout: float = 120) -> dict[str, Any]:
+    """Run ``bench/<name>`` with ``args`` to its end; its last JSON line."""
+    return _last_json(subprocess.run([sys.executable, str(HERE / name), *args], env=env,
+                                     capture_output=True, text=True, timeout=timeout).stdout)
+
+
 def bare_round_trip(count: int = 3000) -> dict[str, float]:
     env = ros_env(_domain())
     echo = subprocess.Popen([sys.executable, str(HERE / 'pingpong.py'), 'echo'], env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        out = subprocess.run([sys.executable, str(HERE / 'pingpong.py'), 'ping', str(count)],
-                             env=env, capture_output=True, text=True, timeout=120).stdout
+        return _script('pingpong.py', 'ping', str(count), env=env)
     finally:
         echo.terminate()
         echo.wait(10)
-    import json
-    return json.loads(out.strip().splitlines()[-1])
 
 
 def publish_cost(profile: str, count: int = 4000) -> dict[str, float]:
     """bench/publish_cost.py's figures with the Fast DDS profile file ``profile``."""
-    import json
     env = {**ros_env(_domain()), 'FASTRTPS_DEFAULT_PROFILES_FILE': profile}
     sub = subprocess.Popen([sys.executable, str(HERE / 'publish_cost.py'), 'sub', str(count)],
                            env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
     try:
-        out = subprocess.run([sys.executable, str(HERE / 'publish_cost.py'), 'pub', str(count)],
-                             env=env, capture_output=True, text=True, timeout=120).stdout
+        res = _script('publish_cost.py', 'pub', str(count), env=env)
     finally:
         taken = sub.communicate(timeout=30)[0]
-    res = json.loads(out.strip().splitlines()[-1])
-    got = json.loads(taken.strip().splitlines()[-1])
+    got = _last_json(taken)
     res.update(take_cpu_us=got['cpu_us'], take_switches=got['switches'])
     return res
 
@@ -59,12 +66,9 @@ def publish_cost(profile: str, count: int = 4000) -> dict[str, float]:
 def publish_cost_in_process(count: int = 4000) -> dict[str, float]:
     """bench/publish_cost.py ``both``: publisher and subscriber in one process (as within a
     site), the testbed's profile: CPU per message of both ends together."""
-    import json
     from teleop_ros.runner import DDS_PROFILE
     env = {**ros_env(_domain()), 'FASTRTPS_DEFAULT_PROFILES_FILE': DDS_PROFILE}
-    out = subprocess.run([sys.executable, str(HERE / 'publish_cost.py'), 'both', str(count)],
-                         env=env, capture_output=True, text=True, timeout=120).stdout
-    return json.loads(out.strip().splitlines()[-1])
+    return _script('publish_cost.py', 'both', str(count), env=env)
 
 
 def publish_costs(reps: int) -> tuple[dict[str, float], dict[str, float]]:
@@ -89,7 +93,6 @@ def publish_costs(reps: int) -> tuple[dict[str, float], dict[str, float]]:
 def relay_hop() -> dict[str, float]:
     """Median one-way latency of one hop through delay_channel's relay (zero delay, lock-step)
     and through a bare rclpy relay, measured by the same pinger."""
-    import json
     out = {}
     for label in ('bare', 'ours'):
         env = ros_env(_domain())
@@ -106,9 +109,7 @@ def relay_hop() -> dict[str, float]:
                                       '-p', 'graph.lockstep_input:=false'], env=env,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
-            res = subprocess.run([sys.executable, str(HERE / 'relay_hop.py'), 'ping', '3000'],
-                                 env=env, capture_output=True, text=True, timeout=120).stdout
-            out[label] = json.loads(res.strip().splitlines()[-1])
+            out[label] = _script('relay_hop.py', 'ping', '3000', env=env)
         finally:
             relay.terminate()
             relay.wait(10)
@@ -179,10 +180,7 @@ def graph_alone(duration: float, mode: str = 'lockstep', priority: int = 0,
 def bare_loop(seconds: float = 10.0) -> dict[str, float]:
     """The machine's floor for a 1 kHz loop (bench/bare_loop.py: no ROS, no other process):
     jitter p50, p99 and the longest period [ms], and the periods over 2 ms."""
-    import json
-    out = subprocess.run([sys.executable, str(HERE / 'bare_loop.py'), repr(seconds)],
-                         capture_output=True, text=True, timeout=seconds + 60).stdout
-    return json.loads(out.strip().splitlines()[-1])
+    return _script('bare_loop.py', repr(seconds), timeout=seconds + 60)
 
 
 def _plant_log(scn: Any, logs: Path) -> str:
