@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 import os
 import sys
 import time
@@ -30,6 +29,7 @@ from typing import Any, Callable, Iterator, Sequence
 import numpy as np
 
 from .errors import CampaignIncomplete, ScenarioError
+from .progress import ProgressLine
 
 __all__ = ['Task', 'Outcome', 'Runner', 'ResultStore', 'Progress', 'CONNECT_TIMEOUT_S',
            'to_json', 'campaign_options', 'interrupted', 'run_campaign', 'run_all']
@@ -240,8 +240,8 @@ class ResultStore:
 
 
 class Progress:
-    """'[prog] label done/total cells (elapsed s)': a live line on a terminal, a line per tenth
-    in a log."""
+    """'[prog] label done/total cells (elapsed s)': a live line on a terminal, a line every few
+    seconds and the last one in a log (:class:`~teleop_core.progress.ProgressLine`)."""
 
     def __init__(self, prog: str, label: str, total: int, quiet: bool = False,
                  listener: Callable[[int, int], None] | None = None) -> None:
@@ -249,23 +249,15 @@ class Progress:
         self.listener = listener
         self.done = 0
         self.start = time.perf_counter()
-        self._last_tenth = -1
+        self.line = ProgressLine(enabled=not quiet and total > 0)
 
     def add(self, n: int) -> None:
         self.done += n
         if self.listener is not None:
             self.listener(self.done, self.total)
-        if self.quiet or self.total <= 0:
-            return
         text = (f'[{self.prog}] {self.label} {self.done}/{self.total} cells '
                 f'({time.perf_counter() - self.start:.0f} s)')
-        if sys.stderr.isatty():
-            print('\r' + text, end='' if self.done < self.total else '\n', file=sys.stderr, flush=True)
-            return
-        tenth = math.floor(10 * self.done / self.total)
-        if tenth != self._last_tenth or self.done == self.total:
-            self._last_tenth = tenth
-            print(text, file=sys.stderr, flush=True)
+        (self.line.end if self.done >= self.total else self.line.update)(text)
 
 
 def run_campaign(tasks: Sequence[Task], runner: Runner, store: ResultStore | None,

@@ -10,6 +10,7 @@ from typing import Sequence
 
 from .errors import ScenarioError, SimulationDiverged, TeleopError
 from .metrics import format_table
+from .progress import ProgressLine
 from .scenario import Scenario, load_scenario, scenario_names
 from .schema import describe
 
@@ -17,23 +18,25 @@ __all__ = ['sim_main', 'ProgressBar', 'animation_args', 'write_animation']
 
 
 class ProgressBar:
-    """Progress in simulated time on stderr: ``[#####.....] 10.0/20.0 s sim``."""
+    """Progress in simulated time on stderr: ``[#####.....] 10.0/20.0 s sim``, one line
+    updated in place on a terminal, a line every few seconds elsewhere
+    (:class:`~teleop_core.progress.ProgressLine`)."""
 
     def __init__(self, label: str, enabled: bool = True, width: int = 30) -> None:
         self.label, self.enabled, self.width = label, enabled, width
         self.start = time.perf_counter()
+        self.line = ProgressLine(enabled=enabled)
 
     def __call__(self, done: float, total: float) -> None:
-        if not self.enabled:
-            return
         frac = 0.0 if total <= 0 else min(done / total, 1.0)
         bar = '#' * int(frac * self.width)
         wall = time.perf_counter() - self.start
-        sys.stderr.write(f'\r{self.label} [{bar:<{self.width}}] {done:6.1f}/{total:.1f} s sim '
-                         f'({wall:.1f} s wall)')
+        text = (f'{self.label} [{bar:<{self.width}}] {done:6.1f}/{total:.1f} s sim '
+                f'({wall:.1f} s wall)')
         if frac >= 1.0:
-            sys.stderr.write('\n')
-        sys.stderr.flush()
+            self.line.end(text)
+        else:
+            self.line.update(text)
 
 
 def _parameters_table() -> str:
@@ -82,12 +85,10 @@ def write_animation(res: object, setup: object, out: Path, args: argparse.Namesp
     target = Path(args.animate)
     target = target if target.is_absolute() else out / target
 
+    line = ProgressLine(enabled=not quiet)
+
     def show(done: int, total: int) -> None:
-        if not quiet:
-            sys.stderr.write(f'\ranimation: frame {done}/{total}')
-            if done == total:
-                sys.stderr.write('\n')
-            sys.stderr.flush()
+        (line.end if done == total else line.update)(f'animation: frame {done}/{total}')
     return animate_run(res, setup, target, fps=args.fps, speed=args.speed,
                        frame_png=target.parent / 'animation_frame.png', progress=show)
 
