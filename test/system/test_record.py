@@ -45,7 +45,8 @@ TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 PER_STEP = ['/clock', '/master/joint_states', '/slave/joint_states', '/master/wrench',
             '/slave/wrench', '/master/effort_command', '/slave/effort_command',
             '/channel/to_slave/joint_states', '/channel/to_master/joint_states',
-            '/channel/delays/to_slave', '/channel/delays/to_master']
+            '/channel/delays/to_slave', '/channel/delays/to_master',
+            '/master/lockstep_input', '/slave/lockstep_input']
 
 
 @pytest.fixture(scope='module')
@@ -357,9 +358,11 @@ def test_info(recorded):
     assert 1.9 <= span <= 2.001, span
     lines = {ln.split()[0]: ln for ln in p.stdout.splitlines() if ln.startswith('  /')}
     # 2001 samples, 2000 intervals over the bag's span (1000 Hz for a span of 2 s)
-    assert lines['/master/joint_states'].split()[-4:] == ['2001', 'msgs', f'{2000 / span:.1f}',
-                                                          'Hz']
+    assert lines['/master/joint_states'].split()[-7:] == ['2001', 'msgs', f'{2000 / span:.1f}',
+                                                          'Hz', 'of', '2001', 'expected']
     assert lines['/master/robot_description'].split()[-4:] == ['1', 'msgs', '-', 'Hz']
+    assert ('complete: every per-step topic holds the messages expected (13 topics, 2,001 each)'
+            in p.stdout.splitlines()), p.stdout
     bad = subprocess.run([BAGCLI, 'info', '/nonexistent'], capture_output=True, text=True)
     assert bad.returncode == 2 and 'no such bag' in bad.stderr
 

@@ -112,6 +112,7 @@ class Relay(Node):
         pk = scn.delay.packet
         self.lines: dict[str, DelayLine] = {}
         self.pub: dict[str, object] = {}
+        self.topic_out: dict[str, str] = {}
         self.pub_delay: dict[str, object] = {}
         self.last_sent: dict[str, float] = {}
         self.t0: float | None = None
@@ -131,6 +132,7 @@ class Relay(Node):
                 profile, initial, semantics=scn.delay.semantics, period_s=self.tc,
                 loss_probability=pk.loss_probability, ordering=pk.ordering, seed=pk.seed + i)
             self.pub[direction] = self.create_publisher(JointState, topics.to_side(dst), q)
+            self.topic_out[direction] = self.resolve_topic_name(topics.to_side(dst))
             self.pub_delay[direction] = self.create_publisher(Vector3Stamped,
                                                               topics.delays_to(dst), q)
             self.last_sent[direction] = -math.inf
@@ -157,6 +159,7 @@ class Relay(Node):
     def destroy_node(self) -> None:
         if self.drain is not None:  # (what is still waiting would answer no one now)
             self.drain.destroy(take=False)
+        self.guard.publish_final()
         super().destroy_node()
 
     @property
@@ -203,6 +206,7 @@ class Relay(Node):
                 t_out = m * self.tc
                 stamp, out = line.visible(t_out, line.profile.on_grid(m, self.tc))
                 self.pub[direction].publish(out)
+                self.guard.sent(self.topic_out[direction])
                 self._record(direction, t_out, t_out, stamp, m)
             self.answered[direction] = max(self.answered[direction], last)
             return
@@ -235,6 +239,7 @@ class Relay(Node):
     def _forward(self, direction: str, t: float, recv_t: float, stamp: float,
                  msg: bytes) -> None:
         self.pub[direction].publish(msg)
+        self.guard.sent(self.topic_out[direction])
         self._record(direction, t, recv_t, stamp)
 
     def _record(self, direction: str, t: float, recv_t: float, stamp: float,

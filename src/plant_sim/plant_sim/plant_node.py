@@ -126,6 +126,8 @@ class PlantSim(Node):
             qos.reader_for_mode(self.mode, reliability=rel), raw=True)
             for s in self.sides}
         self.done, self.exit_code = False, 0
+        self.published = 0  # steps published (each: the joint states and wrenches of a side)
+        self.rate: dict[str, object] = {}  # real time, at the end: rate_summary()
         self.started = False
         self.t_wait = time.monotonic()
         self.t_start_wall = self.t_first_wall = self.t_end_wall = 0.0
@@ -194,6 +196,8 @@ class PlantSim(Node):
 
     def _status(self) -> dict[str, object]:
         out: dict[str, object] = {'step': self.plant.k}
+        # the recorder expects this many messages on each state topic of a real-time run
+        out.update({f'{s} published_steps': self.published for s in self.simulated})
         if self.mode == 'realtime':
             out.update(self.clock_stats())
         for s in self.simulated:
@@ -278,6 +282,7 @@ class PlantSim(Node):
             pub.publish(self.replay['in'][p.k] if replayed[s] else
                         input_bytes(self.names[s], self.frames[s], sec, nsec, q, qd,
                                     self.applied[s], f))
+        self.published += 1
         self.t_wait = time.monotonic()
 
     def _velocity(self, side: str) -> np.ndarray:
@@ -398,10 +403,41 @@ class PlantSim(Node):
             self.finish()
 
     def clock_stats(self) -> dict[str, object]:
-        """How well the real-time plant kept to the wall clock (diagnostics and the log)."""
-        return {'ticks': len(self.tick_times), 'late_ticks': self.late_ticks,
-                'periods_caught_up': self.periods_caught_up,
-                'time_lost_s': round(self.time_lost_s, 6)}
+        """How well the real-time plant kept to the wall clock (diagnostics and the log);
+        at the end of a run, the whole :meth:`rate_summary` too."""
+        out: dict[str, object] = {'ticks': len(self.tick_times), 'late_ticks': self.late_ticks,
+                                  'periods_caught_up': self.periods_caught_up,
+                                  'time_lost_s': round(self.time_lost_s, 6)}
+        out.update(self.rate)
+        return out
+
+    def rate_summary(self) -> dict[str, object]:
+        """Whether a real-time run held its rate: the ticks and ticks per wall second, the
+        control periods due on the wall clock, those advanced by a late tick (caught up),
+        those dropped (the time lost), and the tick intervals over twice the period (missed).
+        Empty in lock-step and before the first tick."""
+        if self.mode != 'realtime' or not self.started or len(self.tick_times) < 2:
+            return {}
+        wall = (self.t_end_wall or time.monotonic()) - self.t_first_wall
+        period = np.diff(self.tick_times)
+        dropped = int(round(self.time_lost_s / self.tc))
+        return {'wall_s': round(wall, 3), 'sim_s': round(self.plant.k * self.tc, 6),
+                'ticks_per_s': round(len(self.tick_times) / wall, 1) if wall > 0 else 0.0,
+                'periods_due': self.plant.k + dropped, 'periods_dropped': dropped,
+                'missed_periods': int(np.sum(period > 2.0 * self.tc)),
+                'tick_intervals': int(period.size)}
+
+    def rate_line(self) -> str:
+        """:meth:`rate_summary` in one line, as teleop-launch repeats it at the end."""
+        r = self.clock_stats()
+        due = max(int(r['periods_due']), 1)
+        return (f"rate summary: {r['ticks']} ticks in {r['wall_s']:g} s wall "
+                f"({r['ticks_per_s']:g} per second, control rate {1 / self.tc:g} Hz); "
+                f"{r['periods_caught_up']} periods caught up by late ticks, "
+                f"{r['missed_periods']} of {r['tick_intervals']} tick intervals missed (over "
+                f"{2e3 * self.tc:g} ms), {r['periods_dropped']} of {due} periods dropped "
+                f"({r['time_lost_s']:g} s, {100 * int(r['periods_dropped']) / due:.2f} %); "
+                f"{r['sim_s']:g} s simulated")
 
     def finish(self) -> None:
         self.t_end_wall = time.monotonic()
@@ -410,7 +446,10 @@ class PlantSim(Node):
         # (an acknowledgement answers a heartbeat: teleop_ros/fastdds_profile.xml makes that
         # 50 ms, where Fast DDS's default of 3 s kept every run waiting here)
         clock = () if self.pub_clock is None else (self.pub_clock,)
-        delivered((*self.pub_in.values(), *self.pub_js.values(), *self.pub_w.values(), *clock))
+        self.rate = self.rate_summary()
+        self.guard.publish()  # the final counts (a recorder checks its bag against them)
+        delivered((*self.pub_in.values(), *self.pub_js.values(), *self.pub_w.values(), *clock,
+                   self.guard.pub))
         self.report()
         self.done = True
 
@@ -439,14 +478,15 @@ class PlantSim(Node):
                 f"{st['periods_caught_up']} extra periods; {st['time_lost_s']:g} s dropped "
                 f'(more than {MAX_CATCH_UP} periods behind)')
             self.get_logger().info(self.load.describe())
+            if not self.rate:  # stopped by a signal: the summary up to now
+                self.rate = self.rate_summary()
+            if self.rate:
+                self.get_logger().info(self.rate_line())
 
     def destroy_node(self) -> None:
         if not self.done:  # stopped by a signal (an endless run ends so)
             self.report()
-        try:
-            self.guard.publish()
-        except Exception:  # noqa: BLE001  the context may already be gone
-            pass
+        self.guard.publish_final()
         super().destroy_node()
 
 

@@ -137,13 +137,19 @@ class BagReader:
             except McapError as exc:
                 raise BagError(self.file, f'read error ({exc}); try teleop-bag recover') from None
 
-    def teleop_metadata(self) -> dict[str, str]:
-        """The ``teleop`` metadata record (the recorded run's resolved scenario), or {}."""
+    def metadata_records(self, prefix: str) -> list[tuple[str, dict[str, str]]]:
+        """(name, values) of every MCAP metadata record whose name starts with ``prefix``."""
+        out = []
         with self.file.open('rb') as fh:
             try:
                 for rec in make_reader(fh).iter_metadata():
-                    if rec.name == 'teleop':
-                        return dict(rec.metadata)
+                    if rec.name.startswith(prefix):
+                        out.append((rec.name, dict(rec.metadata)))
             except McapError:
                 pass
-        return {}
+        return out
+
+    def teleop_metadata(self, name: str = 'teleop') -> dict[str, str]:
+        """A metadata record of the recorder's: ``teleop`` (the recorded run's resolved
+        scenario) or another by ``name``; {} where the bag has none."""
+        return next((v for n, v in self.metadata_records(name) if n == name), {})

@@ -27,6 +27,7 @@ from teleop_ros.drain import Drain
 from teleop_ros.qos import best_effort
 from teleop_ros.runner import run_node
 
+from .completeness import COMPLETENESS, RATE, completeness_lines
 from .reader import cdr_stamp_ns
 from .writer import BagWriter, qos_dict
 
@@ -47,7 +48,11 @@ for _s in SIDES:
         f'/{_s}/controller/mode': 'std_msgs/msg/String',
         f'/{_s}/controller/mode_events': 'diagnostic_msgs/msg/DiagnosticArray',
         f'/{_s}/robot_description': 'std_msgs/msg/String',
+        f'/{_s}/lockstep_input': 'sensor_msgs/msg/JointState',
     })
+#: plant_sim's lock-step inputs (graph.lockstep_input): per step in a lock-step graph that
+#: sends them; absent otherwise
+LOCKSTEP_INPUTS = {f'/{_s}/lockstep_input' for _s in SIDES}
 IGNORED = {'/rosout', '/parameter_events'}
 PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t and '/controller/mode' not in t
             and 'robot_description' not in t}
@@ -55,7 +60,9 @@ PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t and '/controller/m
 #: (the robots' descriptions too: published once, latched)
 EVENT_TOPICS = {t for t in GRAPH_TOPICS if '/controller/mode' in t or 'robot_description' in t}
 PLANT_TOPICS = {'/clock', '/master/joint_states', '/slave/joint_states', '/master/wrench',
-                '/slave/wrench'}
+                '/slave/wrench', *LOCKSTEP_INPUTS}
+
+
 def _sends_payload(scenario_yaml: str) -> bool:
     """Whether the recorded scenario's law sends a payload of its own (teleop_ros.channel)."""
     import yaml
@@ -164,6 +171,12 @@ class Recorder(Node):
             self.writer.add_metadata('teleop', {'scenario_yaml': scenario_yaml})
         self.annotator, self.described = None, False
         scn = self._scenario(scenario_yaml) if scenario_yaml else None
+        # the lock-step inputs carry every step of a lock-step graph that sends them; without
+        # the scenario they are recorded when they come, and not expected
+        if not (self.lockstep and scn is not None and scn.graph.lockstep_input):
+            self.per_step -= LOCKSTEP_INPUTS
+        #: real time: each plant's final status, with its rate summary (plant_sim)
+        self.plant_rate: dict[str, dict[str, str]] = {}
         if p['annotate'] and scn is not None:
             self._start_annotating(scn, float(p['tf_rate_hz']))
         self.chosen = [t if t.startswith('/') else '/' + t for t in chosen if t]
@@ -178,6 +191,8 @@ class Recorder(Node):
         self.closed = False
         self.done, self.exit_code = False, 0
         self.last_command: dict[str, float] = {s: -1.0 for s in SIDES}
+        # the stamp of the first command [s]: 0 in lock-step, the wall clock's in real time
+        self.first_command: float | None = None
         self.command_topics: dict[str, str | None] = {}
         self.stop_ns = int(round(self.stop_at * 1e9)) - 1000  # a stamp at the last step [ns]
         self.end_timer: Any = None
@@ -189,22 +204,31 @@ class Recorder(Node):
         # in lock-step the k-th sample on channel/to_<side> answers step k, stamped with the
         # (earlier) state it carries: those topics are complete at the last step's count
         self.counted: dict[str, int] = {}
+        #: the messages each per-step topic must hold at the end (lock-step with a known end:
+        #: one a step, K + 1; real time: what plant_sim says it published)
+        self.expected: dict[str, int] = {}
         if self.lockstep and scn is not None and self.stop_at >= 0:
             self.last_index = int(round(self.stop_at / scn.control_period_s))
             self.counted = {t: 0 for t in self.final_pending if t.startswith('/channel/to_')}
+            self.expected = {t: self.last_index + 1 for t in self.final_pending}
         # timers on the steady clock: sim time stops with the run
         self.wall = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(1.0, self.report, clock=self.wall)
         self.create_timer(0.5, self.check_fallback, clock=self.wall)
         # Phase 1: the relay's and the controllers' topics; phase 2, once those have matched
-        # their writers: plant_sim's own (it waits for its observers, so it cannot start first)
-        self.phase2 = []
+        # their writers: plant_sim's lock-step inputs; phase 3, once those have: the rest of
+        # plant_sim's own. plant_sim waits for its observers on the last, so it cannot take
+        # step 0 before every topic it publishes is matched here.
+        phase2: list[tuple[str, str]] = []
+        phase3: list[tuple[str, str]] = []
+        self.phases = [phase2, phase3]
         self.gated = []
         for topic, mtype in self.graph_topics.items():
             if self.chosen and topic not in self.chosen:
                 continue
             if topic in PLANT_TOPICS:
-                self.phase2.append((topic, mtype))
+                (phase2 if topic in self.per_step & LOCKSTEP_INPUTS
+                 else phase3).append((topic, mtype))
                 continue
             self._subscribe(topic, mtype)
             side = topic.split('/')[1]
@@ -256,7 +280,8 @@ class Recorder(Node):
         if topic in EVENT_TOPICS:
             qos = RECORD_QOS_LATCHED
         else:
-            latched = topic in self.per_step or topic.endswith('/controller/diagnostics')
+            latched = (topic in self.per_step or topic in LOCKSTEP_INPUTS
+                       or topic.endswith('/controller/diagnostics'))
             qos = RECORD_QOS_LATCHED if (self.lockstep and latched) else RECORD_QOS
             if self.best_effort and not self.lockstep:
                 qos = best_effort(qos)
@@ -265,10 +290,16 @@ class Recorder(Node):
         self.stamped[topic] = _starts_with_stamp(cls)
 
     def _open_phase2(self) -> None:
+        """Subscribe the next phase once the gated topics have matched their writers."""
         if not all(sub.get_publisher_count() >= 1 for sub in self.gated):
             return
-        for topic, mtype in self.phase2:
-            self._subscribe(topic, mtype)
+        while self.phases:
+            batch = self.phases.pop(0)
+            for topic, mtype in batch:
+                self._subscribe(topic, mtype)
+            self.gated = [self.subscribed[t] for t, _ in batch]
+            if self.gated and self.phases:
+                return  # the next phase once these have matched
         self.destroy_timer(self.gate)
 
     def discover(self) -> None:
@@ -302,11 +333,15 @@ class Recorder(Node):
         src = cdr_stamp_ns(data) if self.stamped[topic] else None
         self.writer.write(topic, data, now, now if src is None else src)
         self.received += 1
+        if topic == '/diagnostics' and not self.lockstep:
+            self._plant_status(data)
         if self.annotator is not None:
             self._annotate(topic, data, now)
         side = self._command_side(topic)
         if side is not None and src is not None:
             self.last_command[side] = src * 1e-9
+            if self.first_command is None:
+                self.first_command = src * 1e-9
         if self.stop_at < 0 or topic not in self.final_pending:
             return
         if topic in self.counted:
@@ -322,6 +357,31 @@ class Recorder(Node):
                 and all(v >= self.stop_at - 1e-9 for s, v in self.last_command.items()
                         if s in self.waiting_for)):
             self.fallback_since = self.fallback_since or time.monotonic()
+
+    def _plant_status(self, data: bytes) -> None:
+        """Real time: what plant_sim says it published (its status on /diagnostics), the
+        messages its state topics must hold."""
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.serialization import deserialize_message
+        try:
+            msg = deserialize_message(data, DiagnosticArray)
+        except Exception:  # noqa: BLE001  a bad status costs the record nothing
+            return
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if 'ticks_per_s' in values:  # the end of a real-time run: how it held its rate
+                self.plant_rate[st.name.split(':')[0]] = values
+            for side in SIDES:
+                count = values.get(f'{side} published_steps')
+                if count is not None and count.isdigit():
+                    for topic in (f'/{side}/joint_states', f'/{side}/wrench'):
+                        if not self.chosen or topic in self.chosen:
+                            self.expected[topic] = int(count)
+
+    def completeness(self) -> list[tuple[str, int, int]]:
+        """(topic, messages expected, messages held) for every topic with an expectation."""
+        held = self.writer.topics
+        return [(t, n, held[t].count if t in held else 0) for t, n in sorted(self.expected.items())]
 
     def _command_side(self, topic: str) -> str | None:
         """The side whose effort command ``topic`` carries, else None (once per topic)."""
@@ -345,15 +405,26 @@ class Recorder(Node):
         self.done = True
 
     def report(self) -> None:
-        self.get_logger().info(f'progress t = {min(self.last_command.values()):.3f} s, '
+        # seconds since the run's first command, in every mode (real-time stamps are the
+        # wall clock's: since the epoch)
+        done = min(self.last_command.values()) - (self.first_command or 0.0)
+        self.get_logger().info(f'progress t = {max(done, 0.0):.3f} s, '
                                f'{self.received} messages')
 
     def close(self) -> None:
         if not self.closed:
             self.drain.destroy()  # what has arrived goes in the bag
             self.closed = True
+            rows = self.completeness()
+            if rows:
+                self.writer.add_metadata(COMPLETENESS, {t: str(n) for t, n, _ in rows})
+            for node, values in sorted(self.plant_rate.items()):
+                self.writer.add_metadata(f'{RATE} {node}', values)
             self.writer.close()
             self.get_logger().info(f'bag closed: {self.writer.message_count} messages')
+            log = self.get_logger()
+            for line in completeness_lines(rows):
+                (log.info if line.startswith('complete') else log.error)(line)
 
     def destroy_node(self) -> None:
         self.close()

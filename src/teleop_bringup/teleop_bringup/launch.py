@@ -36,7 +36,8 @@ from typing import TYPE_CHECKING, Any, Sequence
 
 from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
-from teleop_core.errors import ScenarioError
+from teleop_core.errors import ScenarioError, TeleopError
+from teleop_core.progress import ProgressLine
 from teleop_core.scenario import Scenario, apply_overrides, dump_scenario, load_scenario
 
 if TYPE_CHECKING:
@@ -194,11 +195,18 @@ class Graph:
     def stop(self, grace_s: float = 5.0) -> None:
         """SIGINT every child, then SIGTERM, then SIGKILL the process group of any left (the
         unused standbys are ended first: they exit 0 without running)."""
-        procs = [c.proc for c in self.children]
+        recorders = [c.proc for c in self.children if c.label == 'recorder']
+        procs = [c.proc for c in self.children if c.label != 'recorder']
         for standby in self.standbys.values():
             standby.discard()
             procs.append(standby.proc)
         self.standbys.clear()
+        # the recorder last: every other node's final status (its counts) reaches the bag
+        self._stop(procs, grace_s)
+        self._stop(recorders, grace_s)
+
+    @staticmethod
+    def _stop(procs: list[subprocess.Popen], grace_s: float) -> None:
         for sig, wait in ((signal.SIGINT, grace_s), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
             alive = [p for p in procs if p.poll() is None]
             if not alive:
@@ -308,6 +316,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     limit = timeout_s if timeout_s is not None else scn.graph.startup_timeout_s + 50 * scn.duration_s + 60
     rec = graph.child('recorder')
     status, last_print = 1, 0.0
+    line = ProgressLine(enabled=not quiet)
     live = viewer = None
     if foxglove_port is not None:
         live, viewer = _live_beside(scn, domain_id, foxglove_port)
@@ -319,13 +328,12 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
                 viewer[1].spin_once(timeout_sec=0.1)
             now = time.monotonic()
             if not quiet and now - last_print > 1.0:
-                lines = [ln for ln in rec.log.read_text().splitlines() if 'progress t =' in ln]
-                done = lines[-1].split('progress t = ')[1].split(' s')[0] if lines else '0'
-                sys.stderr.write(f'\r[teleop-launch] recording: {float(done):6.2f} / '
-                                 f'{scn.duration_s:g} s sim, {now - start:6.1f} s wall')
+                line.update(f'[teleop-launch] recording: {_recorded_s(rec.log):6.2f} / '
+                            f'{scn.duration_s:g} s sim, {now - start:6.1f} s wall')
                 last_print = now
             if stop:
-                print('\n[teleop-launch] interrupted: stopping every node (the bag is '
+                line.end()
+                print('[teleop-launch] interrupted: stopping every node (the bag is '
                       'finalised)', file=sys.stderr)
                 status = INTERRUPTED
                 break
@@ -336,15 +344,16 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
                     try:  # the recorder ends itself once the last step is in the bag
                         rec.proc.wait(timeout=60)
                     except subprocess.TimeoutExpired:
-                        print('\n[teleop-launch] the recorder did not finish', file=sys.stderr)
+                        line.end()
+                        print('[teleop-launch] the recorder did not finish', file=sys.stderr)
                         break
                 status = 0 if rec.proc.returncode in (0, None) else 1
                 break
             if now - start > limit:
-                print(f'\n[teleop-launch] no result after {limit:g} s wall', file=sys.stderr)
+                line.end()
+                print(f'[teleop-launch] no result after {limit:g} s wall', file=sys.stderr)
                 break
-        if not quiet:
-            sys.stderr.write('\n')
+        line.end()
     finally:
         graph.stop()  # SIGINT first: a recorder still running finalises its bag
         if flag is not None:
@@ -356,6 +365,8 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
             node.destroy_node()
             rclpy.try_shutdown(context=ctx)
             live.stop()
+    if not quiet:
+        _summaries(graph, bag)
     if status == 0:  # a Foxglove layout beside the recording (teleop-bag layout)
         from teleop_bag.layout import write_layout
         try:
@@ -363,6 +374,42 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
         except Exception as exc:  # noqa: BLE001  the bag is the result; the layout a help
             print(f'[teleop-launch] no layout.json: {exc}', file=sys.stderr)
     return status
+
+
+def _recorded_s(log: Path) -> float:
+    """The run's progress as the recorder's log last said it [s since the start]."""
+    try:
+        lines = [ln for ln in log.read_text().splitlines() if 'progress t =' in ln]
+        return float(lines[-1].split('progress t = ')[1].split(' s')[0]) if lines else 0.0
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
+def _summaries(graph: Graph, bag: Path | None = None) -> None:
+    """What a user must see at the end of a run: whether a real-time plant held its rate
+    (each plant's rate summary, from its log) and whether the bag holds every message it
+    should (the recorder's check, from the bag)."""
+    for label in graph.plants:
+        child = graph.child(label)
+        try:
+            text = child.log.read_text() if child is not None else ''
+        except OSError:
+            text = ''
+        for ln in text.splitlines():
+            if 'rate summary: ' in ln:
+                print(f"[teleop-launch] {label} {ln.split('rate summary: ', 1)[1]}",
+                      file=sys.stderr)
+    if bag is None or not (bag / 'metadata.yaml').exists():
+        return
+    from teleop_bag.info import bag_info
+    try:
+        info = bag_info(bag)
+    except TeleopError as exc:
+        print(f'[teleop-launch] the bag cannot be read back: {exc}', file=sys.stderr)
+        return
+    print(f"[teleop-launch] recorded {info['messages']:,} messages to {bag}", file=sys.stderr)
+    for ln in info['completeness']:
+        print(f'[teleop-launch] {ln}', file=sys.stderr)
 
 
 def _ros_context(domain_id: int) -> Any:
@@ -445,6 +492,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
     limit = timeout_s if timeout_s is not None else (
         scn.graph.startup_timeout_s + 50 * total + 60)
     last_print = last_check = 0.0
+    line = ProgressLine(enabled=not quiet)
     try:
         while True:
             executor.spin_once(timeout_sec=0.05)
@@ -456,12 +504,12 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
             last_check = now
             if not quiet and now - last_print > 0.5:
                 done = max(collector.latest_step, 0) * scn.control_period_s
-                sys.stderr.write(f'\r[teleop-launch] {done:6.2f} / {total:g} s sim, '
-                                 f'{now - start:6.1f} s wall')
-                sys.stderr.flush()
+                line.update(f'[teleop-launch] {done:6.2f} / {total:g} s sim, '
+                            f'{now - start:6.1f} s wall')
                 last_print = now
             if stop:
-                print('\n[teleop-launch] interrupted: stopping every node', file=sys.stderr)
+                line.end()
+                print('[teleop-launch] interrupted: stopping every node', file=sys.stderr)
                 status = INTERRUPTED
                 break
             if graph.check() is not None:
@@ -477,19 +525,21 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
                 elif scn.graph.mode == 'realtime':
                     # a real-time observer can fall behind; keep what arrived, say what did not
                     status, result = 0, collector.result()
-                    print(f'\n[teleop-launch] real time: the collector missed '
+                    line.end()
+                    print(f'[teleop-launch] real time: the collector missed '
                           f'{result.extra["rows_missing"]} of {collector.steps + 1} plant ticks',
                           file=sys.stderr)
                 else:
-                    print('\n[teleop-launch] plant_sim finished but the collector is missing '
+                    line.end()
+                    print('[teleop-launch] plant_sim finished but the collector is missing '
                           f'data: {collector.run.missing()}', file=sys.stderr)
                 break
             if now - start > limit:
-                print(f'\n[teleop-launch] no result after {limit:g} s wall; stopping',
+                line.end()
+                print(f'[teleop-launch] no result after {limit:g} s wall; stopping',
                       file=sys.stderr)
                 break
-        if not quiet:
-            sys.stderr.write('\n')
+        line.end()
     finally:
         graph.stop()
         if flag is not None:
@@ -498,6 +548,8 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
         rclpy.try_shutdown(context=ctx)
         if live is not None:
             live.stop()
+    if not quiet:
+        _summaries(graph)
     if result is not None:
         result.wall_time_s = time.monotonic() - start
     return status, result

@@ -75,6 +75,8 @@ class InputGuard:
         self.tc = scenario.control_period_s
         self.bounds = {side: joint_bounds(scenario, side) for side in ('master', 'slave')}
         self.accepted: Counter[str] = Counter()
+        #: messages this node published, by topic (a recorder's bag is checked against them)
+        self.published: Counter[str] = Counter()
         self.rejected: Counter[tuple[str, str]] = Counter()
         self.last_stamp: dict[str, int] = {}
         self.extra_status = extra_status
@@ -92,6 +94,10 @@ class InputGuard:
         self.node.get_logger().warn(
             f'rejected a message on {topic}: {reason} ({detail}); {self.total_rejected} '
             'rejected so far', throttle_duration_sec=1.0)
+
+    def sent(self, topic: str) -> None:
+        """One message published on ``topic`` (counted in the status as ``published``)."""
+        self.published[topic] += 1
 
     def accept(self, topic: str, stamp: int | None = None) -> None:
         self.accepted[topic] += 1
@@ -231,6 +237,7 @@ class InputGuard:
                       'safe mode' if safe else 'ok')
         values = {'rejected_total': self.total_rejected}
         values.update({f'accepted {t}': c for t, c in sorted(self.accepted.items())})
+        values.update({f'published {t}': c for t, c in sorted(self.published.items())})
         values.update({f'rejected {t} {r}': c for (t, r), c in sorted(self.rejected.items())})
         values.update(extra)
         st.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
@@ -242,6 +249,17 @@ class InputGuard:
         arr.status = [self.status()]
         self.pub.publish(arr)
         self._reported = self.total_rejected
+
+    def publish_final(self, timeout_s: float = 1.0) -> None:
+        """The last status, waited for until its readers have it (at most ``timeout_s``): a
+        node going away leaves its final counts in a recording. Never raises (the context
+        may already be gone)."""
+        from rclpy.duration import Duration
+        try:
+            self.publish()
+            self.pub.wait_for_all_acked(Duration(nanoseconds=int(timeout_s * 1e9)))
+        except Exception:  # noqa: BLE001  shutting down: the counts are in the log too
+            pass
 
     def summary(self) -> dict[str, Any]:
         """Counts as plain data (tests, reports)."""
