@@ -1,19 +1,30 @@
-"""docs/reliability.md is written by the tests: each reliability test records what it tried and
-what happened with :func:`record`; at the end of the session conftest renders the page from
-every record kept so far (a test that runs again replaces its own rows)."""
+"""The reliability report: each reliability test records what it tried and what happened with
+:func:`record`; at the end of the session conftest merges the records into
+``runs/reliability/records.json`` and renders them to ``runs/reliability/reliability.md``
+(untracked: a test run changes no tracked file; a test that runs again replaces its own rows).
+
+The tracked ``docs/reliability.md`` is made only on purpose, by ``make report``
+(``python test/reliability_report.py --out docs/reliability.md``), from the stored records; it
+says when and by which command, and keeps its ``## Soak`` section (written by ``make soak``).
+"""
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
-STORE = Path(os.environ.get('TELEOP_RELIABILITY_STORE', ROOT / 'build' / 'reliability' / 'records.json'))
-DOC = Path(os.environ.get('TELEOP_RELIABILITY_DOC', ROOT / 'docs' / 'reliability.md'))
+RUNS = ROOT / 'runs' / 'reliability'
+STORE = Path(os.environ.get('TELEOP_RELIABILITY_STORE', RUNS / 'records.json'))
+DOC = Path(os.environ.get('TELEOP_RELIABILITY_DOC', RUNS / 'reliability.md'))
+#: the section of docs/reliability.md that the report keeps as it is (make soak writes it)
+KEPT = '## Soak'
 
 SECTIONS = {
     'bad_input': ('Bad input', 'Messages given to each node type through its subscription '
@@ -75,10 +86,17 @@ def _merge_and_write(modules_run: set[str] | frozenset[str]) -> None:
         store.pop(key.rsplit('|', 1)[0] if key.count('|') == 2 else '', None)  # (kept whole)
         store[key] = {'rows': rows, 'when': stamp}
     STORE.write_text(json.dumps(store, indent=1))
+    made = (f'Written by the test suite (`make test`; see `test/reliability_report.py`), from '
+            f'the last run of each test; last written {stamp}.')
+    DOC.write_text(render_page(store, made))
+
+
+def render_page(store: dict[str, Any], made: str, kept: str = '') -> str:
+    """The page from the stored records; ``made``: who made it and when; ``kept``: a section
+    to end it with as it is."""
     out = ['# Reliability report', '',
-           'Written by the test suite (`make test`; see `test/reliability_report.py`), from the '
-           f'last run of each test. Machine: {platform.machine()}, Python {platform.python_version()}, '
-           f'{os.cpu_count()} CPUs; last written {stamp}.', '',
+           f'{made} Machine: {platform.machine()}, Python {platform.python_version()}, '
+           f'{os.cpu_count()} CPUs.', '',
            'Every node validates what it receives (joint count and names, NaN or Inf, '
            'magnitudes over the `safety.*` limits, stamps going backwards, stamps on the wrong '
            'clock, bytes that are not a message), rejects and counts bad messages by topic and reason on `/diagnostics`, and '
@@ -100,4 +118,41 @@ def _merge_and_write(modules_run: set[str] | frozenset[str]) -> None:
             for test_id, row in rows:
                 out.append(f'| `{test_id}` | ' + ' | '.join(_cell(row[c]) for c in cols) + ' |')
             out.append('')
-    DOC.write_text('\n'.join(out))
+    text = '\n'.join(out)
+    return text + ('\n' + kept.strip() + '\n' if kept.strip() else '')
+
+
+def kept_section(page: Path) -> str:
+    """The ``## Soak`` section of an existing page (to its end), or ''."""
+    if not page.exists():
+        return ''
+    text = page.read_text()
+    at = text.find('\n' + KEPT)
+    return text[at + 1:] if at >= 0 else ''
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description='Write the reliability report from the records '
+                                 'the last test runs stored (make report).')
+    ap.add_argument('--out', type=Path, default=ROOT / 'docs' / 'reliability.md',
+                    help='the page to write (default docs/reliability.md)')
+    ap.add_argument('--store', type=Path, default=STORE, help=f'the records (default {STORE})')
+    args = ap.parse_args(argv)
+    if not args.store.exists():
+        print(f'reliability_report: no records at {args.store}: run make test first',
+              file=sys.stderr)
+        return 2
+    store = json.loads(args.store.read_text())
+    when = sorted({v['when'] for v in store.values()})
+    stamp = time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())
+    span = when[0] if len(when) == 1 else f'{when[0]} to {when[-1]}'
+    made = (f'Made by `make report` (`python test/reliability_report.py --out '
+            f'docs/reliability.md`) on {stamp}, from the records of the test runs of {span} '
+            '(`make test` stores them in runs/reliability/).')
+    args.out.write_text(render_page(store, made, kept_section(args.out)))
+    print(f'wrote {args.out} ({len(store)} tests\' records)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -106,5 +106,15 @@ def test_trace_file_relative_to_scenario(tmp_path):
 
 
 def test_builtin_scenarios_all_load():
-    for path in SCENARIO_DIR.glob('*.yaml'):
-        build(load_scenario(path))
+    """Every built-in scenario file loads by its name, validates and builds into a setup of
+    two arms of its own joint count and delays of a finite bound; the built-ins the docs name
+    are among them."""
+    paths = sorted(SCENARIO_DIR.glob('*.yaml'))
+    assert {'paper', 'wall', 'panda', 'panda_wall', 'ur5'} <= {p.stem for p in paths}
+    for path in paths:
+        scn = load_scenario(path.stem)
+        assert scn.name == path.stem, (scn.name, path)
+        setup = build(scn)
+        assert setup.master_arm.n >= 2 and setup.slave_arm.n >= 2, path.stem
+        for delay in (setup.forward_delay, setup.backward_delay):
+            assert 0 <= delay.bound < float('inf'), (path.stem, delay.bound)

@@ -106,6 +106,30 @@ class Counts:
         self.bad = 0
         self.arbitrary = 0
         self.kinds: dict[str, int] = {}
+        self.crashes = 0  # callbacks that raised (measured by _call; each example asserts 0)
+        self.first_crash = ''
+        self.outputs = 0  # outputs checked (finite, within the limits)
+        self.bad_outputs = 0  # of which failed the check (each example asserts 0)
+
+    def call(self, fn: Any, *args: Any) -> None:
+        """Deliver to a node's callback; an exception is a crash, counted (never raised
+        here: :meth:`check` fails the example with the first one's traceback)."""
+        try:
+            fn(*args)
+        except Exception:  # noqa: BLE001  counted, and the example fails on it
+            self.crashes += 1
+            if not self.first_crash:
+                import traceback
+                self.first_crash = traceback.format_exc()
+
+    def output(self, ok: bool) -> None:
+        """One output checked: ``ok`` when finite and within the limits."""
+        self.outputs += 1
+        self.bad_outputs += not ok
+
+    def check(self) -> None:
+        assert self.crashes == 0, f'{self.crashes} callbacks raised; the first:\n{self.first_crash}'
+        assert self.bad_outputs == 0, f'{self.bad_outputs} of {self.outputs} outputs bad'
 
     def add(self, kind: str, delivered: int = 1) -> None:
         self.messages += delivered
@@ -120,6 +144,7 @@ TOTALS: dict[str, Counts] = {}
 
 
 def _check_rejections(guard: Any, c: Counts, before: int) -> None:
+    c.check()
     got = guard.total_rejected - before
     assert c.bad <= got <= c.bad + c.arbitrary, (got, c.bad, c.arbitrary)
     assert {r for _, r in guard.rejected} <= set(REASONS)
@@ -262,12 +287,13 @@ def _fuzz_controller_lockstep(evts, side, combined):
             handlers = (node.on_input if combined else node.on_state, node.on_wrench,
                         node.on_remote)
             for w, msg in order:
-                handlers[w](_wire(msg))
+                c.call(handlers[w], _wire(msg))
             assert node.next_step == k + 1, f'step {k} not answered once ({kind})'
         assert len(out) == len(evts)  # one command per step, a bad step's the safe torque
         for k, cmd in enumerate(out):
             tau = np.array(cmd.effort)
-            assert tau.shape == (N,) and np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= LIMIT)
+            c.output(tau.shape == (N,) and bool(np.all(np.isfinite(tau)))
+                     and bool(np.all(np.abs(tau) <= LIMIT)))
             assert abs(cmd.header.stamp.sec + cmd.header.stamp.nanosec * 1e-9 - k * tc) < 1e-9
         _check_rejections(node.guard, c, 0)
     finally:
@@ -280,6 +306,9 @@ def _merge(key: str, c: Counts) -> None:
     t.messages += c.messages
     t.bad += c.bad
     t.arbitrary += c.arbitrary
+    t.crashes += c.crashes
+    t.outputs += c.outputs
+    t.bad_outputs += c.bad_outputs
     for k, v in c.kinds.items():
         t.kinds[k] = t.kinds.get(k, 0) + v
 
@@ -329,12 +358,13 @@ def _fuzz_controller_realtime(evts, side):
                 msg = _mutate_js(msg, kind, seed, vals, name, wrong, back,
                                  'velocity' if seed % 2 else 'position')
             c.add(kind)
-            (node.on_state, node.on_wrench, node.on_remote)[which](_wire(msg))
+            c.call((node.on_state, node.on_wrench, node.on_remote)[which], _wire(msg))
             answers += which == 0 and kind != 'undecodable'
         assert len(out) == answers  # every local state answered (a bad one with the safe torque)
         for cmd in out:
             tau = np.array(cmd.effort)
-            assert tau.shape == (N,) and np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= LIMIT)
+            c.output(tau.shape == (N,) and bool(np.all(np.isfinite(tau)))
+                     and bool(np.all(np.abs(tau) <= LIMIT)))
         _check_rejections(node.guard, c, 0)
     finally:
         node.destroy_node()
@@ -392,12 +422,12 @@ def _fuzz_plant_lockstep(evts, combined):
                     seq.insert(seed % 3, extra)
             c.add(kind, len(seq))
             for s, m in seq:
-                node.on_command(s, _wire(m))
+                c.call(node.on_command, s, _wire(m))
             assert node.plant.k == k + 1, f'step {k} not applied once ({kind})'
         assert len(js) == 2 * (len(evts) + 1)
         for m in js:
             v = np.array([*m.position, *m.velocity, *m.effort])
-            assert np.all(np.isfinite(v)) and np.all(np.abs(np.array(m.effort)) <= LIMIT)
+            c.output(bool(np.all(np.isfinite(v))) and bool(np.all(np.abs(np.array(m.effort)) <= LIMIT)))
         _check_rejections(node.guard, c, 0)
         assert sum(node.saturations.values()) >= 2 * c.kinds.get('saturating', 0)
     finally:
@@ -445,14 +475,14 @@ def _fuzz_plant_realtime(evts):
             elif kind == 'undecodable':
                 msg = _junk(seed)
             c.add(kind)
-            node.on_command(side, _wire(msg))
+            c.call(node.on_command, side, _wire(msg))
             if seed % 4 == 0:
-                node.realtime_tick()
+                c.call(node.realtime_tick)
         for m in js:
             v = np.array([*m.position, *m.velocity, *m.effort])
-            assert np.all(np.isfinite(v)) and np.all(np.abs(np.array(m.effort)) <= LIMIT)
+            c.output(bool(np.all(np.isfinite(v))) and bool(np.all(np.abs(np.array(m.effort)) <= LIMIT)))
         for tau in node.latest.values():
-            assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= LIMIT)
+            c.output(bool(np.all(np.isfinite(tau))) and bool(np.all(np.abs(tau) <= LIMIT)))
         _check_rejections(node.guard, c, 0)
     finally:
         node.destroy_node()
@@ -517,14 +547,15 @@ def _fuzz_relay(evts, mode, combined):
                 seq.insert(seed % 3, (d_bad, extra))
             c.add(kind, len(seq))
             for d, m in seq:
-                node.on_state(d, _wire(m))
+                c.call(node.on_state, d, _wire(m))
             steps += 1
             if mode == 'realtime' and seed % 3 == 0:
-                node.realtime_tick()
+                c.call(node.realtime_tick)
         for d, msgs_out in fwd.items():
             if mode == 'lockstep':
                 assert len(msgs_out) == steps  # one per step, whatever came in
-            assert all(_valid_forward(m, joint_names(src[d], N)) for m in msgs_out)
+            for m in msgs_out:
+                c.output(bool(_valid_forward(m, joint_names(src[d], N))))
         _check_rejections(node.guard, c, 0)
     finally:
         node.destroy_node()
@@ -543,7 +574,8 @@ def _run_and_report(fn: Any, keys: list[str], node_type: str, request: Any) -> N
             'known bad by kind': ', '.join(f'{r} {t.kinds[r]}' for r in BAD if r in t.kinds),
             'arbitrary content': t.arbitrary,
             'saturating (clipped, counted)': t.kinds.get('saturating', 0),
-            'crashes': 0, 'outputs non-finite or over the limits': 0})
+            'crashes': t.crashes, 'outputs checked': t.outputs,
+            'outputs non-finite or over the limits': t.bad_outputs})
 
 
 def test_fuzz_controllers(request):
