@@ -12,7 +12,7 @@ SOURCES := $(shell find src -type f \( -name '*.py' -o -name '*.xml' -o -name '*
 ENV := source $(VENV)/bin/activate && source install/setup.bash &&
 PYTEST_ARGS ?=
 
-.PHONY: all venv build demo test bench lint clean distclean
+.PHONY: all venv build demo test bench soak report lint clean distclean
 
 all: build
 
@@ -63,6 +63,19 @@ test: $(BUILT)
 
 bench: $(BUILT)
 	$(ENV) python bench/bench.py
+
+# A long real-time run, recorded and served live, checked for loss and growth (not part of
+# make test): MINUTES=30 by default; the report goes to runs/soak/, and with SOAK_ARGS=--doc
+# into docs/reliability.md too.
+MINUTES ?= 30
+SOAK_ARGS ?=
+soak: $(BUILT)
+	$(ENV) python bench/soak.py --minutes $(MINUTES) $(SOAK_ARGS)
+
+# The tracked reliability report, from the records the last make test stored in
+# runs/reliability/ (a test run itself changes no tracked file).
+report: $(BUILT)
+	$(ENV) python test/reliability_report.py --out docs/reliability.md
 
 lint: $(BUILT)
 	$(ENV) python -m ruff check src test bench tools

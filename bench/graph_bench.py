@@ -440,8 +440,9 @@ def rows(reps: int) -> list[dict[str, str]]:
             f"{floor.get('periods', nan):.0f} over 2 ms",
             f"plant_sim (normal scheduling): p99 {rt.get('jit99_ms', nan):.3f} ms, "
             f"{rt.get('missed', nan):.0f} missed",
-            f"plant_sim misses {rt.get('missed', nan) / max(floor.get('missed', nan), 1):.1f}x "
-            'the floor\'s', 'none over 2 ms needs a floor of none'),
+            f"plant_sim / floor: missed {rt.get('missed', nan) / max(floor.get('missed', nan), 1):.1f}x, "
+            f"jitter p99 {rt.get('jit99_ms', nan) / max(floor.get('jit99_ms', nan), 1e-6):.1f}x",
+            'missed and jitter p99 each <= 2x the floor\'s (the floor is the bar)'),
         row('the same, normal scheduling, graph.nice: 0 (every node at the same niceness; '
             'alternated with the row above)',
             f"jitter p99 {rt0.get('jit99_ms', nan):.3f} ms; period max "
