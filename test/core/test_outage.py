@@ -18,14 +18,42 @@ def _run(mode: str, cut):
 
 
 def test_no_cut_matches_the_monolithic_run():
-    """Without a cut the outage stepping is the ordinary run (after the start-up trip, which
-    lasts until the first delayed sample arrives)."""
+    """Without a cut the outage stepping is the ordinary run to 0 rad: the watchdogs never
+    trip, though the first delayed sample (d_m(0) = 0.3 s, d_s(0) = 0.28 s) comes after the
+    0.2 s timeout, because they are armed by it or once it is overdue."""
     from teleop_core.simulation import simulate
     scn = load_scenario('paper', ['duration_s=3'])
     r = simulate_outage(scn, None)
     mono = simulate(scn)
-    assert not r.safe_m[-1000:].any() and not r.safe_s[-1000:].any()
-    np.testing.assert_allclose(r.q_m[-1], mono.q_m[-1], atol=0.05)
+    assert not r.safe_m.any() and not r.safe_s.any()
+    np.testing.assert_array_equal(r.q_m, mono.q_m)
+    np.testing.assert_array_equal(r.q_s, mono.q_s)
+
+
+@pytest.mark.parametrize('overrides, bounds', [
+    # the paper's: d_m = 0.3 + 0.1 sin(t), d_s = 0.2 + 0.1 sin(1.5 t + 1)
+    ([], {'master': 0.3, 'slave': 0.4}),
+    # jitter on top: the bound is the profile's, base plus the jitter amplitude
+    (['delay.backward.kind=jitter', 'delay.backward.jitter_amplitude_s=0.05',
+      'delay.semantics=packet', 'delay.packet.loss_probability=0.1'],
+     {'master': 0.35, 'slave': 0.4}),
+    (['delay.scale=2'], {'master': 0.6, 'slave': 0.8}),
+    # a computed payload (lag 1) leaves a control period after its state
+    (['controller.name=wave'], {'master': 0.301, 'slave': 0.401}),
+])
+def test_each_watchdog_is_armed_by_the_bound_of_the_delay_towards_its_side(overrides, bounds):
+    """The master hears the slave through d_s, the slave the master through d_m: each
+    controller's watchdog takes that profile's bound d-bar (and the scenario's timeout)."""
+    from teleop_core.outage import watchdog_for
+    from teleop_core.scenario import build
+    setup = build(load_scenario('paper', overrides))
+    for side, bound in bounds.items():
+        dog = watchdog_for(setup, side)
+        assert dog.delay_bound_s == pytest.approx(bound), side
+        assert dog.timeout_s == setup.scenario.safety.watchdog_timeout_s
+        dog.check(0.0)
+        assert not dog.check(bound + dog.timeout_s - 1e-6)
+        assert dog.check(bound + dog.timeout_s + 1e-6) and dog.reason == 'never connected'
 
 
 def test_hold_brings_the_sides_back_together_after_a_cut():

@@ -30,7 +30,7 @@ import pytest
 import yaml
 from ament_index_python.packages import get_package_prefix
 
-from node_logs import mode_log
+from node_logs import log_time, mode_log
 from reliability_report import record
 from teleop_bag.reader import BagReader
 from teleop_core.scenario import load_scenario
@@ -196,7 +196,9 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
     """The layout of docs/deployment.md, started as it says, run until stopped, the link cut
     for 1.5 s, then SIGINT to every process: each exits 0 without a traceback; the bag agrees
     with itself; both controllers' safe periods are in the robot-side bag; no command was
-    rejected for its clock at start-up; 10 s after the cut the sides track again."""
+    rejected for its clock at start-up; neither controller tripped at start-up (its watchdog is
+    armed by the first message, or once that is overdue: not by the channel's delay), and each
+    trip has its reason; 10 s after the cut the sides track again."""
     ns = link.ns
     scn = load_scenario('paper', ['duration_s=.inf', 'graph.mode=realtime',
                                   f'graph.realtime_reliability={reliability}',
@@ -302,6 +304,30 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
               for t, m in series('/master/controller/mode_events')]
     assert any(word == 'safe' and cut_wall - 0.5 < ts < restore_wall + 0.5
                for ts, word in events), (cut_wall, restore_wall, events)
+    # no start-up trip: the channel's delay at t = 0 (d_m(0) 0.3 s, d_s(0) 0.28 s, plus the
+    # link's) is about the watchdog's timeout, but the watchdog arms only with the first
+    # message, or once it is overdue (the start + d-bar + timeout). The two plants start on
+    # their own, each once its endpoints have matched: a side whose other side began stepping
+    # more than the timeout (less the link's delay) after its own start has had no message by
+    # then and may trip, as `never connected`. Else each side is normal from the start to the
+    # cut (a stream stalled by retransmissions just before it may trip it a moment early),
+    # and a trip after messages flowed says `silent`.
+    began = {side: next(log_time(ln) for ln in (logs / f'plant_{side}.log').read_text()
+                        .splitlines() if 'graph connected; stepping' in ln)
+             for side in ('master', 'slave')}
+    skews = {}
+    for side, other in (('master', 'slave'), ('slave', 'master')):
+        evs = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.status[0].message,
+                {kv.key: kv.value for kv in m.status[0].values})
+               for t, m in series(f'/{side}/controller/mode_events')]
+        assert evs and evs[0][1] == 'normal', (side, evs)
+        skews[side] = began[other] - evs[0][0]  # (the first event: its first local state)
+        early = [e for e in evs if e[1] == 'safe' and e[0] < cut_wall - 0.5]
+        assert all(e[2]['reason'] == 'never connected' for e in early), (side, evs)
+        if skews[side] < WATCHDOG - 0.1:
+            assert not early, (side, skews[side], evs)
+        late = [e for e in evs if e[1] == 'safe' and e[0] >= cut_wall - 0.5]
+        assert all(e[2]['reason'] == 'silent' for e in late), (side, evs)
     # recovery: the sides track again (master states interpolated to the slave's stamps)
     def by_stamp(topic):
         rows = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, *m.position)
@@ -344,6 +370,10 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
                      f'own host {s_rec} of {ticks["plant_slave"]}; lost: the samples queued '
                      'beyond the writers\' history while the link was cut, and what the '
                      'real-time readers skipped'},
+        {'phase': 'start-up', 'observed': '; '.join(
+            f'plant_{o} began stepping {skews[k]:+.3f} s from the {k} controller\'s first state'
+            for k, o in (('master', 'slave'), ('slave', 'master')))
+            + '; no start-up trip where that was under the watchdog timeout'},
         {'phase': 'stability', 'observed': 'both arms finite and within 2 pi rad throughout'},
         {'phase': 'recovery, 8-10 s after the restore',
          'observed': f'RMS q_m - q_s {rms[0]:.3f}, {rms[1]:.3f} rad (safe mode '

@@ -1,12 +1,17 @@
-"""Faults in a running real-time graph (one OS process per node, recorded).
+"""Faults in a running real-time graph (one OS process per node).
 
 - The channel is cut (the relay frozen with SIGSTOP) and restored (SIGCONT): both controllers
-  switch to safe mode within the watchdog timeout and back to normal when data returns.
+  switch to safe mode within the watchdog timeout and back to normal when data returns. From
+  the start through the cut that is each side's one trip: the start is no fault (the paper's
+  delays at t = 0 are longer than the watchdog, which is armed by the first message or once
+  it is overdue).
   ("Back to normal" is measured from the restore for the cut, from the kill for the restart.)
 - The slave controller is killed (SIGKILL) and respawned by ``teleop-launch --respawn``:
   plant_sim, the relay, the master side and the recorder keep running; the plant holds the
   slave arm with the safe torque while no command comes; the new controller's commands resume.
-The bag shows every switch, the gaps, and that the arms stay bounded.
+  The bag shows every switch, the gaps, and that the arms stay bounded.
+- The channel never delivers (no relay; a reader in its place forwards nothing): each
+  controller trips once its first message is overdue, with the reason ``never connected``.
 """
 
 from __future__ import annotations
@@ -20,11 +25,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
 from ament_index_python.packages import get_package_prefix
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
 
 from node_logs import log_time, mode_log
 from reliability_report import record
 from teleop_bag.reader import BagReader
+from teleop_bringup.launch import Graph, ros_env
+from teleop_core.scenario import build, load_scenario
+from teleop_ros import qos, topics
+from teleop_ros.params import write_params_file
+from teleop_ros.runner import make_executor
 
 #: wall-clock timing matters here: run one at a time (conftest, Makefile)
 pytestmark = pytest.mark.timing
@@ -37,6 +50,7 @@ DURATION = 12.0
 CUT_AT, CUT_FOR = 3.0, 1.0
 KILL_AT = 6.0
 WATCHDOG = 0.2
+SIDES = ('master', 'slave')
 
 
 def _wait_for(path: Path, text: str, timeout: float) -> float:
@@ -54,6 +68,12 @@ def _pid(logs: Path, label: str) -> int:
 
 def _series(reader: BagReader, topic: str) -> list[tuple[float, object]]:
     return [(raw.log_time_ns * 1e-9, msg) for raw, msg in reader.decoded(topics=[topic])]
+
+
+def _events(msgs: list[object]) -> list[tuple[float, str, dict[str, str]]]:
+    """(stamp [s] on the controller's clock, 'safe' or 'normal', values) of mode_events."""
+    return [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.status[0].message,
+             {kv.key: kv.value for kv in m.status[0].values}) for m in msgs]
 
 
 def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
@@ -119,6 +139,30 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
                      'detected after [s]': entered[0] - cut_wall,
                      'back to normal after [s]': left[0] - restore_wall})
 
+    # the start is no fault: d_m(0) = 0.3 s and d_s(0) = 0.28 s are longer than the 0.2 s
+    # watchdog, which is armed by the first message (or once it is overdue, after the delay
+    # bound), so the mode stays normal up to the cut, and from the start through the cut each
+    # side trips once, on the cut. (After the restore the channel may go quiet once more: the
+    # relay releases what it held from before the cut, and the first sample sent after the
+    # restore comes d(t) later, 0.2-0.4 s; and the respawned controller's start loads this
+    # 2-core machine, where the starved relay has stalled the master's channel past the
+    # watchdog. Those trips are silences after messages flowed: reason silent.)
+    for side in SIDES:
+        words = [m.data for _, m in _series(reader, f'/{side}/controller/mode')]
+        assert words[:3] == ['normal', 'safe', 'normal'], (side, words)
+        events = _events([m for _, m in _series(reader, f'/{side}/controller/mode_events')])
+        through_cut = [e for e in events if e[0] < restore_wall]
+        assert [e[1] for e in through_cut] == ['normal', 'safe'], (side, events)
+        assert through_cut[0][2]['reason'] == 'waiting', (side, events)
+        stamp, _, values = through_cut[1]
+        assert cut_wall - 0.5 < stamp, (side, cut_wall, events)
+        assert values['reason'] == 'silent' and values['watchdog_trips'] == '1', (side, events)
+        # nor did the respawned slave controller trip at its start: no side ever lacked a
+        # first message
+        assert all(e[2]['reason'] == 'silent' for e in events if e[1] == 'safe'), events
+        safe_logged = [t for t, m in mode_log(logs / f'{side}_controller.log') if m == 'safe']
+        assert len([t for t in safe_logged if t < restore_wall]) == 1, (side, safe_logged)
+
     def gaps(topic: str, after: float = 0.0, by_stamp: bool = False) -> tuple[int, float]:
         ts = np.array([(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) if by_stamp else t
                        for t, m in _series(reader, topic) if t >= after])
@@ -175,7 +219,8 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     names = ' '.join(trips)
     for node in ('plant_sim', 'delay_channel', 'master_controller', 'slave_controller'):
         assert node in names, (node, names)
-    assert any(v >= 1 for k, v in trips.items() if 'master_controller' in k), trips
+    for side in SIDES:
+        assert max(v for k, v in trips.items() if f'{side}_controller' in k) >= 1, trips
     counts = Counter(raw.topic for raw in reader.raw())
     rows.append({'fault': 'both (bag)', 'node': 'recorder',
                  'what happened': f'/slave/joint_states {counts["/slave/joint_states"]} messages, '
@@ -187,3 +232,60 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     for r in rows:
         record('faults', 'test_channel_cut_and_controller_restart_in_real_time', r)
 
+
+def test_a_channel_that_never_delivers_trips_as_never_connected(tmp_path, domain_id, ctx):
+    """A link down from the start: plant_sim and both controllers (one process each) without
+    the relay, a reader in its place that takes both sides' states and forwards nothing. Each
+    controller stays normal until its first message is overdue, start + d-bar + timeout
+    (master: d_s's bound 0.3 s + 0.2 s; slave: d_m's 0.4 s + 0.2 s), then trips once with the
+    reason ``never connected``, in its mode events and its log."""
+    scn = load_scenario('paper', ['graph.mode=realtime', 'duration_s=1.5',
+                                  f'safety.watchdog_timeout_s={WATCHDOG}'])
+    setup = build(scn)
+    overdue = {'master': setup.backward_delay.bound + WATCHDOG,
+               'slave': setup.forward_delay.bound + WATCHDOG}
+    params = tmp_path / 'params.yaml'
+    write_params_file(scn, str(params))
+    node = rclpy.create_node('dead_link', context=ctx)
+    received: dict[str, list[DiagnosticArray]] = {side: [] for side in SIDES}
+    reader = qos.reader_for_mode('realtime', reliability=scn.graph.realtime_reliability,
+                                 fresh=True)
+    for side in SIDES:
+        # the relay's place among the states' readers: plant_sim waits for it to match
+        node.create_subscription(JointState, topics.joint_states(side), lambda m: None, reader)
+        node.create_subscription(DiagnosticArray, topics.controller_mode_events(side),
+                                 received[side].append, qos.EVENTS)
+    executor = make_executor(ctx)
+    executor.add_node(node)
+    graph = Graph(params, ros_env(domain_id), tmp_path / 'logs', skip=('relay',))
+    try:
+        deadline = time.monotonic() + 120
+        # until plant_sim has run its 1.5 s (the trips are due by 0.6 s) and both trips are in
+        while graph.plant_exit() is None or not all(
+                any(m.status[0].message == 'safe' for m in received[side]) for side in SIDES):
+            executor.spin_once(timeout_sec=0.05)
+            assert graph.plant_exit() in (None, 0), graph.tail(graph.child('plant_sim'))
+            assert time.monotonic() < deadline, {s: _events(m) for s, m in received.items()}
+    finally:
+        graph.stop()
+        node.destroy_node()
+    assert 'graph connected; stepping' in (tmp_path / 'logs' / 'plant_sim.log').read_text()
+    for side in SIDES:
+        events = _events(received[side])
+        assert [e[1] for e in events] == ['normal', 'safe'], (side, events)
+        start, trip = events[0][2], events[1][2]
+        assert start['reason'] == 'waiting' and start['watchdog_trips'] == '0', (side, events)
+        assert trip['reason'] == 'never connected' and trip['watchdog_trips'] == '1', events
+        # silent since the start: not before the first message is overdue (to the us the
+        # value is given in), and soon after it (the controller checks at each local state,
+        # 1 kHz; a loaded machine may stall it)
+        silent = float(trip['silent_for_s'])
+        assert overdue[side] - 1e-6 < silent < overdue[side] + 0.5, (side, silent, overdue)
+        log = tmp_path / 'logs' / f'{side}_controller.log'
+        assert [m for _, m in mode_log(log)] == ['normal', 'safe'], log.read_text()[-2000:]
+        assert 'never connected' in log.read_text()
+        record('faults', 'test_a_channel_that_never_delivers_trips_as_never_connected',
+               {'fault': 'channel never delivers (no relay)', 'node': f'{side}_controller',
+                'what happened': f'normal, then safe mode, reason never connected (first '
+                f'message overdue after {overdue[side]:g} s: bound + watchdog)',
+                'detected after [s]': silent, 'back to normal after [s]': ''})

@@ -5,9 +5,10 @@ the controllers, :class:`~teleop_core.delay.DelayLine`, :class:`~teleop_core.saf
 :class:`~teleop_core.safety.SafeMode`) one control period at a time. Nothing enters either
 delay line while the link is cut (``cut_s = (from, to)``); each controller's watchdog trips once
 its channel has delivered nothing new for ``safety.watchdog_timeout_s``, and the controller
-applies the safe torque (``safety.safe_mode``) until a new sample arrives. It is the two-host
-test's link cut, deterministic and without ROS, so that the recovery after a cut can be
-measured and bounded.
+applies the safe torque (``safety.safe_mode``) until a new sample arrives. The watchdogs are
+the nodes' (:func:`watchdog_for`): armed by the first delayed sample, or once it is overdue,
+so the channel's delay at the start trips neither. It is the two-host test's link cut,
+deterministic and without ROS, so that the recovery after a cut can be measured and bounded.
 """
 
 from __future__ import annotations
@@ -20,10 +21,10 @@ import numpy.typing as npt
 
 from .delay import DelayLine
 from .safety import SafeMode, Watchdog
-from .scenario import Scenario, build, torque_limits
+from .scenario import Scenario, Setup, build, torque_limits
 from .simulation import Plant, control_steps
 
-__all__ = ['OutageResult', 'simulate_outage', 'safe_mode_for']
+__all__ = ['OutageResult', 'simulate_outage', 'safe_mode_for', 'watchdog_for']
 
 Arr = npt.NDArray[np.float64]
 
@@ -56,6 +57,19 @@ def safe_mode_for(scn: Scenario, side: str, arm: object) -> SafeMode:
                     gravity=arm.gravity_torque)  # type: ignore[attr-defined]
 
 
+def watchdog_for(setup: Setup, side: str) -> Watchdog:
+    """The channel watchdog of ``side``'s controller (a node's and :func:`simulate_outage`'s):
+    ``safety.watchdog_timeout_s``, and as its delay bound the bound d-bar of the delay towards
+    the side (the master hears the slave through d_s, the slave the master through d_m), plus
+    the control period a computed payload (``lag`` 1) leaves after its state: the first
+    message is due by then after the start."""
+    scn = setup.scenario
+    towards = setup.forward_delay if side == 'slave' else setup.backward_delay
+    sender = setup.master_controller if side == 'slave' else setup.slave_controller
+    return Watchdog(scn.safety.watchdog_timeout_s,
+                    towards.bound + sender.lag * scn.control_period_s)
+
+
 def simulate_outage(scn: Scenario, cut_s: tuple[float, float] | None) -> OutageResult:
     """Run ``scn`` with the channel cut over ``cut_s`` (None: never), on the sample grid."""
     setup = build(scn)
@@ -69,7 +83,7 @@ def simulate_outage(scn: Scenario, cut_s: tuple[float, float] | None) -> OutageR
                 plant.qs, plant.qds), period_s=tc)}
     safe = {'master': safe_mode_for(scn, 'master', setup.master_arm),
             'slave': safe_mode_for(scn, 'slave', setup.slave_arm)}
-    dog = {s: Watchdog(scn.safety.watchdog_timeout_s) for s in ctrl}
+    dog = {s: watchdog_for(setup, s) for s in ctrl}
     last = {s: -math.inf for s in ctrl}
     q_m, q_s = np.empty((K + 1, plant.qm.size)), np.empty((K + 1, plant.qs.size))
     flags = {s: np.zeros(K + 1, dtype=bool) for s in ctrl}

@@ -12,7 +12,10 @@ Safe mode uses no remote data (it may be stale) and does not adapt. Two forms
   coupling brings two differently heavy arms back together only over many seconds.
 
 Both are clipped to the torque limits. The watchdog trips when the channel has been silent for
-longer than its timeout and clears by itself on the next message.
+longer than its timeout and clears by itself on the next message. It guards silence, not the
+channel's known delay: it is armed by the first message, or when that message is overdue (the
+start plus the channel's delay bound d-bar plus the timeout), whichever comes first, and it says
+why it tripped: ``never connected`` (nothing ever arrived) or ``silent`` (messages had flowed).
 """
 
 from __future__ import annotations
@@ -102,23 +105,63 @@ class SafeMode:
 
 
 class Watchdog:
-    """Trips when :meth:`feed` has not been called for longer than ``timeout_s``.
+    """Trips when the channel has been silent for longer than ``timeout_s``.
 
-    Times are the caller's (wall seconds in real time, sim seconds in lock-step). Before the
-    first feed it counts from ``start`` (the first :meth:`check`), so a channel that never
-    delivers trips too.
+    Times are the caller's (wall seconds in real time, sim seconds in lock-step). The start is
+    the first :meth:`check` (a controller's first local state); ``delay_bound_s`` is the bound
+    d-bar [s] of the delay on the channel towards the caller, so the first message is due by
+    ``start + delay_bound_s`` however the channel works. The watchdog is armed by the first
+    :meth:`feed`, or at :attr:`overdue_at` = start + d-bar + timeout, whichever comes first;
+    from then on it trips when ``now - silent_since > timeout_s``, with ``silent_since`` the
+    last feed, or ``start + d-bar`` when there has been none. So a channel that never delivers
+    trips too (:attr:`reason` ``never connected``), but the known delay of the first message
+    does not trip it; a silence after messages flowed trips with reason ``silent``.
     """
 
-    def __init__(self, timeout_s: float) -> None:
+    #: :attr:`state` values: not tripped, before and after the first message
+    WAITING, RECEIVING = 'waiting', 'receiving'
+    #: :attr:`state` values while tripped (the reason)
+    NEVER_CONNECTED, SILENT = 'never connected', 'silent'
+
+    def __init__(self, timeout_s: float, delay_bound_s: float = 0.0) -> None:
         if not timeout_s > 0:
             raise ValueError(f'watchdog timeout {timeout_s} s must be > 0')
+        if not (math.isfinite(delay_bound_s) and delay_bound_s >= 0.0):
+            raise ValueError(f'watchdog delay bound {delay_bound_s} s must be finite and >= 0')
         self.timeout_s = float(timeout_s)
+        self.delay_bound_s = float(delay_bound_s)
         self.last = -math.inf
         self.started = -math.inf
         self.tripped = False
         self.trips = 0
         self.time_tripped_s = 0.0
         self._tripped_at = 0.0
+
+    @property
+    def connected(self) -> bool:
+        """Whether a message has ever arrived (the watchdog is then armed)."""
+        return self.last > -math.inf
+
+    @property
+    def overdue_at(self) -> float:
+        """When a first message that has not come trips the watchdog, start + d-bar + timeout
+        [s] (+inf before the start)."""
+        if self.started == -math.inf:
+            return math.inf
+        return self.started + self.delay_bound_s + self.timeout_s
+
+    @property
+    def state(self) -> str:
+        """``waiting`` (no message yet, not overdue), ``receiving``, or while tripped the
+        :attr:`reason`: ``never connected`` or ``silent``."""
+        if self.tripped:
+            return self.SILENT if self.connected else self.NEVER_CONNECTED
+        return self.RECEIVING if self.connected else self.WAITING
+
+    @property
+    def reason(self) -> str | None:
+        """Why it is tripped (``never connected`` or ``silent``), None while not tripped."""
+        return self.state if self.tripped else None
 
     def feed(self, now: float) -> None:
         self.last = now
@@ -127,7 +170,7 @@ class Watchdog:
         """True while tripped (the safe mode is on). Counts trips and the time spent tripped."""
         if self.started == -math.inf:
             self.started = now
-        silent_since = max(self.last, self.started)
+        silent_since = self.last if self.connected else self.started + self.delay_bound_s
         tripped = now - silent_since > self.timeout_s
         if tripped and not self.tripped:
             self.trips += 1
@@ -138,4 +181,6 @@ class Watchdog:
         return tripped
 
     def silent_for(self, now: float) -> float:
-        return now - max(self.last, self.started)
+        """How long the channel has been silent [s]: since the last message, or since the
+        start when none has come."""
+        return now - (self.last if self.connected else self.started)

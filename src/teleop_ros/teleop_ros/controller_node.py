@@ -20,8 +20,14 @@ wrench leaves the previous one in use, a rejected local state is answered with t
 (-b qdot of the last valid velocity). The watchdog: no valid message from the channel for
 ``safety.watchdog_timeout_s`` (wall time in real time, sim time in lock-step) switches to safe
 mode (``safety.safe_mode``: hold the arm where it is with its own gravity compensated, or
-damp only; no coupling, no adaptation) until data returns; ``<side>/controller/mode``
-says which, and ``<side>/controller/mode_events`` stamps each change (both keep the last 100
+damp only; no coupling, no adaptation) until data returns. It guards silence, not the
+channel's delay: it is armed by the first valid channel message, or when that message is
+overdue, the start (the first local state answered: its wall time in real time, t = 0 in
+lock-step) plus the bound d-bar of the delay towards this side (d_s for the master, d_m for the
+slave) plus the timeout, whichever comes first (:func:`teleop_core.outage.watchdog_for`). A
+channel that never delivers trips with reason ``never connected``, a silence after messages
+flowed with ``silent``. ``<side>/controller/mode`` says which mode, and
+``<side>/controller/mode_events`` stamps each change with its reason (both keep the last 100
 changes, so a change made while a link is cut still reaches a recorder behind it). Torques
 are always within the limits and finite.
 """
@@ -39,8 +45,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, String
 
-from teleop_core.outage import safe_mode_for
-from teleop_core.safety import Watchdog, clip_torque
+from teleop_core.outage import safe_mode_for, watchdog_for
+from teleop_core.safety import clip_torque
 from teleop_core.scenario import build, torque_limits
 
 from . import qos, topics
@@ -89,7 +95,7 @@ class ControllerNode(Node):
         self.remote_age_s = float(towards.bound)
         self.remote_monotonic = not (self.scenario.delay.semantics == 'packet'
                                      and self.scenario.delay.packet.ordering == 'reorder')
-        self.watchdog = Watchdog(self.safety.watchdog_timeout_s)
+        self.watchdog = watchdog_for(setup, side)
         self.safe = safe_mode_for(self.scenario, side, self.controller.arm)
         self.safe.warm_up(own_cfg.q0_rad, own_cfg.qd0_rad_s)  # as the law, before any endpoint
         self.safe_mode: bool | None = None
@@ -106,6 +112,7 @@ class ControllerNode(Node):
         rel = self.scenario.graph.realtime_reliability
         q = qos.for_mode(self.mode, rel)
         self.pub = self.create_publisher(JointState, topics.effort_command(side), q)
+        self.topic_cmd = self.resolve_topic_name(topics.effort_command(side))
         self.pub_channel = (self.create_publisher(JointState, topics.from_side(side), q)
                             if self.sends_payload else None)
         self.pub_ros2c = (self.create_publisher(Float64MultiArray,
@@ -138,7 +145,9 @@ class ControllerNode(Node):
         self.create_subscription(JointState, topics.to_side(side), self.on_remote, qn, raw=True)
         self.get_logger().info(f'{side} controller {self.controller.name} ready ({self.mode}); '
                                f'torque limits {list(self.limit)} N m, watchdog '
-                               f'{self.safety.watchdog_timeout_s:g} s')
+                               f'{self.safety.watchdog_timeout_s:g} s, armed by the first '
+                               'channel message (due within the delay bound '
+                               f'{self.watchdog.delay_bound_s:g} s of the start)')
 
     @property
     def rejected(self) -> int:
@@ -313,31 +322,45 @@ class ControllerNode(Node):
     def _set_mode(self, safe: bool, now: float, q: np.ndarray) -> None:
         if safe == self.safe_mode:
             return
+        first = self.safe_mode is None
         self.safe_mode = safe
         if safe:
             self.safe.enter(q)
         word = 'safe' if safe else 'normal'
+        dog = self.watchdog
+        silent = max(dog.silent_for(now), 0.0)
         self.pub_mode.publish(String(data=word))
         event = DiagnosticArray()
         event.header.stamp = self.get_clock().now().to_msg()
         event.status = [DiagnosticStatus(
             level=DiagnosticStatus.WARN if safe else DiagnosticStatus.OK,
             name=f'{self.get_name()} mode', message=word,
-            values=[KeyValue(key='silent_for_s',
-                             value=f'{max(self.watchdog.silent_for(now), 0.0):.6f}'),
-                    KeyValue(key='watchdog_trips', value=str(self.watchdog.trips))])]
+            values=[KeyValue(key='silent_for_s', value=f'{silent:.6f}'),
+                    KeyValue(key='watchdog_trips', value=str(dog.trips)),
+                    KeyValue(key='reason', value=dog.state)])]
         self.pub_mode_event.publish(event)
-        if safe:
-            self.get_logger().warn(f'safe mode: no data from the channel for '
-                                   f'{self.watchdog.silent_for(now):.3f} s (watchdog '
-                                   f'{self.safety.watchdog_timeout_s:g} s); safe mode '
+        # (the log lines keep 'safe mode: no data' and 'normal mode': test/node_logs.py)
+        if safe and dog.reason == dog.NEVER_CONNECTED:
+            self.get_logger().warn(f'safe mode: no data from the channel since the start, '
+                                   f'{silent:.3f} s ago: never connected (first message due '
+                                   f'within the delay bound {dog.delay_bound_s:g} s, watchdog '
+                                   f'{dog.timeout_s:g} s); safe mode {self.safety.safe_mode}, '
+                                   'no coupling')
+        elif safe:
+            self.get_logger().warn(f'safe mode: no data from the channel for {silent:.3f} s '
+                                   f'(silent; watchdog {dog.timeout_s:g} s); safe mode '
                                    f'{self.safety.safe_mode}, no coupling')
+        elif first:
+            self.get_logger().info('normal mode' + ('' if dog.connected else
+                                   '; waiting for the first channel message (the watchdog '
+                                   f'trips if none within {dog.overdue_at - now:g} s)'))
         else:
             self.get_logger().info('channel data is back: normal mode')
 
     def _publish(self, stamp: object, tau: np.ndarray) -> None:
         # stamped with the step it answers
         self.pub.publish(encode_joint_state(self.names, stamp.sec, stamp.nanosec, effort=tau))
+        self.guard.sent(self.topic_cmd)
         if self.pub_ros2c is not None:
             self.pub_ros2c.publish(Float64MultiArray(data=[float(v) for v in tau]))
 
@@ -386,9 +409,6 @@ class ControllerNode(Node):
         self._publish(state.header.stamp, tau)
 
     def destroy_node(self) -> None:
-        try:
-            self.guard.publish()
-        except Exception:  # noqa: BLE001  the context may already be gone
-            pass
+        self.guard.publish_final()  # the final counts, into a recording too
         super().destroy_node()
 

@@ -33,8 +33,8 @@ def controller_diagnostics(side: str) -> str:
 
 
 def controller_mode(side: str) -> str:
-    """std_msgs/String, transient-local, the last 100 changes: 'normal' or 'safe' (watchdog),
-    on every change."""
+    """std_msgs/String, transient-local, the last 100 changes: 'normal' or 'safe' (the channel
+    watchdog: armed by the first channel message, or once it is overdue), on every change."""
     return f'{side}/controller/mode'
 
 
@@ -42,7 +42,11 @@ def controller_mode_events(side: str) -> str:
     """diagnostic_msgs/DiagnosticArray, one per mode change, stamped with the switch time on
     the controller's clock (so a record places the safe period exactly, even when the message
     arrives late): status[0].message 'safe' or 'normal', level WARN or OK, values
-    ``silent_for_s`` (how long the channel had been silent [s]) and ``watchdog_trips``."""
+    ``silent_for_s`` (how long the channel had been silent [s]: since its last message, or
+    since the start when none had come), ``watchdog_trips`` and ``reason``: for 'safe'
+    ``never connected`` (no message ever came, and the first was overdue: the start + the
+    delay bound d-bar + the timeout) or ``silent`` (after messages had flowed); for 'normal'
+    ``waiting`` (no message yet, none overdue) or ``receiving``."""
     return f'{side}/controller/mode_events'
 
 
