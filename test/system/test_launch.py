@@ -214,6 +214,14 @@ def test_realtime_mode_runs(sites, tmp_path, domain_id):
     w50, w99, wmax = (float(v) for v in m.groups()[:3])
     assert 0.0 < w50 <= w99 <= wmax
     assert 0 < int(m.group(5)) and 0 < int(m.group(6)) <= 100
+    # and teleop-launch ends with whether the run held its rate, as the plant counted it
+    rate = re.search(rf'\[teleop-launch\] {plant} (\d+) ticks in (\S+) s wall \((\S+) per '
+                     r'second, control rate 1000 Hz\); (\d+) periods caught up by late ticks, '
+                     r'(\d+) of (\d+) tick intervals missed \(over 2 ms\), (\d+) of (\d+) periods '
+                     r'dropped', p.stderr)
+    assert rate, p.stderr[-1500:]
+    ticks, caught, due = int(rate.group(1)), int(rate.group(4)), int(rate.group(8))
+    assert 0 < ticks <= due and caught <= due and int(rate.group(6)) == ticks - 1
 
 
 @pytest.mark.timing

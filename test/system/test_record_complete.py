@@ -122,3 +122,39 @@ def test_a_topic_matched_late_is_reported_incomplete(tmp_path, domain_id, monkey
         assert f'INCOMPLETE: {topic} holds {h:,} of the {e:,} messages expected' in err, err[-2000:]
     text = format_info(bag_info(tmp_path / 'bag'))
     assert sum(line.startswith('INCOMPLETE: ') for line in text.splitlines()) == 2, text
+
+
+@pytest.mark.timing
+def test_a_real_time_recording_shows_seconds_and_ends_with_its_rate(tmp_path, domain_id):
+    """teleop-launch --real-time --record, its output to a file: the progress lines are plain
+    lines in seconds since the start (not the wall clock's epoch), and the output and the bag
+    end with the plant's rate summary and the recorder's check (the state topics hold what
+    plant_sim published)."""
+    import os
+    import re
+    import subprocess
+    from pathlib import Path
+
+    from ament_index_python.packages import get_package_prefix
+    launch = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup'
+                 / 'teleop-launch')
+    log = tmp_path / 'launch.log'
+    with open(log, 'w') as fh:
+        p = subprocess.run([launch, '--real-time', '--duration', '2', '--record',
+                            str(tmp_path / 'bag'), '--out', str(tmp_path / 'out'),
+                            '--domain-id', str(domain_id), '--no-figures'],
+                           stdout=fh, stderr=subprocess.STDOUT, timeout=300,
+                           env=dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST'))
+    text = log.read_text()
+    assert p.returncode == 0, text[-2000:]
+    assert '\r' not in text
+    shown = [float(v) for v in re.findall(r'recording: +(\S+) / 2 s sim', text)]
+    assert shown and all(0.0 <= v <= 2.5 for v in shown), shown
+    assert re.search(r'\[teleop-launch\] plant_sim \d+ ticks in \S+ s wall', text), text[-2000:]
+    assert '[teleop-launch] complete: every per-step topic holds the messages expected' in text
+    info = bag_info(tmp_path / 'bag')
+    assert info['completeness'][0].startswith('complete:'), info['completeness']
+    assert len(info['rate']) == 1 and info['rate'][0].startswith('rate of /plant_sim: '), info
+    expected = {t['topic']: t['expected'] for t in info['topics'] if t['expected'] is not None}
+    assert set(expected) == {'/master/joint_states', '/slave/joint_states', '/master/wrench',
+                             '/slave/wrench'}, expected

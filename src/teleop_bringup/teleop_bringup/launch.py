@@ -365,8 +365,7 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
             node.destroy_node()
             rclpy.try_shutdown(context=ctx)
             live.stop()
-    if not quiet:
-        _summaries(graph, bag)
+    _summaries(graph, bag)  # (with --quiet too: results, not progress)
     if status == 0:  # a Foxglove layout beside the recording (teleop-bag layout)
         from teleop_bag.layout import write_layout
         try:
@@ -548,8 +547,7 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
         rclpy.try_shutdown(context=ctx)
         if live is not None:
             live.stop()
-    if not quiet:
-        _summaries(graph)
+    _summaries(graph)
     if result is not None:
         result.wall_time_s = time.monotonic() - start
     return status, result
