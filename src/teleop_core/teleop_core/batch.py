@@ -154,6 +154,11 @@ def simulate_batch(scenarios: Sequence[Scenario], chunk: int = 32,
     if not scenarios:
         raise ScenarioError('scenarios', 0, 'at least one scenario')
     first = scenarios[0]
+    from .controllers import CONTROLLERS, compiled
+    if not compiled(CONTROLLERS[first.controller.name]):
+        raise ScenarioError('controller.name', first.controller.name, 'a law of the fused '
+                            'kernels (a built-in) for a batch; a plug-in law runs one scenario '
+                            'at a time (teleop-sim, teleop-benchmark, teleop-tune)')
     for s in scenarios:
         for key in ('plant_dt_s', 'control_period_s', 'duration_s'):
             if getattr(s, key) != getattr(first, key):

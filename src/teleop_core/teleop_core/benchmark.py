@@ -53,8 +53,8 @@ __all__ = ['Cell', 'parse_delay', 'parse_scenario', 'cell_overrides', 'run_cell'
            'bisect_delay', 'bisect_stiffness', 'stable', 'write_results', 'leaderboard', 'main',
            'FULL', 'QUICK']
 
-FAMILY = {'proposed': 'P+d', 'nuno': 'P+d', 'case1': 'P+d', 'case2': 'P+d', 'case3': 'P+d',
-          'wave': 'wave variables', 'tdpa': 'TDPA', 'fourchannel': 'four-channel'}
+#: each law's family, as the law says it (the registry: plug-ins too)
+FAMILY = {name: law.family for name, law in CONTROLLERS.items()}
 
 FULL = {
     'controllers': sorted(CONTROLLERS),
@@ -490,17 +490,20 @@ def _cell_arg(text: str, extra: Sequence[str] = ()) -> Cell:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from .cliargs import add_common_args, check_laws, law_names
     ap = argparse.ArgumentParser(
         prog='teleop-benchmark', description='Run the controller families under the '
         'benchmark protocol (docs/benchmark.md): results.csv, results.json, leaderboard.md, '
-        'heat maps. Times in s, stiffness in N/m.')
+        'heat maps. Times in s, stiffness in N/m. A --set applies to every cell and is '
+        'recorded in results.json.')
+    add_common_args(ap, 'set', 'out', 'quiet', out='benchmark')
+    ap.set_defaults(out=Path('benchmark'))
     ap.add_argument('--quick', action='store_true', help='the reduced grid (under 2 minutes)')
-    ap.add_argument('--controllers', nargs='+', help=f'default: all ({", ".join(FULL["controllers"])})')
+    ap.add_argument('--controllers', nargs='+', help='laws, of ' + ', '.join(law_names())
+                    + ' (default: all)')
     ap.add_argument('--scenarios', nargs='+', help='free, wall@K (default: ' + ' '.join(FULL['scenarios']) + ')')
     ap.add_argument('--delays', nargs='+', help='const:D, paper:S, jitter:A, loss:P '
                     '(default: ' + ' '.join(FULL['delays']) + ')')
-    ap.add_argument('--set', dest='overrides', action='append', default=[], metavar='KEY=VALUE',
-                    help='a scenario override for every cell (recorded in results.json)')
     ap.add_argument('--gains', metavar='YAML', help="the gains of the law this scenario file "
                     "selects (e.g. teleop-tune's best.yaml), before --set")
     ap.add_argument('--seeds', type=int, nargs='+', default=[0], help='loss seeds (default 0)')
@@ -512,10 +515,7 @@ def main(argv: list[str] | None = None) -> int:
                     'ROS graph (in one process) and check them equal to the monolithic runs')
     ap.add_argument('--domain-id', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0')))
     ap.add_argument('--jobs', type=int, default=os.cpu_count() or 1, help='parallel processes')
-    ap.add_argument('--out', type=Path, default=Path('benchmark'), help='output folder '
-                    '(default: benchmark)')
     ap.add_argument('--no-figures', action='store_true', help='no heat maps')
-    ap.add_argument('--quiet', action='store_true', help='no progress lines')
     campaign_options(ap)
     args = ap.parse_args(argv)
     grid = QUICK if args.quick else FULL
@@ -539,9 +539,7 @@ def main(argv: list[str] | None = None) -> int:
         start = time.perf_counter()
         spec = (args.controllers or grid['controllers'], args.scenarios or grid['scenarios'],
                 args.delays or grid['delays'], args.seeds)
-        for c in spec[0]:
-            if c not in CONTROLLERS:
-                raise ScenarioError('--controllers', c, 'one of ' + ', '.join(sorted(CONTROLLERS)))
+        check_laws(spec[0])
         runner = Runner(args.scheduler, args.workers, jobs=max(1, args.jobs),
                         timeout_s=args.connect_timeout)
         store = ResultStore(args.out, suite_definition(*spec, not args.no_bisect, args.overrides),

@@ -8,6 +8,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .controllers import CONTROLLERS
 from .metrics import format_table, task_positions, write_metrics, _clean
 from .report import write_run
 from .scenario import Scenario, apply_overrides, build
@@ -17,8 +18,8 @@ __all__ = ['run_comparison', 'write_comparison', 'DEFAULT_CONTROLLERS']
 
 DEFAULT_CONTROLLERS = ('proposed', 'case1', 'case2', 'case3', 'nuno')
 STYLES = {'proposed': '-', 'case1': '--', 'case2': '-', 'case3': '-.', 'nuno': ':'}
-LABELS = {'proposed': 'proposed (7)', 'case1': 'Case 1 [34]*', 'case2': 'Case 2 [38]*',
-          'case3': 'Case 3 [39]*', 'nuno': 'Nuno P+d [24]'}
+#: each law's name in the figures, as the law says it
+LABELS = {name: law.label or name for name, law in CONTROLLERS.items()}
 
 
 def run_comparison(scn: Scenario, controllers: Sequence[str],

@@ -21,8 +21,7 @@ import yaml
 
 from .models.base import ArmModel
 from .models.planar import ArmParams, PlanarArm
-from .controllers import (CONTROLLERS, Case1Gains, Case2Gains, Case3Gains, Controller,
-                          FourChannelGains, NunoGains, ProposedGains, TdpaGains, WaveGains)
+from .controllers import CONTROLLERS, Controller
 from .delay import (ConstantDelay, DelayProfile, JitterDelay, ScaledDelay, SinusoidDelay,
                     TraceDelay)
 from .errors import ScenarioError
@@ -201,26 +200,27 @@ class DelayConfig:
     packet: PacketConfig = section(PacketConfig, 'packet semantics options')
 
 
-@dataclass(frozen=True)
-class ControllerConfig:
-    name: str = param('proposed', '', 'control law run on both sides',
-                      choices=('proposed', 'nuno', 'case1', 'case2', 'case3', 'wave', 'tdpa',
-                               'fourchannel'))
-    proposed: ProposedGains = section(ProposedGains, 'gains of the proposed law (7), (10)')
-    nuno: NunoGains = section(NunoGains, "gains of Nuno's P+d [24]")
-    case1: Case1Gains = section(Case1Gains, 'Case 1 [34] (reconstructed): P+d + model gravity')
-    case2: Case2Gains = section(Case2Gains, 'Case 2 [38] (reconstructed): P+d + adaptive '
-                                'gravity (linear parameterisation) + force compensation')
-    case3: Case3Gains = section(Case3Gains, 'Case 3 [39] (reconstructed): PD+d + adaptive '
-                                'normalised fuzzy compensation')
-    wave: WaveGains = section(WaveGains, 'wave variables (Niemeyer & Slotine 1991) with the '
-                              'time-varying-delay scaling (Lozano, Chopra & Spong 2002)')
-    tdpa: TdpaGains = section(TdpaGains, 'time-domain passivity approach (Ryu & Preusche 2007) '
-                              'on a PD position-position coupling')
-    fourchannel: FourChannelGains = section(FourChannelGains, "Lawrence's four-channel "
-                                            'architecture (1993)')
-    master: dict = param({}, '', 'per-side overrides of the selected law\'s gains (master)')
-    slave: dict = param({}, '', 'per-side overrides of the selected law\'s gains (slave)')
+def _controller_config() -> type:
+    """The ``controller`` section, made from the registry of laws (teleop_core.controllers):
+    ``name`` (one of the registered laws), one section of gains per law (its ``gains_type``,
+    with its ``description``), and the per-side overrides. A law registered by a plug-in gets
+    its section like a built-in."""
+    fields: list[tuple[str, Any, Any]] = [
+        ('name', str, param('proposed', '', 'control law run on both sides',
+                            choices=tuple(CONTROLLERS)))]
+    fields += [(law.name, law.gains_type, section(law.gains_type, law.description))
+               for law in CONTROLLERS.values()]
+    fields += [('master', dict, param({}, '', "per-side overrides of the selected law's gains "
+                                      '(master)')),
+               ('slave', dict, param({}, '', "per-side overrides of the selected law's gains "
+                                     '(slave)'))]
+    cls = dataclasses.make_dataclass('ControllerConfig', fields, frozen=True)
+    cls.__module__ = __name__  # pickled by reference, as the other sections (campaigns)
+    cls.__doc__ = 'The control law run on both sides and every law\'s gains.'
+    return cls
+
+
+ControllerConfig = _controller_config()
 
 
 @dataclass(frozen=True)

@@ -345,7 +345,7 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
 
     Raises :class:`SimulationDiverged` at the first non-finite state or torque.
     """
-    if plant_engine(scn) != 'builtin':
+    if plant_engine(scn) != 'builtin' or not _fused(scn):
         return _simulate_engines(scn, progress, chunk_s)
     setup = build(scn)
     tc, sub = scn.control_period_s, scn.substeps
@@ -400,8 +400,16 @@ def simulate(scn: Scenario, progress: Progress | None = None, chunk_s: float = 1
                    {'compile_s': compile_s})
 
 
+def _fused(scn: Scenario) -> bool:
+    """Whether the fused kernel runs ``scn``'s law (a built-in; a plug-in's law runs in the
+    Python loop of :func:`_simulate_engines`, on every engine)."""
+    from .controllers import CONTROLLERS, compiled
+    return compiled(CONTROLLERS[scn.controller.name])
+
+
 def _simulate_engines(scn: Scenario, progress: Progress | None, chunk_s: float) -> SimResult:
-    """The monolithic run on an engine other than builtin: the engines' steps and the laws'
+    """The monolithic run on an engine other than builtin, or of a law the fused kernel does
+    not dispatch to (a plug-in's): the engines' steps and the laws'
     kernels in a Python loop, with the delay lines' choices and the operator's force computed
     up front (as the fused kernel does). Equal to :func:`simulate_stepwise` (a test)."""
     setup = build(scn)

@@ -53,8 +53,19 @@ CONSTRAINTS = ('theorem1', 'stable', 'passive')
 #: The objective's value for a trial where some cell diverged (it is infeasible anyway).
 DIVERGED_VALUE = 1e6
 STUDY = 'teleop-tune'
-DEFAULT_CONSTRAINTS = {'proposed': ('theorem1',), 'wave': ('stable', 'passive'),
-                       'tdpa': ('stable', 'passive')}
+#: what a law's certificates make the tuner require by default (a law with none: 'stable')
+CERTIFICATE_CONSTRAINTS = {'theorem1': ('theorem1',), 'passivity': ('stable', 'passive')}
+
+
+def default_constraints(controller: str) -> tuple[str, ...]:
+    """The constraints a trial of ``controller`` must meet unless told otherwise: those its
+    certificates promise (the registry), else stability."""
+    from .controllers import CONTROLLERS
+    law = CONTROLLERS.get(controller)
+    out: tuple[str, ...] = ()
+    for cert in (law.certificates if law is not None else ()):
+        out += tuple(c for c in CERTIFICATE_CONSTRAINTS.get(cert, ()) if c not in out)
+    return out or ('stable',)
 
 
 @dataclass(frozen=True)
@@ -365,17 +376,17 @@ def write_outputs(problem: Problem, study: Any, folder: Path) -> list[Path]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from .controllers import CONTROLLERS
+    from .cliargs import add_common_args, check_laws
     from .scenario import load_scenario
     ap = argparse.ArgumentParser(
         prog='teleop-tune', description="Search a controller's gains with Optuna (TPE, seeded) "
         'under the constraints of its family; the study is kept in DIR/study.db and a second '
         'call continues it. Writes DIR/best.yaml (a scenario for teleop-sim, teleop-launch, '
         'teleop-benchmark --gains), trials.csv and tune_history.png.')
-    ap.add_argument('--scenario', default='paper', help='built-in name or YAML file (default paper)')
-    ap.add_argument('--set', dest='overrides', action='append', default=[], metavar='KEY=VALUE',
-                    help='a scenario override (repeatable)')
-    ap.add_argument('--controller', required=True, help='the law (' + ', '.join(CONTROLLERS) + ')')
+    # --controller is the law tuned: each trial runs it (Problem.overrides), the base scenario
+    # stays as --set leaves it (it identifies the study in DIR/study.db)
+    add_common_args(ap, 'scenario', 'set', 'controller', 'out', 'quiet',
+                    required=('controller', 'out'))
     ap.add_argument('--gain', action='append', default=[], metavar='NAME=[log:]LO:HI',
                     help='a gain to search (repeatable; default: every stiffness and damping '
                     'gain of the law, a decade either side of its default)')
@@ -395,13 +406,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                     'parallel (default 4); the study depends on it and the seed, not on where '
                     'the trials run')
     ap.add_argument('--jobs', type=int, default=1, help='local processes without Dask')
-    ap.add_argument('--out', type=Path, required=True, metavar='DIR')
-    ap.add_argument('--quiet', action='store_true', help='no progress lines')
     campaign_options(ap, resume=False)
     args = ap.parse_args(argv)
     try:
-        if args.controller not in CONTROLLERS:
-            raise ScenarioError('--controller', args.controller, 'one of ' + ', '.join(CONTROLLERS))
+        check_laws([args.controller], '--controller')
         for name, v, lo in (('--trials', args.trials, 1), ('--batch', args.batch, 1)):
             if v < lo:
                 raise ScenarioError(name, v, f'an integer >= {lo}')
@@ -416,7 +424,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         for d in args.delays:
             parse_delay(d)
         if args.constraints is None:
-            cons = DEFAULT_CONSTRAINTS.get(args.controller, ('stable',))
+            cons = default_constraints(args.controller)
         elif args.constraints.strip() == 'none':
             cons = ()
         else:
@@ -424,9 +432,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             for c in cons:
                 if c not in CONSTRAINTS:
                     raise ScenarioError('--constraints', c, 'one of ' + ', '.join(CONSTRAINTS) + ' or none')
-            if 'theorem1' in cons and args.controller != 'proposed':
-                raise ScenarioError('--constraints', 'theorem1', "the proposed law's certificate "
-                                    '(only with --controller proposed)')
+            if 'theorem1' in cons and 'theorem1' not in default_constraints(args.controller):
+                from .controllers import CONTROLLERS
+                claim = [n for n, law in CONTROLLERS.items() if 'theorem1' in law.certificates]
+                raise ScenarioError('--constraints', 'theorem1', "the certificate of the laws that "
+                                    f"claim it (only with --controller {', '.join(claim)})")
         problem = Problem(scn, args.controller, tuple(gains), tuple(args.delays),
                           tuple(parse_objective(args.objective)), cons, args.passivity_tol)
         for g in gains:  # both ends must be valid values of the key

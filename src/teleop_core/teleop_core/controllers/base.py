@@ -46,7 +46,9 @@ from ..errors import ScenarioError
 from ..models.base import ArmModel
 from ..schema import param
 
-__all__ = ['Controller', 'register', 'CONTROLLERS', 'make_controller', 'NEEDS_GRAVITY',
+__all__ = ['Controller', 'register', 'load_plugins', 'CONTROLLERS', 'ENTRY_POINT_GROUP',
+           'CERTIFICATES', 'compiled', 'laws_table', 'payload_description', 'make_controller',
+           'NEEDS_GRAVITY',
            'NEEDS_REGRESSOR', 'AUX_EXTRA']
 
 Vec = npt.NDArray[np.float64]
@@ -114,18 +116,81 @@ def _k_frobenius_norms(p, s, n, out):
     out[1] = 0.0
 
 
+#: the entry-point group through which a package of its own registers laws: each entry point
+#: names a Controller subclass or a module that registers its laws when imported
+ENTRY_POINT_GROUP = 'teleop_testbed.laws'
+#: what a law must say of itself (register checks it)
+DESCRIBED = ('name', 'family', 'description', 'gains_type', 'kernel')
+#: the certificates a law may claim: Theorem 1's gain condition (teleop_core.theorem1), a
+#: channel passive by construction (its energy is checked in the benchmark and the tuner)
+CERTIFICATES = ('theorem1', 'passivity')
+
+
 def register(cls: type['Controller']) -> type['Controller']:
+    """Add a law to :data:`CONTROLLERS` (a class decorator). It must describe itself: a
+    ``name`` (a scenario key: lower case, letters, digits and _), its ``family``, a one-line
+    ``description`` (its gains section's, in the schema), its ``gains_type`` (a frozen
+    dataclass of :func:`~teleop_core.schema.param` fields: the schema, with units and limits)
+    and its compiled ``kernel``; ``certificates`` among :data:`CERTIFICATES`."""
+    missing = [a for a in DESCRIBED if not getattr(cls, a, None)]
+    if missing:
+        raise TypeError(f'law {cls.__name__} does not say its {", ".join(missing)}')
+    if not (cls.name.isidentifier() and cls.name == cls.name.lower()):
+        raise TypeError(f'law name {cls.name!r}: lower case letters, digits and _ only')
+    if not dataclasses.is_dataclass(cls.gains_type):
+        raise TypeError(f'law {cls.name}: gains_type must be a dataclass')
+    bad = [c for c in cls.certificates if c not in CERTIFICATES]
+    if bad:
+        raise TypeError(f'law {cls.name}: unknown certificates {bad} (known: {CERTIFICATES})')
+    other = CONTROLLERS.get(cls.name)
+    if other is not None and other is not cls and (other.__module__, other.__qualname__) != (
+            cls.__module__, cls.__qualname__):
+        raise TypeError(f'law name {cls.name!r} is taken by {other.__module__}.'
+                        f'{other.__qualname__}')
     CONTROLLERS[cls.name] = cls
     return cls
 
 
+def load_plugins() -> list[str]:
+    """Register the laws of the installed packages that declare the entry-point group
+    :data:`ENTRY_POINT_GROUP`; returns their entry points' names. A plug-in that fails to load
+    is reported on stderr, naming it, and left out (the built-in laws still run)."""
+    import sys
+    from importlib.metadata import entry_points
+    loaded = []
+    for ep in entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            obj = ep.load()
+            if isinstance(obj, type) and issubclass(obj, Controller):
+                register(obj)
+        except Exception as exc:  # noqa: BLE001  one broken plug-in must not stop the rest
+            print(f'teleop: the law plug-in {ep.name!r} ({ep.value}) did not load: '
+                  f'{type(exc).__name__}: {exc}', file=sys.stderr)
+            continue
+        loaded.append(ep.name)
+    return loaded
+
+
 class Controller:
-    """Base class: subclasses give ``name``, ``kind`` (the fused dispatch's number),
-    ``gains_type``, ``kernel``, ``_pack``, ``_state_size``; ``needs`` and ``norms_kernel`` where
-    they differ from the defaults."""
+    """Base class: subclasses describe themselves (``name``, ``family``, ``description``,
+    ``label``, ``certificates``; see :func:`register`) and give ``gains_type``, ``kernel``,
+    ``_pack``, ``_state_size``; ``needs`` and ``norms_kernel`` where they differ from the
+    defaults. ``kind`` numbers the built-in laws in the fused kernels' dispatch
+    (:mod:`._dispatch`); a law without one (a plug-in's) runs its kernel from a Python loop
+    in the monolithic simulation, and in the nodes as every law does."""
 
     name: ClassVar[str]
-    kind: ClassVar[int]
+    #: the family the benchmark ranks it in (P+d, wave variables, TDPA, four-channel, ...)
+    family: ClassVar[str] = ''
+    #: one line: what it is, with its source (the scenario schema's section text)
+    description: ClassVar[str] = ''
+    #: its name in figures and tables (default: name)
+    label: ClassVar[str] = ''
+    #: what is proven for it (see CERTIFICATES): the tuner's default constraints follow
+    certificates: ClassVar[tuple[str, ...]] = ()
+    #: the papers and equations it implements (the docs' table of laws)
+    sources: ClassVar[str] = ''
+    kind: ClassVar[int | None] = None
     gains_type: ClassVar[type]
     kernel: ClassVar[Callable[..., None]]
     norms_kernel: ClassVar[Callable[..., None]] = _k_no_norms
@@ -268,6 +333,31 @@ class Controller:
 
     def describe(self) -> dict[str, Any]:
         return {'name': self.name, 'gains': dataclasses.asdict(self.gains)}
+
+
+def payload_description(law: type[Controller]) -> str:
+    """What the law sends through the channel, in words: q, qdot, its signal, its scalars."""
+    parts = ['q, qdot']
+    if law.channel_signal:
+        parts.append(f'{law.channel_signal[0]} [{law.channel_signal[1]}]')
+    parts += [f'{name} [{unit}]' for name, unit in law.channel_scalars]
+    return ', '.join(parts)
+
+
+def laws_table() -> str:
+    """The docs' table of laws (docs/benchmark.md), made from the registry."""
+    rows = ['| family | law (`controller.name`) | what it is | sources | payload '
+            '(teleop_ros.channel) | certificates | fused kernels |', '|---|---|---|---|---|---|---|']
+    for law in CONTROLLERS.values():
+        rows.append(f'| {law.family} | `{law.name}` | {law.description} | {law.sources or "-"} '
+                    f'| {payload_description(law)} | {", ".join(law.certificates) or "-"} | '
+                    f'{"yes" if compiled(law) else "no (a Python loop)"} |')
+    return '\n'.join(rows)
+
+
+def compiled(law: type[Controller] | Controller) -> bool:
+    """Whether the fused kernels dispatch to ``law`` (a built-in's ``kind``)."""
+    return law.kind is not None
 
 
 def make_controller(name: str, arm: ArmModel, gains: Any = None, **kw: Any) -> Controller:

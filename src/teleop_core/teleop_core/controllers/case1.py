@@ -39,6 +39,11 @@ class Case1Controller(Controller):
     """Case 1 [34], reconstructed: P+d plus model gravity compensation."""
 
     name = 'case1'
+    family = 'P+d'
+    description = 'Case 1 [34] (reconstructed): P+d + model gravity'
+    label = 'Case 1 [34]*'
+    certificates = ()
+    sources = 'Bao et al. 2022 [34], reconstructed (docs/reproduction.md)'
     kind = 2
     gains_type = Case1Gains
     kernel = _k_nuno_step  # Nuno's P+d + G kernel

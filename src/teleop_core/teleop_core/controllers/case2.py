@@ -72,6 +72,12 @@ class Case2Controller(Controller):
     """Case 2 [38], reconstructed: P+d with adaptive gravity compensation (G = Y theta)."""
 
     name = 'case2'
+    family = 'P+d'
+    description = ('Case 2 [38] (reconstructed): P+d + adaptive gravity (linear '
+                   'parameterisation) + force compensation')
+    label = 'Case 2 [38]*'
+    certificates = ()
+    sources = 'Bao et al. 2022 [38], reconstructed (docs/reproduction.md)'
     kind = 3
     gains_type = Case2Gains
     kernel = _k_case2_step

@@ -129,6 +129,11 @@ class Case3Controller(Controller):
     """Case 3 [39], reconstructed: PD+d with an adaptive normalised fuzzy compensator."""
 
     name = 'case3'
+    family = 'P+d'
+    description = 'Case 3 [39] (reconstructed): PD+d + adaptive normalised fuzzy compensation'
+    label = 'Case 3 [39]*'
+    certificates = ()
+    sources = 'Bao et al. 2022 [39], reconstructed (docs/reproduction.md)'
     kind = 4
     gains_type = Case3Gains
     kernel = _k_case3_step

@@ -83,6 +83,11 @@ class FourChannelController(Controller):
     """Lawrence's four-channel architecture (position and force both ways)."""
 
     name = 'fourchannel'
+    family = 'four-channel'
+    description = "Lawrence's four-channel architecture (1993)"
+    label = 'four-channel'
+    certificates = ()
+    sources = 'Lawrence 1993 Fig. 3; Hashtrudi-Zaad & Salcudean 2001 eq. (14)'
     kind = 7
     gains_type = FourChannelGains
     kernel = _k_fourchannel_step

@@ -46,6 +46,11 @@ class NunoController(Controller):
     """Nuno's P+d [24], with or without exact gravity compensation."""
 
     name = 'nuno'
+    family = 'P+d'
+    description = "Nuno's P+d [24], with or without exact gravity compensation"
+    label = 'Nuno P+d [24]'
+    certificates = ()
+    sources = 'Nuno, Ortega, Barabanov & Basanez 2008'
     kind = 1
     gains_type = NunoGains
     kernel = _k_nuno_step

@@ -138,6 +138,12 @@ class ProposedController(Controller):
     """Adaptive P+d with RBF compensation, law (7) with adaptive laws (10)."""
 
     name = 'proposed'
+    family = 'P+d'
+    description = ('adaptive P+d with RBF-network compensation (the paper): law (7), adaptive '
+                   'laws (10)')
+    label = 'proposed (7)'
+    certificates = ('theorem1',)
+    sources = 'Bao et al. 2022 eq. (7), (10)'
     kind = 0
     gains_type = ProposedGains
     kernel = _k_proposed_step

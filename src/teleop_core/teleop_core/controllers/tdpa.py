@@ -114,6 +114,12 @@ class TdpaController(Controller):
     """TDPA: PD position-position coupling, passivity observer and controller on both ports."""
 
     name = 'tdpa'
+    family = 'TDPA'
+    description = ('time-domain passivity approach (Ryu & Preusche 2007) on a PD '
+                   'position-position coupling')
+    label = 'TDPA'
+    certificates = ('passivity',)
+    sources = 'Ryu, Kwon & Hannaford 2004 eq. (5)-(9); Ryu & Preusche 2007 eq. (7); Artigas et al. 2011'
     kind = 6
     gains_type = TdpaGains
     kernel = _k_tdpa_step

@@ -119,6 +119,14 @@ class WaveController(Controller):
     """Wave variables with the time-varying-delay scaling and an optional drift remedy."""
 
     name = 'wave'
+    family = 'wave variables'
+    description = ('wave variables (Niemeyer & Slotine 1991) with the time-varying-delay '
+                   'scaling (Lozano, Chopra & Spong 2002)')
+    label = 'wave variables'
+    certificates = ('passivity',)
+    sources = ('Niemeyer & Slotine 1991 eq. (11)-(12), 2004 (wave filter); Lozano, Chopra & Spong '
+               '2002 eq. (13) (time-varying delay); Chopra, Spong & Lozano 2008 eq. (6) (drift, '
+               'an option)')
     kind = 5
     gains_type = WaveGains
     kernel = _k_wave_step
