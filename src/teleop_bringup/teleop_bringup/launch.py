@@ -554,16 +554,14 @@ def run(scn: Scenario, out: Path, domain_id: int, quiet: bool = False,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from teleop_core.cli import common_scenario_args
+    from teleop_core.cliargs import add_common_args, common_overrides
 
     parser = argparse.ArgumentParser(prog='teleop-launch', description=__doc__.split('\n\n')[0])
-    common_scenario_args(parser)
-    parser.add_argument('--duration', type=float, help='simulated duration [s] (default: the '
-                        "scenario's)")
+    add_common_args(parser, 'scenario', 'set', 'duration', 'controller', 'out', 'quiet',
+                    out='runs/graph-<scenario>-<controller>')
     parser.add_argument('--real-time', action='store_true',
                         help='plant steps on the wall clock (default: sim-time lock-step)')
     parser.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: random 100-200)')
-    parser.add_argument('--out', type=Path, help='output folder (default: runs/graph-<scenario>-<controller>)')
     parser.add_argument('--master-from-bag', type=Path, metavar='BAG',
                         help='replay the master side from a recorded bag through the delay '
                         'channel into a fresh slave side (lock-step)')
@@ -588,8 +586,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                         "loaded the scenario's compiled kernels, which starts the graph about "
                         'twice as fast; the same programs, arguments and environment)')
     parser.add_argument('--no-figures', action='store_true')
-    parser.add_argument('--quiet', action='store_true')
     args = parser.parse_args(argv)
+    try:  # --duration and --controller as every command's overrides, after --set (prepare()
+        # appends --duration's once more, the same value)
+        args.overrides = common_overrides(args)
+    except ScenarioError as exc:
+        print(f'teleop-launch: error: {exc}', file=sys.stderr)
+        return 2
     from teleop_ros.runner import StopFlag
     with StopFlag() as stop:  # from here on, Ctrl-C stops the children cleanly
         return _main(args, stop)
@@ -679,17 +682,17 @@ def _main(args: argparse.Namespace, stop: 'StopFlag') -> int:
 
 
 def params_main(argv: Sequence[str] | None = None) -> int:
-    from teleop_core.cli import common_scenario_args
+    from teleop_core.cliargs import add_common_args, load_common
     from teleop_ros.params import write_params_file
     from teleop_ros.runner import make_executor
 
     parser = argparse.ArgumentParser(prog='teleop-params', description='Write the params YAML '
                                      'that configures the whole graph for a scenario.')
-    common_scenario_args(parser)
+    add_common_args(parser, 'scenario', 'set')
     parser.add_argument('-o', '--output', default='-', help='file (default: stdout)')
     args = parser.parse_args(argv)
     try:
-        scn = load_scenario(args.scenario, args.overrides)
+        scn = load_common(args)
     except ScenarioError as exc:
         print(f'teleop-params: error: {exc}', file=sys.stderr)
         return 2

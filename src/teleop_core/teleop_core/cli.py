@@ -8,10 +8,11 @@ import time
 from pathlib import Path
 from typing import Sequence
 
+from .cliargs import add_common_args, check_laws, law_names, load_common
 from .errors import ScenarioError, SimulationDiverged, TeleopError
 from .metrics import format_table
 from .progress import ProgressLine
-from .scenario import Scenario, load_scenario, scenario_names
+from .scenario import Scenario
 from .schema import describe
 
 __all__ = ['sim_main', 'ProgressBar', 'animation_args', 'write_animation']
@@ -51,13 +52,8 @@ def _parameters_table() -> str:
 
 
 def common_scenario_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument('--scenario', default='paper',
-                        help='built-in scenario name or YAML path (default: paper; built-in: '
-                        + ', '.join(scenario_names()) + ')')
-    parser.add_argument('--set', dest='overrides', action='append', default=[],
-                        metavar='KEY=VALUE',
-                        help='override a scenario key, e.g. --set delay.forward.offset_s=0.5 '
-                        '(repeatable; VALUE is YAML)')
+    """--scenario and --set (:func:`teleop_core.cliargs.add_common_args`)."""
+    add_common_args(parser, 'scenario', 'set')
 
 
 def animation_args(parser: argparse.ArgumentParser) -> None:
@@ -97,12 +93,9 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog='teleop-sim', description='Simulate the delayed bilateral teleoperator '
         '(monolithic, the ROS graph\'s semantics) and write metrics, time series and figures.')
-    common_scenario_args(parser)
-    parser.add_argument('--controller', help='control law on both sides (proposed, nuno, case1, case2, case3); '
-                        'default: the scenario\'s')
-    parser.add_argument('--out', type=Path, help='output folder (default: runs/<scenario>-<controller>)')
+    add_common_args(parser, 'scenario', 'set', 'duration', 'controller', 'out', 'quiet',
+                    out='runs/<scenario>-<controller>')
     parser.add_argument('--no-figures', action='store_true', help='skip the PNG figures')
-    parser.add_argument('--quiet', action='store_true', help='no progress bar')
     parser.add_argument('--list-parameters', action='store_true',
                         help='print every scenario key with its default and unit, then exit')
     animation_args(parser)
@@ -113,10 +106,7 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
     from .report import result_metrics, write_run
     from .simulation import simulate
     try:
-        overrides = list(args.overrides)
-        if args.controller:
-            overrides.append(f'controller.name={args.controller}')
-        scn = load_scenario(args.scenario, overrides)
+        scn = load_common(args)
         out = args.out or Path('runs') / f'{scn.name}-{scn.controller.name}'
         bar = ProgressBar(f'{scn.name}/{scn.controller.name}', enabled=not args.quiet)
         res = simulate(scn, progress=bar)
@@ -160,24 +150,19 @@ def sim_main(argv: Sequence[str] | None = None) -> int:
 
 def compare_main(argv: Sequence[str] | None = None) -> int:
     from .compare import DEFAULT_CONTROLLERS, format_comparison, run_comparison, write_comparison
-    from .controllers import CONTROLLERS
 
     parser = argparse.ArgumentParser(
         prog='teleop-compare', description='Run several control laws on the same scenario and '
         'write comparison.json, comparison.md and figures (the paper\'s Figs. 10-18).')
-    common_scenario_args(parser)
+    add_common_args(parser, 'scenario', 'set', 'out', 'quiet', out='runs/compare-<scenario>')
     parser.add_argument('--controllers', default=','.join(DEFAULT_CONTROLLERS),
-                        help='comma-separated (default: %(default)s)')
-    parser.add_argument('--out', type=Path, help='output folder (default: runs/compare-<scenario>)')
+                        help='comma-separated laws, of ' + ', '.join(law_names())
+                        + ' (default: %(default)s)')
     parser.add_argument('--no-figures', action='store_true')
-    parser.add_argument('--quiet', action='store_true')
     args = parser.parse_args(argv)
-    names = [c.strip() for c in args.controllers.split(',') if c.strip()]
     try:
-        for c in names:
-            if c not in CONTROLLERS:
-                raise ScenarioError('--controllers', c, 'one of ' + ', '.join(sorted(CONTROLLERS)))
-        scn = load_scenario(args.scenario, args.overrides)
+        names = check_laws(c.strip() for c in args.controllers.split(',') if c.strip())
+        scn = load_common(args)
         out = args.out or Path('runs') / f'compare-{scn.name}'
         results = run_comparison(scn, names, progress=lambda name: ProgressBar(
             f'{scn.name}/{name}', enabled=not args.quiet))
@@ -206,11 +191,11 @@ def check_gains_main(argv: Sequence[str] | None = None) -> int:
         prog='teleop-check-gains', description='Decide whether the scenario\'s proposed-law '
         'gains satisfy Theorem 1 (eq. 11) for its delay bounds. Exit status: 0 certified, '
         '1 not certified, 2 bad input.')
-    common_scenario_args(parser)
+    add_common_args(parser, 'scenario', 'set')
     parser.add_argument('--json', action='store_true', help='print the result as JSON')
     args = parser.parse_args(argv)
     try:
-        scn = load_scenario(args.scenario, args.overrides)
+        scn = load_common(args)
         pb = problem_from_scenario(scn)
         cert = certify(pb)
         factor = delay_margin(pb)
@@ -259,7 +244,6 @@ def check_gains_main(argv: Sequence[str] | None = None) -> int:
 
 def sweep_main(argv: Sequence[str] | None = None) -> int:
     from .campaign import ResultStore, Runner, campaign_options, interrupted
-    from .controllers import CONTROLLERS
     from .errors import CampaignIncomplete
     from .sweep import (ALIASES, CHUNK, describe_axes, parse_vary, run_sweep, summary_rows,
                         sweep_definition, write_sweep)
@@ -268,31 +252,27 @@ def sweep_main(argv: Sequence[str] | None = None) -> int:
         prog='teleop-sweep', description='Run a grid (or seeded random samples) of scenarios as '
         'compiled batches, here or on a Dask cluster; write campaign.jsonl as the cells finish, '
         'then sweep.csv and heat maps with the Theorem 1 region on top.')
-    common_scenario_args(parser)
+    add_common_args(parser, 'scenario', 'set', 'out', 'quiet', out='runs/sweep-<scenario>')
     parser.add_argument('--vary', action='append', default=[], metavar='NAME=LO:HI:COUNT',
                         help='an axis (repeatable); NAME is a scenario key or one of '
                         + ', '.join(ALIASES) + '; log:LO:HI:COUNT for a log axis')
-    parser.add_argument('--controllers', default='proposed', help='comma-separated (default: proposed)')
+    parser.add_argument('--controllers', default='proposed', help='comma-separated laws, of '
+                        + ', '.join(law_names()) + ' (default: %(default)s)')
     parser.add_argument('--samples', type=int, help='seeded uniform samples instead of a grid')
     parser.add_argument('--seed', type=int, default=0)
     parser.add_argument('--chunk', type=int, default=CHUNK,
                         help=f'points per task, one compiled batch (default {CHUNK})')
-    parser.add_argument('--out', type=Path, help='output folder (default: runs/sweep-<scenario>)')
-    parser.add_argument('--quiet', action='store_true', help='no progress lines')
     campaign_options(parser)
     args = parser.parse_args(argv)
-    names = [c.strip() for c in args.controllers.split(',') if c.strip()]
     store = None
     try:
-        for c in names:
-            if c not in CONTROLLERS:
-                raise ScenarioError('--controllers', c, 'one of ' + ', '.join(sorted(CONTROLLERS)))
+        names = check_laws(c.strip() for c in args.controllers.split(',') if c.strip())
         axes = [parse_vary(v) for v in args.vary]
         if args.samples is not None and args.samples < 1:
             raise ScenarioError('--samples', args.samples, 'an integer >= 1')
         if args.chunk < 1:
             raise ScenarioError('--chunk', args.chunk, 'an integer >= 1')
-        scn = load_scenario(args.scenario, args.overrides)
+        scn = load_common(args)
         out = args.out or Path('runs') / f'sweep-{scn.name}'
         runner = Runner(args.scheduler, args.workers, timeout_s=args.connect_timeout)
         if not axes:
