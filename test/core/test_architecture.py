@@ -1,5 +1,6 @@
 """Models and laws meet in joint space: the imports point one way, and the fused dispatch runs
-every registered law's own kernel."""
+every registered law's own kernel. The test suite writes each of its helpers once
+(test/helpers.py)."""
 
 from __future__ import annotations
 
@@ -17,6 +18,17 @@ from teleop_core.models.planar import ArmParams, PlanarArm
 PKG = Path(teleop_core.__file__).parent
 LAWS = sorted(p for p in (PKG / 'controllers').glob('*.py')
               if p.stem not in ('__init__', 'base', '_dispatch'))
+TESTS = Path(__file__).resolve().parents[1]
+SHARED = TESTS / 'helpers.py'
+#: the names the copies of the shared helpers went by before they were shared
+FORMER_NAMES = {'wait_for', 'wait_stepping'}
+#: how a copy of ``exe`` finds an executable
+LOOKUP = 'get_package_prefix'
+#: copies left in modules that were being edited elsewhere when the helpers were shared: each
+#: is to be replaced by its helper, and none of these modules may add another
+PENDING = {'node/test_player.py': {'_wait_for', LOOKUP},
+           'system/test_record.py': {'_wait_stepping', LOOKUP},
+           'system/test_record_complete.py': {LOOKUP}}
 
 
 def _imports(path: Path) -> set[str]:
@@ -92,3 +104,80 @@ def test_the_dispatch_runs_each_laws_own_kernel(name, n):
         _dispatch._k_estimate_norms(cls.kind, twin.params, twin.state, n, b)
         a[:] = ctrl.estimate_norms()
         np.testing.assert_array_equal(a, b)
+
+
+def shared_helpers(path: Path = SHARED) -> set[str]:
+    """The names in the shared module's ``__all__``."""
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, ast.Assign) and any(getattr(t, 'id', '') == '__all__'
+                                                for t in node.targets):
+            return set(ast.literal_eval(node.value))
+    raise AssertionError(f'{path} has no __all__')
+
+
+def helper_copies(path: Path, shared: set[str]) -> set[str]:
+    """What in ``path`` copies a shared helper: each function named as one (leading
+    underscores aside) or as a copy was named before, and ``get_package_prefix`` if the module
+    looks executables up itself."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            if node.name.lstrip('_') in shared | FORMER_NAMES:
+                found.add(node.name)
+        elif isinstance(node, ast.ImportFrom):
+            if any(a.name == LOOKUP for a in node.names):
+                found.add(LOOKUP)
+        elif isinstance(node, ast.Attribute) and node.attr == LOOKUP:
+            found.add(LOOKUP)
+    return found
+
+
+def copies_in(root: Path, shared_module: Path) -> dict[str, set[str]]:
+    """``{path: copies}`` for every Python file under ``root`` but the shared module, beyond
+    the copies PENDING allows."""
+    shared = shared_helpers(shared_module)
+    out = {}
+    for path in sorted(root.rglob('*.py')):
+        if path == shared_module:
+            continue
+        rel = path.relative_to(root).as_posix()
+        extra = helper_copies(path, shared) - PENDING.get(rel, set())
+        if extra:
+            out[rel] = extra
+    return out
+
+
+def test_the_shared_helpers_are_defined_there():
+    """Every name in test/helpers.py's ``__all__`` is a function of that module, with a
+    docstring."""
+    defs = {n.name: n for n in ast.parse(SHARED.read_text()).body
+            if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))}
+    names = shared_helpers()
+    assert {'exe', 'wait_until', 'wait_for_text'} <= names
+    for name in names:
+        assert name in defs and ast.get_docstring(defs[name]), name
+
+
+def test_no_test_module_copies_a_shared_helper():
+    """No module under test/ defines its own ``exe``, ``wait_for_text`` or any other helper of
+    test/helpers.py (nor one by a name a copy had, ``_wait_for``, ``_wait_stepping``), nor
+    looks executables up with get_package_prefix: each helper is written once."""
+    assert copies_in(TESTS, SHARED) == {}
+
+
+def test_the_scan_finds_a_copy(tmp_path):
+    """The scan above is not blind: a private ``_exe``, a ``_wait_for`` and a
+    get_package_prefix lookup are found, a module importing the helpers is not."""
+    shared = tmp_path / 'helpers.py'
+    shared.write_text("__all__ = ['exe', 'wait_for_text']\n\n\ndef exe(pkg, name):\n"
+                      "    from ament_index_python.packages import get_package_prefix\n"
+                      "    return get_package_prefix(pkg)\n")
+    (tmp_path / 'sub').mkdir()
+    (tmp_path / 'sub' / 'test_copy.py').write_text(
+        'import ament_index_python.packages as aip\n\n\n'
+        'def _exe(pkg, name):\n    return aip.get_package_prefix(pkg)\n\n\n'
+        'def _wait_for(path, text):\n    pass\n')
+    (tmp_path / 'test_clean.py').write_text(
+        'from helpers import exe, wait_for_text\n\n\n'
+        'def _wait_for_recording(path):\n    wait_for_text(path, exe, 1)\n')
+    assert copies_in(tmp_path, shared) == {'sub/test_copy.py': {'_exe', '_wait_for', LOOKUP}}

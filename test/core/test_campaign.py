@@ -10,12 +10,11 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-from ament_index_python.packages import get_package_prefix
 
+from helpers import exe, on_path
 from teleop_core.benchmark import run_suite
 from teleop_core.campaign import ResultStore, Runner, Task, run_campaign
 from teleop_core.cli import sweep_main
@@ -27,15 +26,6 @@ from teleop_core.sweep import _BATCH_FIELDS, parse_vary, run_sweep
 pytestmark = pytest.mark.xdist_group('dask')
 
 AXES = ['kp=2:12:3', 'delay_scale=0.5:1.5:2']
-
-
-def _exe(name: str) -> str:
-    return str(Path(get_package_prefix('teleop_core')) / 'lib' / 'teleop_core' / name)
-
-
-def _on_path(name: str) -> str:
-    """The command as a user without ros2cli runs it: install/teleop_core/bin, on PATH."""
-    return str(Path(get_package_prefix('teleop_core')) / 'bin' / name)
 
 
 def _sweep(runner, store=None, chunk=2, **kw):
@@ -113,9 +103,10 @@ def test_resume_after_an_interrupt(tmp_path):
     # 24 points, 72 tasks of about 0.05-0.1 s each: the interrupt comes with most to do
     args = ['--set', 'duration_s=10', '--vary', 'kp=2:12:6', '--vary', 'delay_scale=0.5:1.5:4',
             '--controllers', 'proposed,nuno', '--chunk', '1', '--out', str(out)]
+    sweep = exe('teleop_core', 'teleop-sweep')
     # SIGINT as a terminal sends it (a pytest-xdist worker ignores SIGINT, and a child that
     # starts with it ignored would never see Ctrl-C)
-    p = subprocess.Popen([_exe('teleop-sweep'), *args, '--workers', '2'], stdout=subprocess.PIPE,
+    p = subprocess.Popen([sweep, *args, '--workers', '2'], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True,
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     lines = out / 'campaign.jsonl'
@@ -133,7 +124,7 @@ def test_resume_after_an_interrupt(tmp_path):
     assert 3 <= len(kept) < 72
     with lines.open('a') as fh:  # a record cut short by the interrupt is run again
         fh.write('{"key": "nuno/23", "val')
-    r = subprocess.run([_exe('teleop-sweep'), *args, '--resume'], capture_output=True, text=True,
+    r = subprocess.run([sweep, *args, '--resume'], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr
     assert f'resuming: {len(kept)} tasks' in r.stderr
@@ -176,9 +167,9 @@ def test_sweep_on_workers_from_the_command_on_path(tmp_path):
     workers start (a spawned worker imports the command's own script, which must not run the
     sweep again) and the sweep ends with status 0."""
     out = tmp_path / 's'
-    p = subprocess.run([_on_path('teleop-sweep'), '--set', 'duration_s=1', '--vary', 'kp=2:4:2',
-                        '--workers', '2', '--out', str(out)], capture_output=True, text=True,
-                       timeout=300)
+    p = subprocess.run([on_path('teleop_core', 'teleop-sweep'), '--set', 'duration_s=1',
+                        '--vary', 'kp=2:4:2', '--workers', '2', '--out', str(out)],
+                       capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     assert 'Traceback' not in p.stderr, p.stderr
     assert (out / 'sweep.csv').exists()
@@ -189,8 +180,9 @@ def test_benchmark_cli_on_workers_and_resume(tmp_path):
     stderr (the local cluster stopped with it), writes campaign.json(l); --resume reruns
     nothing."""
     out = tmp_path / 'b'
-    args = [_on_path('teleop-benchmark'), '--controllers', 'tdpa', '--scenarios', 'free',
-            '--delays', 'const:0', 'paper:1', '--no-bisect', '--no-figures', '--out', str(out)]
+    args = [on_path('teleop_core', 'teleop-benchmark'), '--controllers', 'tdpa', '--scenarios',
+            'free', '--delays', 'const:0', 'paper:1', '--no-bisect', '--no-figures', '--out',
+            str(out)]
     p = subprocess.run([*args, '--workers', '2'], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     for word in ('terminate called', 'Fatal Python error', 'Traceback'):  # the cluster's end

@@ -3,27 +3,21 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
-from pathlib import Path
 
 import numpy as np
-from ament_index_python.packages import get_package_prefix
 
+from helpers import exe
 from teleop_core.report import timeseries_columns
 
-
-def _exe() -> str:
-    path = Path(get_package_prefix('teleop_core')) / 'lib' / 'teleop_core' / 'teleop-sim'
-    assert os.access(path, os.X_OK), path
-    return str(path)
+SIM = exe('teleop_core', 'teleop-sim')
 
 
 def test_teleop_sim_writes_everything(tmp_path):
     """A paper run prints the table and writes metrics.json, timeseries.csv, scenario.yaml and
     the six figures; the resolved scenario repeats the run exactly."""
     out = tmp_path / 'run'
-    p = subprocess.run([_exe(), '--scenario', 'paper', '--set', 'duration_s=6', '--out', str(out)],
+    p = subprocess.run([SIM, '--scenario', 'paper', '--set', 'duration_s=6', '--out', str(out)],
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     assert 'steady-state RMS [rad]' in p.stdout and str(out) in p.stdout
@@ -40,7 +34,7 @@ def test_teleop_sim_writes_everything(tmp_path):
                 'delays', 'operator_force'):
         assert (out / f'{fig}.png').stat().st_size > 10_000, fig
     out2 = tmp_path / 'again'
-    p2 = subprocess.run([_exe(), '--scenario', str(out / 'scenario.yaml'), '--out', str(out2),
+    p2 = subprocess.run([SIM, '--scenario', str(out / 'scenario.yaml'), '--out', str(out2),
                          '--no-figures', '--quiet'], capture_output=True, text=True, timeout=300)
     assert p2.returncode == 0, p2.stderr
     m2 = json.loads((out2 / 'metrics.json').read_text())
@@ -49,7 +43,7 @@ def test_teleop_sim_writes_everything(tmp_path):
 
 def test_teleop_sim_bad_input_is_one_clear_line(tmp_path):
     """A bad --set exits 2 with the key, value and expectation, and no traceback."""
-    p = subprocess.run([_exe(), '--set', 'delay.forward.offset_s=-1', '--out', str(tmp_path)],
+    p = subprocess.run([SIM, '--set', 'delay.forward.offset_s=-1', '--out', str(tmp_path)],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2
     assert 'delay.forward.offset_s: got -1' in p.stderr
@@ -57,6 +51,6 @@ def test_teleop_sim_bad_input_is_one_clear_line(tmp_path):
 
 
 def test_teleop_sim_lists_parameters():
-    p = subprocess.run([_exe(), '--list-parameters'], capture_output=True, text=True, timeout=60)
+    p = subprocess.run([SIM, '--list-parameters'], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0
     assert 'controller.proposed.damping = [10.0] [N m s/rad]' in p.stdout

@@ -17,12 +17,11 @@ from __future__ import annotations
 import json
 import math
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
-from ament_index_python.packages import get_package_prefix
 
+from helpers import exe
 from teleop_core.errors import ScenarioError
 from teleop_core.scenario import load_scenario
 from teleop_core.theorem1 import (GainProblem, certify, classic_pd_condition, delay_margin,
@@ -81,20 +80,17 @@ def test_unequal_p_rejected():
         problem_from_scenario(scn)
 
 
-def _exe() -> str:
-    return str(Path(get_package_prefix('teleop_core')) / 'lib' / 'teleop_core' / 'teleop-check-gains')
-
-
 def test_cli_exit_codes():
     """0 certified (paper), 1 not certified (delays x 10), 2 bad input."""
-    ok = subprocess.run([_exe()], capture_output=True, text=True, timeout=120)
+    check_gains = exe('teleop_core', 'teleop-check-gains')
+    ok = subprocess.run([check_gains], capture_output=True, text=True, timeout=120)
     assert ok.returncode == 0, ok.stderr
     assert 'verdict: certified' in ok.stdout and 'witness: lambda =' in ok.stdout
     assert 'delay margin' in ok.stdout and 'classic P+d condition' in ok.stdout
-    bad = subprocess.run([_exe(), '--set', 'delay.scale=10', '--json'], capture_output=True,
+    bad = subprocess.run([check_gains, '--set', 'delay.scale=10', '--json'], capture_output=True,
                          text=True, timeout=120)
     assert bad.returncode == 1
     assert json.loads(bad.stdout)['certified'] is False
-    err = subprocess.run([_exe(), '--set', 'delay.scale=-1'], capture_output=True, text=True,
+    err = subprocess.run([check_gains, '--set', 'delay.scale=-1'], capture_output=True, text=True,
                          timeout=60)
     assert err.returncode == 2 and 'delay.scale: got -1' in err.stderr

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ament_index_python.packages import get_package_prefix
 
+from helpers import exe
 from teleop_core.campaign import Runner
 from teleop_core.scenario import load_scenario
 from teleop_core.sweep import certified_at
@@ -67,21 +67,20 @@ def test_cli_continues_the_study_and_writes_a_usable_scenario(tmp_path):
     scn = load_scenario(str(out / 'best.yaml'))
     assert scn.controller.name == 'nuno'
     assert scn.controller.nuno.damping == (pytest.approx(float(best[1]), rel=1e-8),)
-    exe = Path(get_package_prefix('teleop_core')) / 'lib' / 'teleop_core'
-    sim = subprocess.run([str(exe / 'teleop-sim'), '--scenario', str(out / 'best.yaml'),
+    sim = subprocess.run([exe('teleop_core', 'teleop-sim'), '--scenario', str(out / 'best.yaml'),
                           '--out', str(tmp_path / 'sim'), '--no-figures'], capture_output=True,
                          text=True, timeout=300)
     assert sim.returncode == 0, sim.stderr
     # teleop-launch loads its --scenario as teleop-params does
-    launch_exe = Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup'
-    params = subprocess.run([str(launch_exe / 'teleop-params'), '--scenario', str(out / 'best.yaml'),
-                             '-o', str(tmp_path / 'params.yaml')], capture_output=True, text=True,
-                            timeout=120)
+    params = subprocess.run([exe('teleop_bringup', 'teleop-params'), '--scenario',
+                             str(out / 'best.yaml'), '-o', str(tmp_path / 'params.yaml')],
+                            capture_output=True, text=True, timeout=120)
     assert params.returncode == 0, params.stderr
     assert str(best[1])[:6] in (tmp_path / 'params.yaml').read_text()
-    bench = subprocess.run([str(exe / 'teleop-benchmark'), '--gains', str(out / 'best.yaml'),
-                            '--controllers', 'nuno', '--scenarios', 'free', '--delays', 'paper:1',
-                            '--no-bisect', '--no-figures', '--out', str(tmp_path / 'bench')],
+    bench = subprocess.run([exe('teleop_core', 'teleop-benchmark'), '--gains',
+                            str(out / 'best.yaml'), '--controllers', 'nuno', '--scenarios',
+                            'free', '--delays', 'paper:1', '--no-bisect', '--no-figures', '--out',
+                            str(tmp_path / 'bench')],
                            capture_output=True, text=True, timeout=300)
     assert bench.returncode == 0, bench.stderr
     assert 'controller.nuno.damping=' in (tmp_path / 'bench' / 'results.json').read_text()

@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from ament_index_python.packages import get_package_prefix
 
+from helpers import bag_series, exe, mode_events, wait_for_text
 from node_logs import log_time, mode_log
 from reliability_report import record
 from teleop_bag.reader import BagReader
@@ -176,20 +176,6 @@ def link(tmp_path):
         lk.close()
 
 
-def _exe(pkg: str, name: str) -> str:
-    return str(Path(get_package_prefix(pkg)) / 'lib' / pkg / name)
-
-
-def _wait_for(path: Path, text: str, timeout: float) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if path.exists() and text in path.read_text():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f'{text!r} never appeared in {path}:\n' +
-                         (path.read_text()[-2000:] if path.exists() else '(no log)'))
-
-
 @pytest.mark.parametrize('rep', range(REPEATS))
 @pytest.mark.parametrize('reliability', ['reliable', 'best_effort'])
 def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domain_id):
@@ -225,17 +211,17 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
 
     node_args = ['--ros-args', '--params-file', str(params)]
     try:
-        start('s', 'recorder', [_exe('teleop_bag', 'recorder'), '--ros-args', '--params-file',
+        start('s', 'recorder', [exe('teleop_bag', 'recorder'), '--ros-args', '--params-file',
                                 str(params), '-p', f'bag:={bag}'])
-        start('m', 'plant_master', [_exe('plant_sim', 'plant_sim'), *node_args, '-p',
+        start('m', 'plant_master', [exe('plant_sim', 'plant_sim'), *node_args, '-p',
                                     'graph.plant_sides:=master', '-r', '__node:=plant_master'])
-        start('s', 'plant_slave', [_exe('plant_sim', 'plant_sim'), *node_args, '-p',
+        start('s', 'plant_slave', [exe('plant_sim', 'plant_sim'), *node_args, '-p',
                                    'graph.plant_sides:=slave', '-r', '__node:=plant_slave'])
-        start('m', 'relay', [_exe('delay_channel', 'relay'), *node_args])
-        start('m', 'master_controller', [_exe('teleop_master', 'master_controller'), *node_args])
-        start('s', 'slave_controller', [_exe('teleop_slave', 'slave_controller'), *node_args])
+        start('m', 'relay', [exe('delay_channel', 'relay'), *node_args])
+        start('m', 'master_controller', [exe('teleop_master', 'master_controller'), *node_args])
+        start('s', 'slave_controller', [exe('teleop_slave', 'slave_controller'), *node_args])
         for plant in ('plant_master', 'plant_slave'):
-            _wait_for(logs / f'{plant}.log', 'stepping', 120)
+            wait_for_text(logs / f'{plant}.log', 'stepping', 120)
         t0 = time.time()
         applied = []
         for at, setting in PHASES:
@@ -267,11 +253,8 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
         counts[raw.topic] = counts.get(raw.topic, 0) + 1
     assert sum(counts.values()) == meta['message_count'] == reader.summary().statistics.message_count
 
-    def series(topic):
-        return [(r.log_time_ns * 1e-9, m) for r, m in reader.decoded(topics=[topic])]
-
     # the master side's topics crossed the link: their arrival minus stamp is the link delay
-    mjs = series('/master/joint_states')
+    mjs = bag_series(reader, '/master/joint_states')
     assert len(mjs) > 1000, counts
     lat = np.array([t - (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) for t, m in mjs
                     if applied[0][0] + 0.3 < t < cut_wall - 0.1])
@@ -285,7 +268,7 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
     assert after, 'nothing crossed the link after it was restored'
     # the slave controller (remote host) went to safe mode and back: the mode topic is in the
     # bag, and the controller's own log (its clock; the recorder may lag) says when
-    recorded = {m.data for t, m in series('/slave/controller/mode')}
+    recorded = {m.data for t, m in bag_series(reader, '/slave/controller/mode')}
     assert recorded == {'safe', 'normal'}, recorded
     modes = mode_log(logs / 'slave_controller.log')
 
@@ -299,9 +282,9 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
     assert normal, modes
     # the master side's safe period too, though the master controller is across the link:
     # every change is kept and sent once the link returns, stamped with its switch time
-    assert {m.data for t, m in series('/master/controller/mode')} >= {'safe', 'normal'}
-    events = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.status[0].message)
-              for t, m in series('/master/controller/mode_events')]
+    assert {m.data for t, m in bag_series(reader, '/master/controller/mode')} >= {'safe', 'normal'}
+    events = [(ts, word) for ts, word, _ in
+              mode_events([m for _, m in bag_series(reader, '/master/controller/mode_events')])]
     assert any(word == 'safe' and cut_wall - 0.5 < ts < restore_wall + 0.5
                for ts, word in events), (cut_wall, restore_wall, events)
     # no start-up trip: the channel's delay at t = 0 (d_m(0) 0.3 s, d_s(0) 0.28 s, plus the
@@ -317,9 +300,7 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
              for side in ('master', 'slave')}
     skews = {}
     for side, other in (('master', 'slave'), ('slave', 'master')):
-        evs = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.status[0].message,
-                {kv.key: kv.value for kv in m.status[0].values})
-               for t, m in series(f'/{side}/controller/mode_events')]
+        evs = mode_events([m for _, m in bag_series(reader, f'/{side}/controller/mode_events')])
         assert evs and evs[0][1] == 'normal', (side, evs)
         skews[side] = began[other] - evs[0][0]  # (the first event: its first local state)
         early = [e for e in evs if e[1] == 'safe' and e[0] < cut_wall - 0.5]
@@ -331,7 +312,7 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
     # recovery: the sides track again (master states interpolated to the slave's stamps)
     def by_stamp(topic):
         rows = [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, *m.position)
-                for _, m in series(topic)]
+                for _, m in bag_series(reader, topic)]
         return np.array(sorted(rows))
     qm, qs = by_stamp('/master/joint_states'), by_stamp('/slave/joint_states')
     sel = (qs[:, 0] > restore_wall + 8.0) & (qs[:, 0] < restore_wall + 10.0)
@@ -346,7 +327,7 @@ def test_two_hosts_over_an_impaired_link(reliability, rep, link, tmp_path, domai
               else f'safe mode after {entered[0] - cut_wall:.3f} s')
     # stable: both arms finite and bounded
     for side in ('master', 'slave'):
-        q = np.array([m.position for _, m in series(f'/{side}/joint_states')])
+        q = np.array([m.position for _, m in bag_series(reader, f'/{side}/joint_states')])
         assert q.size and np.all(np.isfinite(q)) and np.abs(q).max() < 2 * np.pi, side
     ticks = {}
     for plant in ('plant_master', 'plant_slave'):

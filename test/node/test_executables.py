@@ -4,25 +4,18 @@ it publishes anything, with an error naming the parameter."""
 
 from __future__ import annotations
 
-import os
 import subprocess
 from pathlib import Path
 
 import pytest
 import yaml
-from ament_index_python.packages import get_package_prefix
 
+from helpers import exe
 from teleop_core.scenario import load_scenario, scenario_dict
 from teleop_ros.params import write_params_file
 
 NODES = [('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
          ('teleop_master', 'master_controller'), ('teleop_slave', 'slave_controller')]
-
-
-def exe(pkg: str, name: str) -> str:
-    path = Path(get_package_prefix(pkg)) / 'lib' / pkg / name
-    assert os.access(path, os.X_OK), path
-    return str(path)
 
 
 @pytest.mark.parametrize('pkg, name', NODES)

@@ -8,10 +8,10 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
-from ament_index_python.packages import get_package_prefix
+
+from helpers import exe
 
 ABORT = ('terminate called', 'Fatal Python error', 'Traceback')
 NODES = [('plant_sim', 'plant_sim'), ('delay_channel', 'relay'),
@@ -22,12 +22,6 @@ COMMANDS = [('teleop_core', 'teleop-sim'), ('teleop_core', 'teleop-compare'),
             ('teleop_core', 'teleop-benchmark'), ('teleop_core', 'teleop-tune'),
             ('teleop_bringup', 'teleop-launch'), ('teleop_bringup', 'teleop-params'),
             ('teleop_bag', 'teleop-bag')]
-
-
-def exe(pkg: str, name: str) -> str:
-    prefix = Path(get_package_prefix(pkg))
-    path = prefix / 'lib' / pkg / name
-    return str(path if path.exists() else prefix / 'bin' / name)
 
 
 def _ok(cmd: list[str], timeout: float = 300, **kw) -> subprocess.CompletedProcess:

@@ -14,13 +14,11 @@ At least 10,000 messages per node type (asserted).
 from __future__ import annotations
 
 import math
-import os
 import time
 from typing import Any
 
 import numpy as np
 import pytest
-import rclpy
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from geometry_msgs.msg import WrenchStamped
@@ -30,6 +28,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 from delay_channel.relay_node import Relay
+from helpers import localhost_context
 from plant_sim.plant_node import PlantSim
 from reliability_report import record
 from teleop_core.scenario import load_scenario
@@ -60,17 +59,9 @@ def context():
     # nothing is spun, so no message leaves the process; the participants still announce
     # themselves, so: a domain no other test takes (conftest hands out 100..232), on localhost
     global _ctx
-    saved = os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    _ctx = Context()
-    rclpy.init(context=_ctx, domain_id=97)
-    yield _ctx
-    rclpy.try_shutdown(context=_ctx)
+    with localhost_context(97) as _ctx:
+        yield _ctx
     _ctx = None
-    if saved is None:
-        os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
-    else:
-        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = saved
 
 
 def _params(mode: str, extra: tuple[str, ...] = ()) -> list[Parameter]:

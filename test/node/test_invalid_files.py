@@ -8,17 +8,11 @@ from __future__ import annotations
 
 import os
 import subprocess
-from pathlib import Path
 
 import pytest
-from ament_index_python.packages import get_package_prefix
 
+from helpers import exe
 from reliability_report import record
-
-
-def exe(pkg: str, name: str) -> str:
-    return str(Path(get_package_prefix(pkg)) / 'lib' / pkg / name)
-
 
 FILES = {
     'wrong_type.yaml': 'duration_s: abc\n',

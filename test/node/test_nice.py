@@ -11,14 +11,10 @@ import time
 from pathlib import Path
 
 import pytest
-from ament_index_python.packages import get_package_prefix
 
+from helpers import exe
 from teleop_core.scenario import load_scenario
 from teleop_ros.params import write_params_file
-
-
-def _exe(pkg: str, name: str) -> str:
-    return str(Path(get_package_prefix(pkg)) / 'lib' / pkg / name)
 
 
 def _niceness_at_exit(cmd: list[str], ready: str, params: Path, log: Path) -> tuple[int, str]:
@@ -60,7 +56,7 @@ def test_nodes_other_than_the_plant_give_way_in_real_time(mode, nice, tmp_path, 
                       str(params))
     base = os.getpriority(os.PRIO_PROCESS, 0)
     for label, (pkg, name, ready) in NODES.items():
-        cmd = [_exe(pkg, name)] + (['master'] if name == 'site' else [])
+        cmd = [exe(pkg, name)] + (['master'] if name == 'site' else [])
         got, text = _niceness_at_exit(cmd, ready, params, tmp_path / f'{label}.log')
         gives_way = mode == 'realtime' and label not in ('plant_sim', 'site')
         want = base + nice if gives_way else base

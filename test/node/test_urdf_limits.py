@@ -4,14 +4,11 @@ velocity limits; planar arms keep the scalar bounds."""
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 import pytest
-import rclpy
-from rclpy.context import Context
 from rclpy.node import Node
 
+from helpers import localhost_context
 from teleop_core.scenario import load_scenario
 from teleop_ros.conversions import make_joint_state
 from teleop_ros.validation import InputGuard, joint_bounds
@@ -22,18 +19,10 @@ READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 
 @pytest.fixture(scope='module')
 def guard():
-    saved = os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE')
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=96)  # nothing is spun; a domain no other test takes
-    node = Node('guard_test', context=ctx)
-    yield InputGuard(node, load_scenario('panda'))
-    node.destroy_node()
-    rclpy.try_shutdown(context=ctx)
-    if saved is None:
-        os.environ.pop('ROS_AUTOMATIC_DISCOVERY_RANGE', None)
-    else:
-        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = saved
+    with localhost_context(96) as ctx:  # nothing is spun; a domain no other test takes
+        node = Node('guard_test', context=ctx)
+        yield InputGuard(node, load_scenario('panda'))
+        node.destroy_node()
 
 
 def _state(q, qd):

@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rclpy
-from ament_index_python.packages import get_package_prefix
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 
+from helpers import bag_series, exe, mode_events, wait_for_text
 from node_logs import log_time, mode_log
 from reliability_report import record
 from teleop_bag.reader import BagReader
@@ -42,7 +42,7 @@ from teleop_ros.runner import make_executor
 #: wall-clock timing matters here: run one at a time (conftest, Makefile)
 pytestmark = pytest.mark.timing
 
-LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
+LAUNCH = exe('teleop_bringup', 'teleop-launch')
 #: long enough for the respawn: teleop-launch releases a standby forked at the start (its
 #: commands were back 1.3 s after the kill here); from its executable, a controller started
 #: beside a busy 1 kHz real-time graph took 6-10 s to be ready on this 2-core machine
@@ -53,27 +53,8 @@ WATCHDOG = 0.2
 SIDES = ('master', 'slave')
 
 
-def _wait_for(path: Path, text: str, timeout: float) -> float:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if path.exists() and text in path.read_text():
-            return time.monotonic()
-        time.sleep(0.02)
-    raise AssertionError(f'{text!r} never appeared in {path}')
-
-
 def _pid(logs: Path, label: str) -> int:
     return int((logs / f'{label}.pid').read_text())
-
-
-def _series(reader: BagReader, topic: str) -> list[tuple[float, object]]:
-    return [(raw.log_time_ns * 1e-9, msg) for raw, msg in reader.decoded(topics=[topic])]
-
-
-def _events(msgs: list[object]) -> list[tuple[float, str, dict[str, str]]]:
-    """(stamp [s] on the controller's clock, 'safe' or 'normal', values) of mode_events."""
-    return [(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.status[0].message,
-             {kv.key: kv.value for kv in m.status[0].values}) for m in msgs]
 
 
 def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
@@ -85,7 +66,7 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
                              '--set', f'safety.watchdog_timeout_s={WATCHDOG}'],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        t0 = _wait_for(logs / 'plant_sim.log', 'stepping', 120)
+        t0 = wait_for_text(logs / 'plant_sim.log', 'stepping', 120, poll=0.02)
         wall0 = time.time()
         time.sleep(max(0.0, t0 + CUT_AT - time.monotonic()))
         relay = _pid(logs, 'relay')
@@ -114,7 +95,8 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     rows = []
     for side in ('master', 'slave'):
         # the mode topic is in the bag, both values after the cut (log time: the recorder's)
-        recorded = {m.data for t, m in _series(reader, f'/{side}/controller/mode') if t > cut_wall}
+        recorded = {m.data for t, m in bag_series(reader, f'/{side}/controller/mode')
+                    if t > cut_wall}
         assert recorded == {'safe', 'normal'}, (side, recorded)
         # when it switched: the controller's own log (its wall clock; the recorder may lag)
         seq = mode_log(logs / f'{side}_controller.log')
@@ -148,9 +130,9 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     # 2-core machine, where the starved relay has stalled the master's channel past the
     # watchdog. Those trips are silences after messages flowed: reason silent.)
     for side in SIDES:
-        words = [m.data for _, m in _series(reader, f'/{side}/controller/mode')]
+        words = [m.data for _, m in bag_series(reader, f'/{side}/controller/mode')]
         assert words[:3] == ['normal', 'safe', 'normal'], (side, words)
-        events = _events([m for _, m in _series(reader, f'/{side}/controller/mode_events')])
+        events = mode_events([m for _, m in bag_series(reader, f'/{side}/controller/mode_events')])
         through_cut = [e for e in events if e[0] < restore_wall]
         assert [e[1] for e in through_cut] == ['normal', 'safe'], (side, events)
         assert through_cut[0][2]['reason'] == 'waiting', (side, events)
@@ -165,7 +147,7 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
 
     def gaps(topic: str, after: float = 0.0, by_stamp: bool = False) -> tuple[int, float]:
         ts = np.array([(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9) if by_stamp else t
-                       for t, m in _series(reader, topic) if t >= after])
+                       for t, m in bag_series(reader, topic) if t >= after])
         return ts.size, float(np.diff(ts).max()) if ts.size > 1 else float('inf')
 
     start = wall0 + 0.5
@@ -176,7 +158,7 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     # recorder's log time: a recorder behind a busy real-time graph took the old controller's
     # last commands 1.8 s after the kill
     cmds = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-                     for _, m in _series(reader, '/slave/effort_command')])
+                     for _, m in bag_series(reader, '/slave/effort_command')])
     # the controller's silence: the first gap in its commands around the kill longer than
     # half a second (a new controller may still pause once while it warms up, so this need
     # not be the longest gap)
@@ -192,14 +174,14 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
     # real time): a good share of the window's ticks are there (a small machine may still
     # stall it while the new process starts)
     stamps = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9
-                       for _, m in _series(reader, '/slave/joint_states')])
+                       for _, m in bag_series(reader, '/slave/joint_states')])
     window = (kill_wall + 0.2, kill_wall + resumed - 0.2)
     ticks = int(np.count_nonzero((stamps > window[0]) & (stamps < window[1])))
     share = ticks / ((window[1] - window[0]) / 1e-3)
     assert share > 0.25, (ticks, window, gap_js)
     # the arms stayed bounded and finite
     for side in ('master', 'slave'):
-        q = np.array([m.position for _, m in _series(reader, f'/{side}/joint_states')])
+        q = np.array([m.position for _, m in bag_series(reader, f'/{side}/joint_states')])
         assert np.all(np.isfinite(q)) and np.abs(q).max() < 2 * np.pi, side
     detected = [log_time(ln) for ln in plant_log.splitlines() if 'no valid slave command' in ln]
     detected = [t for t in detected if t > kill_wall]
@@ -211,7 +193,7 @@ def test_channel_cut_and_controller_restart_in_real_time(tmp_path, domain_id):
                  'back to normal after [s]': resumed})
     # the diagnostics are in the bag: every node's counts, the watchdog trips among them
     trips: dict[str, int] = {}
-    for _, arr in _series(reader, '/diagnostics'):
+    for _, arr in bag_series(reader, '/diagnostics'):
         for st in arr.status:
             kv = {k.key: k.value for k in st.values}
             assert 'rejected_total' in kv, st.name
@@ -265,13 +247,13 @@ def test_a_channel_that_never_delivers_trips_as_never_connected(tmp_path, domain
                 any(m.status[0].message == 'safe' for m in received[side]) for side in SIDES):
             executor.spin_once(timeout_sec=0.05)
             assert graph.plant_exit() in (None, 0), graph.tail(graph.child('plant_sim'))
-            assert time.monotonic() < deadline, {s: _events(m) for s, m in received.items()}
+            assert time.monotonic() < deadline, {s: mode_events(m) for s, m in received.items()}
     finally:
         graph.stop()
         node.destroy_node()
     assert 'graph connected; stepping' in (tmp_path / 'logs' / 'plant_sim.log').read_text()
     for side in SIDES:
-        events = _events(received[side])
+        events = mode_events(received[side])
         assert [e[1] for e in events] == ['normal', 'safe'], (side, events)
         start, trip = events[0][2], events[1][2]
         assert start['reason'] == 'waiting' and start['watchdog_trips'] == '0', (side, events)

@@ -124,15 +124,12 @@ def test_live_beside_the_recorder(tmp_path, domain_id):
     """teleop-launch --record BAG --foxglove 0: the run is served live while the recorder
     records it; every joint state served is one the bag holds, the ghosts' /tf and the four
     descriptions are served, and the bag is complete (2001 joint states per side)."""
-    import os
     import re
     import subprocess
 
-    from ament_index_python.packages import get_package_prefix
-
+    from helpers import exe
     from teleop_bag.reader import BagReader
-    launch = os.path.join(get_package_prefix('teleop_bringup'), 'lib', 'teleop_bringup',
-                          'teleop-launch')
+    launch = exe('teleop_bringup', 'teleop-launch')
     bag = tmp_path / 'bag'
     proc = subprocess.Popen([launch, '--duration', '2', '--record', str(bag), '--foxglove', '0',
                              '--out', str(tmp_path / 'out'), '--domain-id', str(domain_id),

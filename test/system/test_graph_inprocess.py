@@ -277,44 +277,37 @@ def test_benchmark_graph_cells_equal_the_monolithic_runs(domain_id):
     assert 'graph = monolithic within 1e-9 rad' in p.stdout
 
 
-def test_collector_waits_for_the_last_diagnostics(domain_id, monkeypatch):
+def test_collector_waits_for_the_last_diagnostics(ctx, monkeypatch):
     """A run whose per-step series are all in is not complete before each controller's
     diagnostics of the last reporting step are (they come on a topic of their own), or a
     grace period has passed (a controller in safe mode at the end sends none)."""
-    import rclpy
-    from rclpy.context import Context
     from types import SimpleNamespace
 
     from teleop_bringup import collector as col
 
     scn = load_scenario('paper', ['duration_s=0.1'])
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=domain_id)
-    try:
-        c = col.Collector(scn, context=ctx)
-        run = c.run
-        assert run.steps == 100 and not run.diagnostics_complete
-        for side in ('master', 'slave'):
-            run.on_diag(side, SimpleNamespace(data=[0.09, 1.0, 2.0, 0.0, 0.0]))
-        assert not run.diagnostics_complete  # step 90: not the last that reports
-        run.on_diag('master', SimpleNamespace(data=[0.1, 1.0, 2.0, 0.0, 0.0]))
-        assert not run.diagnostics_complete
-        run.on_diag('slave', SimpleNamespace(data=[0.1, 1.0, 2.0, 0.0, 0.0]))
-        assert run.diagnostics_complete
-        # the collector's view: series complete, diagnostics not yet, then the grace runs out
-        fake = SimpleNamespace(complete=True, diagnostics_complete=False)
-        c.run = fake
-        clock = [100.0]
-        monkeypatch.setattr(col.time, 'monotonic', lambda: clock[0])
-        assert not c.complete
-        clock[0] += col.DIAGNOSTICS_GRACE_S * 0.9
-        assert not c.complete
-        clock[0] += col.DIAGNOSTICS_GRACE_S * 0.2
-        assert c.complete
-        c.complete_since, fake.diagnostics_complete = None, True
-        assert c.complete
-        c.run = run
-        c.destroy_node()
-    finally:
-        rclpy.shutdown(context=ctx)
+    c = col.Collector(scn, context=ctx)
+    run = c.run
+    assert run.steps == 100 and not run.diagnostics_complete
+    for side in ('master', 'slave'):
+        run.on_diag(side, SimpleNamespace(data=[0.09, 1.0, 2.0, 0.0, 0.0]))
+    assert not run.diagnostics_complete  # step 90: not the last that reports
+    run.on_diag('master', SimpleNamespace(data=[0.1, 1.0, 2.0, 0.0, 0.0]))
+    assert not run.diagnostics_complete
+    run.on_diag('slave', SimpleNamespace(data=[0.1, 1.0, 2.0, 0.0, 0.0]))
+    assert run.diagnostics_complete
+    # the collector's view: series complete, diagnostics not yet, then the grace runs out
+    fake = SimpleNamespace(complete=True, diagnostics_complete=False)
+    c.run = fake
+    clock = [100.0]
+    monkeypatch.setattr(col.time, 'monotonic', lambda: clock[0])
+    assert not c.complete
+    clock[0] += col.DIAGNOSTICS_GRACE_S * 0.9
+    assert not c.complete
+    clock[0] += col.DIAGNOSTICS_GRACE_S * 0.2
+    assert c.complete
+    c.complete_since, fake.diagnostics_complete = None, True
+    assert c.complete
+    c.run = run
+    c.destroy_node()
 

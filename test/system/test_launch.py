@@ -12,12 +12,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ament_index_python.packages import get_package_prefix
 
+from helpers import exe, wait_for_text, wait_until
 from teleop_core.scenario import load_scenario
 from teleop_core.simulation import simulate
 
-LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
+LAUNCH = exe('teleop_bringup', 'teleop-launch')
 NODE_EXES = ('plant_sim', 'relay', 'master_controller', 'slave_controller')
 
 
@@ -138,15 +138,11 @@ def test_ctrl_c_stops_every_child(tmp_path, domain_id):
     proc = subprocess.Popen([LAUNCH, '--duration', '60', '--out', str(tmp_path), '--domain-id',
                              str(domain_id), '--quiet'], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    log = tmp_path / 'logs' / 'plant_sim.log'
-    while time.monotonic() < deadline:
-        if log.exists() and 'stepping' in log.read_text():
-            break
-        time.sleep(0.2)
-    else:
+    try:
+        wait_for_text(tmp_path / 'logs' / 'plant_sim.log', 'stepping', 120, poll=0.2)
+    except AssertionError:
         proc.kill()
-        raise AssertionError('the graph never started stepping')
+        raise
     children = _children_of(proc.pid)
     assert len(children) == 4
     proc.send_signal(signal.SIGINT)
@@ -164,9 +160,8 @@ def test_failing_node_is_named(tmp_path, domain_id):
                              str(domain_id), '--quiet'], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     log = tmp_path / 'logs' / 'plant_sim.log'
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and not (log.exists() and 'stepping' in log.read_text()):
-        time.sleep(0.2)
+    # (goes on after 120 s even if the plant never logged it: the kill and its report decide)
+    wait_until(lambda: log.exists() and 'stepping' in log.read_text(), 120, poll=0.2)
     children = _children_of(proc.pid)
     relay = int((tmp_path / 'logs' / 'relay.pid').read_text())  # each child's pid, by name
     assert relay in children

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import pytest
 import yaml
-from ament_index_python.packages import get_package_prefix
 from mcap.reader import make_reader
 
+from helpers import exe, wait_for_text, wait_until
 from teleop_core.scenario import load_scenario
 from teleop_ros.params import write_params_file
 
@@ -33,32 +33,19 @@ FORCED = 'shutdown still not finished'
 BAD = re.compile(r'Traceback|\[FATAL\]|terminate called|Fatal Python error|Exception in ')
 #: runs per signal and mode (four combinations, five processes stopped in each)
 REPEATS = 1
-BAGCLI = str(Path(get_package_prefix('teleop_bag')) / 'lib' / 'teleop_bag' / 'teleop-bag')
-
-
-def exe(pkg: str, name: str) -> str:
-    return str(Path(get_package_prefix(pkg)) / 'lib' / pkg / name)
-
-
-def _wait_for(path: Path, text: str, timeout: float = 90.0) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if path.exists() and text in path.read_text():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f'{text!r} never appeared in {path}')
+BAGCLI = exe('teleop_bag', 'teleop-bag')
 
 
 def _wait_for_recording(path: Path, at_least: int, timeout: float = 90.0) -> None:
     """Until the recorder's progress line (once a second) counts ``at_least`` messages: on a
     loaded machine a real-time graph can keep it from taking much in its first second."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if path.exists() and any(int(n) >= at_least for n in
-                                 re.findall(r'progress t = \S+ s, (\d+) messages', path.read_text())):
-            return
-        time.sleep(0.05)
-    raise AssertionError(f'the recorder never counted {at_least} messages:\n{path.read_text()[-2000:]}')
+    def counted() -> bool:
+        return path.exists() and any(int(n) >= at_least for n in re.findall(
+            r'progress t = \S+ s, (\d+) messages', path.read_text()))
+
+    if not wait_until(counted, timeout):
+        raise AssertionError(f'the recorder never counted {at_least} messages:\n'
+                             f'{path.read_text()[-2000:]}')
 
 
 def _independent_count(bag: Path) -> int:
@@ -88,7 +75,7 @@ def _run_and_stop(tmp: Path, mode: str, sig: int, sites: bool = False) -> int:
             with logs[label].open('w') as fh:
                 procs[label] = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT,
                                                 start_new_session=True)
-        _wait_for(logs['site_master' if sites else 'plant_sim'], 'stepping')
+        wait_for_text(logs['site_master' if sites else 'plant_sim'], 'stepping', 90.0)
         _wait_for_recording(logs['recorder'], 101)
         time.sleep(random.uniform(0.0, 1.2))  # busy: every node is handling messages
         for p in procs.values():
