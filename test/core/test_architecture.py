@@ -26,9 +26,7 @@ FORMER_NAMES = {'wait_for', 'wait_stepping'}
 LOOKUP = 'get_package_prefix'
 #: copies left in modules that were being edited elsewhere when the helpers were shared: each
 #: is to be replaced by its helper, and none of these modules may add another
-PENDING = {'node/test_player.py': {'_wait_for', LOOKUP},
-           'system/test_record.py': {'_wait_stepping', LOOKUP},
-           'system/test_record_complete.py': {LOOKUP}}
+PENDING = {'node/test_player.py': {'_wait_for', LOOKUP}}
 
 
 def _imports(path: Path) -> set[str]:

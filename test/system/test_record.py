@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 import rclpy
 import yaml
-from ament_index_python.packages import get_package_prefix
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.context import Context
@@ -33,14 +32,15 @@ from teleop_core.report import result_metrics
 from teleop_core.scenario import load_scenario
 from teleop_core.simulation import simulate
 from teleop_ros.runner import make_executor
+from helpers import exe, wait_for_text
 from reliability_report import record
 
 #: the tests of the module's one recording run on one pytest-xdist worker (it is made once);
 #: the ones that depend on wall-clock timing are marked `timing` (run one at a time, Makefile)
 pytestmark = pytest.mark.xdist_group('test_record')
 
-LAUNCH = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup' / 'teleop-launch')
-BAGCLI = str(Path(get_package_prefix('teleop_bag')) / 'lib' / 'teleop_bag' / 'teleop-bag')
+LAUNCH = exe('teleop_bringup', 'teleop-launch')
+BAGCLI = exe('teleop_bag', 'teleop-bag')
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 PER_STEP = ['/clock', '/master/joint_states', '/slave/joint_states', '/master/wrench',
             '/slave/wrench', '/master/effort_command', '/slave/effort_command',
@@ -367,15 +367,6 @@ def test_info(recorded):
     assert bad.returncode == 2 and 'no such bag' in bad.stderr
 
 
-def _wait_stepping(log: Path, timeout: float = 120) -> None:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if log.exists() and 'stepping' in log.read_text():
-            return
-        time.sleep(0.2)
-    raise AssertionError('never started stepping')
-
-
 def _steps_contiguous(bag: Path, topic: str) -> int:
     stamps = []
     for raw, msg in BagReader(bag).decoded(topics=[topic]):
@@ -392,7 +383,7 @@ def test_sigint_mid_run_loses_nothing(tmp_path, domain_id):
     proc = subprocess.Popen([LAUNCH, '--duration', '60', '--record', str(bag), '--out',
                              str(tmp_path / 'out'), '--domain-id', str(domain_id), '--quiet'],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    _wait_stepping(tmp_path / 'out' / 'logs' / 'plant_sim.log')
+    wait_for_text(tmp_path / 'out' / 'logs' / 'plant_sim.log', 'stepping', 120, poll=0.2)
     time.sleep(3)
     proc.send_signal(signal.SIGINT)
     proc.communicate(timeout=60)
@@ -419,7 +410,7 @@ def test_sigkill_then_recover(tmp_path, domain_id):
     proc = subprocess.Popen([LAUNCH, '--duration', '60', '--record', str(bag), '--out',
                              str(tmp_path / 'out'), '--domain-id', str(domain_id), '--quiet'],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    _wait_stepping(tmp_path / 'out' / 'logs' / 'plant_sim.log')
+    wait_for_text(tmp_path / 'out' / 'logs' / 'plant_sim.log', 'stepping', 120, poll=0.2)
     time.sleep(4)
     rec = int((tmp_path / 'out' / 'logs' / 'recorder.pid').read_text())  # each child's pid
     assert str(rec) in subprocess.run(['pgrep', '-P', str(proc.pid)], capture_output=True,

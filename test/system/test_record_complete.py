@@ -133,11 +133,9 @@ def test_a_real_time_recording_shows_seconds_and_ends_with_its_rate(tmp_path, do
     import os
     import re
     import subprocess
-    from pathlib import Path
 
-    from ament_index_python.packages import get_package_prefix
-    launch = str(Path(get_package_prefix('teleop_bringup')) / 'lib' / 'teleop_bringup'
-                 / 'teleop-launch')
+    from helpers import exe
+    launch = exe('teleop_bringup', 'teleop-launch')
     log = tmp_path / 'launch.log'
     with open(log, 'w') as fh:
         p = subprocess.run([launch, '--real-time', '--duration', '2', '--record',
