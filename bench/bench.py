@@ -20,15 +20,8 @@ from teleop_core.simulation import simulate, simulate_stepwise
 
 ROOT = Path(__file__).resolve().parent.parent
 HERE = Path(__file__).resolve().parent
-COLS = ('benchmark', 'ours', 'peer', 'ratio', 'bar', 'command')
-
-
-def row(benchmark: str, ours: str, peer: str = '-', ratio: str = '-', bar: str = '-',
-        command: str = 'make bench') -> dict[str, str]:
-    return dict(zip(COLS, (benchmark, ours, peer, ratio, bar, command)))
-
-
 sys.path.insert(0, str(HERE))
+from rows import COLS, row, table  # noqa: E402,F401
 from timing import median_time, timed as _timed  # noqa: E402
 
 
@@ -75,15 +68,6 @@ def bench_batch(reps: int) -> list[dict[str, str]]:
                 f'{med:.2f} s = {rate:,.0f} scenario-s per wall-s',
                 f'256 single runs {256 * single:.2f} s', f'{256 * single / med:.2f}x',
                 '>= 1,200 scenario-s/s')]
-
-
-def table(rows: list[dict[str, str]]) -> str:
-    widths = {c: max(len(c), *(len(r[c]) for r in rows)) for c in COLS}
-    lines = ['| ' + ' | '.join(c.ljust(widths[c]) for c in COLS) + ' |',
-             '|' + '|'.join('-' * (widths[c] + 2) for c in COLS) + '|']
-    for r in rows:
-        lines.append('| ' + ' | '.join(r[c].ljust(widths[c]) for c in COLS) + ' |')
-    return '\n'.join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:

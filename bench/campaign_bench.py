@@ -70,5 +70,5 @@ def rows(reps: int, row: Callable[..., dict[str, str]]) -> list[dict[str, str]]:
 
 if __name__ == '__main__':
     sys.path.insert(0, __import__('os').path.dirname(__file__))
-    from bench import row as _row, table
+    from rows import row as _row, table
     print(table(rows(int(sys.argv[1]) if len(sys.argv) > 1 else 3, _row)))

@@ -317,7 +317,7 @@ def _median_run(runs: list[dict[str, float]]) -> dict[str, float]:
 
 
 def rows(reps: int) -> list[dict[str, str]]:
-    from bench import row
+    from rows import row
     bare = [bare_round_trip() for _ in range(max(1, reps // 3))]
     rtt = statistics.median(b['median_s'] for b in bare)
     p99 = statistics.median(b['p99_s'] for b in bare)
