@@ -125,11 +125,24 @@ def replay_lateness(bag: Path, seconds_topics: list[str]) -> dict[str, float]:
     return stats
 
 
-def replay_at_subscriber(bag: Path, topics: list[str], seconds: float,
-                         player: str = 'ours') -> dict[str, float]:
+#: the second replay case: from 1 s into the bag, with the subscriber waited for up to 5 s
+#: (``teleop-bag play BAG --start-offset 1 --wait 5``)
+OFFSET_S, WAIT_S = 1.0, 5.0
+
+
+def _own_report(stderr: str) -> dict[str, float]:
+    """The player's own lateness figures, from its last line ('... p50 X ms, p99 Y ms ...')."""
+    import re
+    found = {k: float(v) for k, v in re.findall(r'(p50|p99|max) ([0-9.]+) ms', stderr)}
+    return {f'{k}_ms': found.get(k, float('nan')) for k in ('p50', 'p99', 'max')}
+
+
+def replay_at_subscriber(bag: Path, topics: list[str], seconds: float, player: str = 'ours',
+                         start_offset_s: float = 0.0, wait_s: float = 10.0) -> dict[str, object]:
     """Replay lateness measured where it matters: at a subscriber in another process
     (bench/lateness_sub.py), for ``teleop-bag play`` at rate 1 or, as the peer, a bare rclpy
-    publisher sending the same bytes at the same times (bench/bare_replay.py)."""
+    publisher sending the same bytes at the same times (bench/bare_replay.py), both from
+    ``start_offset_s`` into the bag. For ours, ``own`` is the player's own report of the run."""
     import json
     import random
     import subprocess
@@ -143,15 +156,60 @@ def replay_at_subscriber(bag: Path, topics: list[str], seconds: float,
     try:
         assert sub.stdout.readline().strip() == 'ready'
         if player == 'ours':
-            cmd = ['teleop-bag', 'play', str(bag), '--topics', *topics, '--wait', '10']
+            cmd = ['teleop-bag', 'play', str(bag), '--topics', *topics, '--wait', repr(wait_s)]
         else:
             cmd = [sys.executable, str(here / 'bare_replay.py'), str(bag), *topics]
-        subprocess.run(cmd, env=env, capture_output=True, timeout=seconds + 60)
+        if start_offset_s:
+            cmd += ['--start-offset', repr(start_offset_s)]
+        played = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=seconds + 60)
         out = sub.communicate(timeout=seconds + 30)[0]
     finally:
         if sub.poll() is None:
             sub.kill()
-    return json.loads(out.strip().splitlines()[-1])
+    res: dict[str, object] = json.loads(out.strip().splitlines()[-1])
+    if player == 'ours':
+        res['own'] = _own_report(played.stderr)
+    return res
+
+
+def _replay_row(label: str, seconds: float, runs: list[tuple[dict, dict]]) -> dict[str, str]:
+    """One replay row: the subscriber's figures for ours and the peer (medians over alternated
+    runs), the p99 ratio, and the player's own p99 beside the subscriber's."""
+    from rows import row
+
+    def med(side: int, key: str, scale: float = 1.0) -> float:
+        return statistics.median(scale * float(r[side][key]) for r in runs)
+
+    def cell(side: int) -> str:
+        return (f"p50 {med(side, 'p50_ms'):.3f} ms, p99 {med(side, 'p99_ms'):.3f} ms, "
+                f"{med(side, 'over_5ms', 100):.2f} % over 5 ms")
+
+    own = statistics.median(r[0]['own']['p99_ms'] for r in runs)
+    gap = statistics.median(abs(r[0]['own']['p99_ms'] - r[0]['p99_ms']) for r in runs)
+    return row(f'{label} (2 topics at 1 kHz, {seconds:g} s; alternated with the peer, medians of '
+               f'{len(runs)} runs each)',
+               f'teleop-bag play {cell(0)}; its own report p99 {own:.3f} ms '
+               f'({gap:.3f} ms from the subscriber\'s)',
+               f'bare rclpy publisher {cell(1)}',
+               f"p99 {med(0, 'p99_ms') / med(1, 'p99_ms'):.2f}x the bare one",
+               'p99 within 2x of the bare publisher; own report within 1 ms of the '
+               'subscriber\'s p99')
+
+
+def replay_rows(bag: Path, topics: list[str], reps: int) -> list[dict[str, str]]:
+    """The replay rows of a 10 s bag: rate 1 from the start, and from OFFSET_S with WAIT_S, each
+    run alternated with the bare peer's (their p99 follows the machine's hiccups)."""
+    n = max(3, reps // 2)
+    start = [(replay_at_subscriber(bag, topics, 10.0, 'ours'),
+              replay_at_subscriber(bag, topics, 10.0, 'bare')) for _ in range(n)]
+    rest = 10.0 - OFFSET_S
+    offset = [(replay_at_subscriber(bag, topics, rest, 'ours', OFFSET_S, WAIT_S),
+               replay_at_subscriber(bag, topics, rest, 'bare', OFFSET_S)) for _ in range(n)]
+    return [
+        _replay_row('replay at rate 1, lateness at a subscriber in another process', 10.0, start),
+        _replay_row(f'replay at rate 1 with --start-offset {OFFSET_S:g} --wait {WAIT_S:g}, '
+                    'lateness at a subscriber in another process', rest, offset),
+    ]
 
 
 def rows(reps: int) -> list[dict[str, str]]:
@@ -170,12 +228,10 @@ def rows(reps: int) -> list[dict[str, str]]:
         r_mc = [_read_mcap(Path(tmp) / 'ours0') for _ in range(max(1, reps // 2))]
         two = ['/master/joint_states', '/slave/joint_states']
         lat = replay_lateness(Path(tmp) / 'ours0', two)
-        at_sub = [(replay_at_subscriber(Path(tmp) / 'ours0', two, 10.0, 'ours'),
-                   replay_at_subscriber(Path(tmp) / 'ours0', two, 10.0, 'bare'))
-                  for _ in range(max(3, reps // 2))]  # (its p99 follows the machine's hiccups)
+        replayed = replay_rows(Path(tmp) / 'ours0', two, reps)
     o, t, p = statistics.median(ours), statistics.median(theirs), statistics.median(plain)
     rb, mc = statistics.median(r_rb), statistics.median(r_mc)
-    from bench import row
+    from rows import row
     nan = float('nan')
     return [
         row(f'bag writing offline: {n:,} messages (10 s of 6 topics at 1 kHz)',
@@ -186,16 +242,7 @@ def rows(reps: int) -> list[dict[str, str]]:
         row('our bag read back, every message decoded', f'mcap + mcap-ros2 {n / mc:,.0f} msg/s',
             f'rosbags AnyReader {n / rb:,.0f} msg/s', f'mcap-ros2 takes {mc / rb:.2f}x as long',
             'both read every message (tests)'),
-        row('replay at rate 1, lateness at a subscriber in another process (2 topics at 1 kHz, '
-            f'10 s; alternated with the peer, medians of {len(at_sub)} runs each)',
-            f"teleop-bag play p50 {statistics.median(a['p50_ms'] for a, _ in at_sub):.3f} ms, "
-            f"p99 {statistics.median(a['p99_ms'] for a, _ in at_sub):.3f} ms, "
-            f"{100 * statistics.median(a['over_5ms'] for a, _ in at_sub):.2f} % over 5 ms",
-            f"bare rclpy publisher p50 {statistics.median(b['p50_ms'] for _, b in at_sub):.3f} ms, "
-            f"p99 {statistics.median(b['p99_ms'] for _, b in at_sub):.3f} ms, "
-            f"{100 * statistics.median(b['over_5ms'] for _, b in at_sub):.2f} % over 5 ms",
-            f"p99 {statistics.median(a['p99_ms'] for a, _ in at_sub) / statistics.median(b['p99_ms'] for _, b in at_sub):.2f}x the bare one",
-            'p99 within 2x of the bare publisher'),
+        *replayed,
         row('teleop-bag play at rate 1: lateness per message at the publisher (2 topics at 1 kHz, 10 s)',
             f"p50 {lat.get('p50_ms', nan):.3f} ms, p99 {lat.get('p99_ms', nan):.3f} ms, max "
             f"{lat.get('max_ms', nan):.1f} ms; {lat.get('received', 0)} of {lat.get('messages', 0)} received"),

@@ -117,15 +117,14 @@ def _play(args: argparse.Namespace) -> int:
                                  daemon=True).start()
             player.play()
         finally:
-            stats = player.lateness_stats()
-            print(f'played {player.published} messages' + (
-                f"; lateness p50 {stats['p50_ms']:.3f} ms, p99 {stats['p99_ms']:.3f} ms"
-                if stats else '') + ('; stopped by a signal' if stop else ''), file=sys.stderr)
             spinning.clear()
             spin.join()
             ex.remove_node(player)
             player.destroy_node()
             rclpy.try_shutdown()
+        # after the shutdown: a report that cannot be written (stderr's reader gone) must not
+        # leave the spin thread inside the executor, which hangs the exit
+        print(player.report() + ('; stopped by a signal' if stop else ''), file=sys.stderr)
     return 0
 
 

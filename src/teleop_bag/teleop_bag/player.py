@@ -5,10 +5,21 @@ start paused. ``step=True`` releases each message only once every matched subscr
 acknowledged the previous one (reliable delivery), so every topic arrives complete and in the
 recorded order. A consumer reading with KEEP_ALL history (as the lock-step nodes do) therefore
 takes every message, and a lock-step consumer is driven identically every time.
+
+Timing (not stepped): the schedule is fixed when the first message goes out. A message recorded
+``dt`` after the start (the first message, or the start offset) is due ``dt / rate`` after that
+moment. A player that falls behind (a stall: the machine, a garbage collection) publishes what is
+due at once and is back on that schedule, as ``ros2 bag play`` does; it never moves the
+schedule. Lateness is taken against it after each publish, so the report shows a stall: its
+maximum and the messages more than 5 ms late, beside p50 and p99 (one 20 ms stall in 10 s of two
+1 kHz topics puts 40 messages behind, 0.2 % of them: under the p99). Before the first message,
+:meth:`Player.warm_up` moves out of the loop what would be one stall inside it, as the nodes of
+the testbed warm up before any endpoint.
 """
 
 from __future__ import annotations
 
+import gc
 import sys
 import threading
 import time
@@ -27,7 +38,10 @@ from std_srvs.srv import Trigger
 from .errors import BagError
 from .reader import BagReader
 
-__all__ = ['PlayOptions', 'Player', 'parse_remaps']
+__all__ = ['PlayOptions', 'Player', 'parse_remaps', 'LATE_S']
+
+#: a message this much behind its schedule counts as late in the report [s]
+LATE_S = 0.005
 
 # transient-local offered: matches volatile readers and the lock-step nodes' transient-local ones
 PLAY_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
@@ -120,17 +134,33 @@ class Player(Node):
                 return
             time.sleep(0.02)
 
+    def warm_up(self) -> None:
+        """Before the first message: collect the start-up garbage and freeze what is left
+        (the bag's messages, the imported modules: about 70,000 objects), so that no full
+        collection traverses them inside the timed loop. One costs 60-120 ms here (measured
+        with the 10 s bag of the bench loaded) and would come as a single stall: allocations
+        while playing (the executor's callbacks in the spin thread, say) count towards it, and
+        start-up leaves the counters part way. What play allocates is still collected."""
+        gc.collect()
+        gc.freeze()
+
     def play(self) -> None:
         """Play once (or forever with loop); blocks. Spin the node in another thread."""
         while not self.resumed.wait(0.1):
             if self.stop.is_set():
                 return
-        while not self.stop.is_set():
-            self._play_once()
-            if not self.opts.loop:
-                return
+        self.warm_up()
+        try:
+            while not self.stop.is_set():
+                self._play_once()
+                if not self.opts.loop:
+                    return
+        finally:
+            gc.unfreeze()
 
     def _play_once(self) -> None:
+        # the schedule, fixed here for the whole pass: message i is due at t0_wall + its bag
+        # time from t_first over the rate; a late message never moves it
         t0_wall = time.monotonic()
         next_clock = 0.0
         period = 1.0 / self.opts.clock_hz if self.opts.clock_hz else None
@@ -176,8 +206,21 @@ class Player(Node):
         self.clock_pub.publish(msg)
 
     def lateness_stats(self) -> dict[str, float]:
+        """Lateness against the schedule fixed at the first message [ms]: p50, p99, max, and
+        ``late``: the messages more than :data:`LATE_S` behind it."""
         if not self.lateness:
             return {}
         a = np.array(self.lateness) * 1e3
         return {'p50_ms': float(np.median(a)), 'p99_ms': float(np.percentile(a, 99)),
-                'max_ms': float(a.max()), 'messages': int(a.size)}
+                'max_ms': float(a.max()), 'late': int(np.sum(a > LATE_S * 1e3)),
+                'messages': int(a.size)}
+
+    def report(self) -> str:
+        """One line: what was played and how late, against the fixed schedule."""
+        stats = self.lateness_stats()
+        line = f'played {self.published} messages'
+        if stats:
+            line += (f"; lateness against the schedule: p50 {stats['p50_ms']:.3f} ms, "
+                     f"p99 {stats['p99_ms']:.3f} ms, max {stats['max_ms']:.3f} ms, "
+                     f"{stats['late']} messages more than {LATE_S * 1e3:g} ms late")
+        return line
