@@ -204,6 +204,7 @@ def lockstep_recorded(duration: float, over: tuple[str, ...] = ()) -> float:
     --record): plant_sim's stepping figure, as graph_alone."""
     from teleop_bringup.launch import run_recorded
     scn = load_scenario('paper', [f'duration_s={duration!r}', *over])
+    scn = apply_overrides(scn, ['graph.expected_observers=1'])  # the recorder, as --record
     with tempfile.TemporaryDirectory() as tmp:
         status = run_recorded(scn, Path(tmp), Path(tmp) / 'bag', _domain(), quiet=True)
         log = _plant_log(scn, Path(tmp) / 'logs')

@@ -156,3 +156,14 @@ def test_a_real_time_recording_shows_seconds_and_ends_with_its_rate(tmp_path, do
     expected = {t['topic']: t['expected'] for t in info['topics'] if t['expected'] is not None}
     assert set(expected) == {'/master/joint_states', '/slave/joint_states', '/master/wrench',
                              '/slave/wrench'}, expected
+
+
+def test_a_recording_whose_recorder_is_not_counted_is_refused(tmp_path):
+    """run_recorded with a scenario that does not count the recorder among plant_sim's
+    observers (plant_sim would take its first steps before the recorder matched, and never
+    publish them to it): refused before anything starts, naming the key."""
+    from teleop_bringup.launch import run_recorded
+    from teleop_core.errors import ScenarioError
+    with pytest.raises(ScenarioError, match='graph.expected_observers'):
+        run_recorded(load_scenario('paper'), tmp_path, tmp_path / 'bag', 0, quiet=True)
+    assert not (tmp_path / 'bag').exists() and not (tmp_path / 'params.yaml').exists()

@@ -296,6 +296,14 @@ def run_recorded(scn: Scenario, out: Path, bag: Path, domain_id: int, quiet: boo
     thread of its own, as teleop-launch's); false: from their executables."""
     from teleop_ros.params import write_params_file
 
+    # plant_sim publishes a state topic only to its subscribers and takes step 0 once the
+    # observers it counts have matched: uncounted, the recorder misses the first steps
+    need = 1 + (foxglove_port is not None)
+    if scn.graph.expected_observers < need:
+        raise ScenarioError('graph.expected_observers', scn.graph.expected_observers,
+                            f'at least {need}: the recorder'
+                            + (' and the live observer' if need > 1 else '') + ' count as '
+                            'observers (teleop-launch --record adds them)')
     params = out / 'params.yaml'
     write_params_file(scn, str(params))
     dump_scenario(scn, out / 'scenario.yaml')
