@@ -20,8 +20,8 @@ from ament_index_python.packages import get_package_prefix
 if TYPE_CHECKING:
     from rclpy.context import Context
 
-__all__ = ['exe', 'on_path', 'wait_until', 'wait_for_text', 'localhost_context', 'bag_series',
-           'mode_events']
+__all__ = ['exe', 'on_path', 'wait_until', 'wait_for_text', 'localhost_context', 'spinning',
+           'bag_series', 'mode_events']
 
 
 def exe(pkg: str, name: str) -> str:
@@ -55,6 +55,33 @@ def wait_for_text(path: Path, text: str, timeout: float, poll: float = 0.05) -> 
         raise AssertionError(f'{text!r} never appeared in {path}:\n' +
                              (path.read_text()[-2000:] if path.exists() else '(no log)'))
     return time.monotonic()
+
+
+@contextlib.contextmanager
+def spinning(ctx: Context, *nodes: Any, shutdown: bool = False) -> Iterator[Any]:
+    """Spin ``nodes`` in a thread of their own while the block runs (a player's play() blocks
+    the test's thread); yields the executor. Then stop the thread and destroy the nodes, last
+    first, and with ``shutdown`` shut ``ctx`` down."""
+    import threading
+
+    import rclpy
+    from teleop_ros.runner import make_executor
+    ex = make_executor(ctx)
+    for n in nodes:
+        ex.add_node(n)
+    stop = threading.Event()
+    th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05)
+                                          for _ in iter(stop.is_set, True)])
+    th.start()
+    try:
+        yield ex
+    finally:
+        stop.set()
+        th.join()
+        for n in reversed(nodes):
+            n.destroy_node()
+        if shutdown:
+            rclpy.try_shutdown(context=ctx)
 
 
 @contextlib.contextmanager

@@ -5,11 +5,9 @@ from the offset on, to a subscriber it waited for."""
 
 from __future__ import annotations
 
-import contextlib
 import gc
 import re
 import subprocess
-import threading
 import time
 from pathlib import Path
 
@@ -23,8 +21,7 @@ from sensor_msgs.msg import JointState
 
 from teleop_bag.player import Player, PlayOptions
 from teleop_bag.writer import BagWriter
-from teleop_ros.runner import make_executor
-from helpers import exe, wait_until
+from helpers import exe, wait_until, spinning
 
 BAGCLI = exe('teleop_bag', 'teleop-bag')
 TOPICS = ['/master/joint_states', '/slave/joint_states']
@@ -68,25 +65,6 @@ def _consumer(ctx: Context, got: dict[str, list[tuple[float, int]]]) -> Node:
     return node
 
 
-@contextlib.contextmanager
-def _spinning(ctx: Context, *nodes: Node):
-    """Spin ``nodes`` in a thread while the block runs (play() blocks); then destroy them."""
-    ex = make_executor(ctx)
-    for n in nodes:
-        ex.add_node(n)
-    stop = threading.Event()
-    th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05)
-                                          for _ in iter(stop.is_set, True)])
-    th.start()
-    try:
-        yield ex
-    finally:
-        stop.set()
-        th.join()
-        for n in reversed(nodes):
-            n.destroy_node()
-
-
 class _StallOnce:
     """A player's publisher that stalls once, before the ``at``-th message of the run (counted
     over every topic), for ``stall_s``: a player made to fall behind, in-process."""
@@ -120,7 +98,7 @@ def test_a_player_that_falls_behind_catches_up_and_its_report_shows_the_stall(
     count = [0]
     player.pubs = {t: _StallOnce(p, count, at, stall_s) for t, p in player.pubs.items()}
     n = len(player.messages)
-    with _spinning(ctx, consumer, player):
+    with spinning(ctx, consumer, player):
         player.wait_for_subscribers()
         wait_until(lambda: all(s.get_publisher_count() == 1 for s in consumer.subscriptions),
                    20.0)
@@ -189,7 +167,7 @@ def test_start_offset_with_wait_plays_the_messages_from_the_offset(tmp_path, ctx
     got: dict[str, list[tuple[float, int]]] = {t: [] for t in TOPICS}
     consumer = _consumer(ctx, got)
     expected = [k * 1_000_000 for k in range(1000, 1600)]  # log time >= first + 1 s
-    with _spinning(ctx, consumer):
+    with spinning(ctx, consumer):
         p = subprocess.run([BAGCLI, 'play', str(bag), '--topics', *TOPICS,
                             '--start-offset', '1', '--wait', '5'],
                            capture_output=True, text=True, timeout=120)

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import signal
 import subprocess
-import threading
 import time
 from pathlib import Path
 
@@ -31,8 +29,7 @@ from teleop_bag.recover import recover
 from teleop_core.report import result_metrics
 from teleop_core.scenario import load_scenario
 from teleop_core.simulation import simulate
-from teleop_ros.runner import make_executor
-from helpers import exe, wait_for_text
+from helpers import exe, wait_for_text, spinning
 from reliability_report import record
 
 #: the tests of the module's one recording run on one pytest-xdist worker (it is made once);
@@ -60,26 +57,6 @@ def recorded(tmp_path_factory, module_domain_id):
                        capture_output=True, text=True, timeout=300, env=env)
     assert p.returncode == 0, p.stdout + p.stderr
     return bag, out
-
-
-@contextlib.contextmanager
-def _spinning(ctx: Context, *nodes: Node):
-    """Spin ``nodes`` in a thread while the block runs (a player's play() blocks); then
-    destroy them and shut ``ctx`` down."""
-    ex = make_executor(ctx)
-    for n in nodes:
-        ex.add_node(n)
-    stop = threading.Event()
-    th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05) for _ in iter(stop.is_set, True)])
-    th.start()
-    try:
-        yield ex
-    finally:
-        stop.set()
-        th.join()
-        for n in reversed(nodes):
-            n.destroy_node()
-        rclpy.try_shutdown(context=ctx)
 
 
 def test_a_layout_lies_beside_the_recording(recorded):
@@ -472,7 +449,7 @@ def test_stepped_replay_delivers_every_topic_complete_and_in_order(recorded, dom
             sub.create_subscription(JointState, topic, lambda m, t=topic: got[t].append(
                 m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), 10000)
         player = Player(bag, PlayOptions(step=True, topics=topics), context=ctx)
-        with _spinning(ctx, sub, player):
+        with spinning(ctx, sub, player, shutdown=True):
             player.wait_for_subscribers()
             player.play()
             deadline = time.monotonic() + 10
@@ -501,7 +478,7 @@ def _stepped_slave_commands(bag: Path, domain_id: int) -> list[tuple[int, tuple[
         Parameter('graph.lockstep_input', value=False)])
     player = Player(bag, PlayOptions(step=True, topics=[
         '/slave/joint_states', '/slave/wrench', '/channel/to_slave/joint_states']), context=ctx)
-    with _spinning(ctx, obs, ctrl, player):
+    with spinning(ctx, obs, ctrl, player, shutdown=True):
         player.wait_for_subscribers()
         player.play()
         deadline = time.monotonic() + 20
@@ -558,7 +535,7 @@ def _play_and_collect(bag, opts, topics, domain_id, seconds=30.0):
         sub.create_subscription(JointState, t, lambda m, t=t: got[t].append(time.monotonic()), 10000)
     sub.create_subscription(Clock, '/clock', lambda m: clocks.append(m.clock.sec * 10**9 + m.clock.nanosec), 1000)
     player = Player(bag, opts, context=ctx)
-    with _spinning(ctx, sub, player):
+    with spinning(ctx, sub, player, shutdown=True):
         player.wait_for_subscribers()
         t0 = time.monotonic()
         player.play()

@@ -4,8 +4,6 @@ recorder matched late is reported, in its log and by ``teleop-bag info``, as inc
 from __future__ import annotations
 
 import contextlib
-import threading
-import time
 
 import pytest
 import rclpy
@@ -19,7 +17,7 @@ from teleop_bag.info import bag_info, format_info
 from teleop_bag.recorder import LOCKSTEP_INPUTS, RECORD_QOS, Recorder
 from teleop_bringup.inprocess import run_graph
 from teleop_core.scenario import load_scenario, scenario_dict
-from teleop_ros.runner import make_executor
+from helpers import spinning, wait_until
 
 pytestmark = pytest.mark.xdist_group('test_record')
 
@@ -38,22 +36,9 @@ def _recorder(bag, domain_id):
         Parameter('bag', value=str(bag)), Parameter('lockstep', value=True),
         Parameter('stop_at_s', value=DURATION), Parameter('annotate', value=False),
         Parameter('scenario_yaml', value=yaml.safe_dump(scenario_dict(scn), sort_keys=False))])
-    ex = make_executor(ctx)
-    ex.add_node(rec)
-    stop = threading.Event()
-    th = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05)
-                                          for _ in iter(stop.is_set, True)])
-    th.start()
-    try:
+    with spinning(ctx, rec, shutdown=True):
         yield rec
-        deadline = time.monotonic() + 60
-        while not rec.done and time.monotonic() < deadline:
-            time.sleep(0.05)
-    finally:
-        stop.set()
-        th.join()
-        rec.destroy_node()
-        rclpy.try_shutdown(context=ctx)
+        wait_until(lambda: rec.done, 60)
 
 
 class _Matched:
