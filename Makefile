@@ -35,30 +35,27 @@ $(BUILT): $(INSTALLED) $(SOURCES)
 demo: $(BUILT)
 	$(ENV) python tools/demo.py
 
-# Three passes (exit status 5, nothing selected, e.g. by PYTEST_ARGS=-k, fails none of them):
-# 1. the tests without a running graph (numerics, bags, campaigns, the nodes' callbacks fuzzed
-#    in one process, the wire codec) on both cores (pytest-xdist; the Dask tests share one
-#    worker and its cluster);
-# 2. the lock-step graphs and the node executables, two at a time: their results do not
-#    depend on timing, and each worker has its own ROS domains (test/conftest.py); the tests
-#    of one recorded run (test_record) share a worker;
-# 3. the tests marked `timing` (real-time graphs, replay rates, signals mid-run, two hosts),
-#    one at a time, as their timing needs.
+# Two passes (exit status 5, nothing selected, e.g. by PYTEST_ARGS=-k, fails neither):
+# 1. every test not marked `timing`, on both cores (pytest-xdist): the numerics, bags,
+#    campaigns, the nodes' callbacks fuzzed in one process, the wire codec, and the lock-step
+#    graphs and node executables, whose results do not depend on timing (each worker has its
+#    own ROS domains, test/conftest.py); the tests that share a fixture's expensive state
+#    (the Dask cluster, one recorded run) share a worker (--dist loadgroup);
+# 2. the tests marked `timing` (real-time graphs, replay rates, signals mid-run, two hosts,
+#    the bridge's live links), one at a time, as their timing needs.
 # In every pass a test still running after 240 s (the slowest takes about 80 s, with a cold
 # kernel cache) has every thread's stack printed (pytest's faulthandler_timeout); after 300 s
-# its process is ended (pytest-timeout) and the test fails: passes 1 and 2 go on in a new
-# worker, pass 3 ends there. A pass still running after 20 minutes is ended (exit status 124).
+# its process is ended (pytest-timeout) and the test fails: pass 1 goes on in a new worker,
+# pass 2 ends there. A pass still running after 20 minutes is ended (exit status 124).
 # Each pass lists its ten slowest tests.
 CHECKS := -o faulthandler_timeout=240 --timeout 300 --timeout-method thread --durations 10
 PASS := timeout -k 30 1200 python -m pytest
-NO_GRAPH := test/node/test_fuzz.py test/node/test_wire.py
-GRAPHS := test/node test/system test/multihost test/bridge $(addprefix --ignore=,$(NO_GRAPH))
+TESTS := test/core test/bag test/node test/system test/multihost test/bridge
+
 test: $(BUILT)
-	$(ENV) { $(PASS) test/core test/bag $(NO_GRAPH) -n 2 --dist loadgroup $(CHECKS) $(PYTEST_ARGS); s=$$?; \
+	$(ENV) { $(PASS) $(TESTS) -m 'not timing' -n 2 --dist loadgroup $(CHECKS) $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
-	  $(PASS) $(GRAPHS) -m 'not timing' -n 2 --dist loadgroup $(CHECKS) $(PYTEST_ARGS); s=$$?; \
-	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; \
-	  $(PASS) $(GRAPHS) -m timing $(CHECKS) $(PYTEST_ARGS); s=$$?; \
+	  $(PASS) $(TESTS) -m timing $(CHECKS) $(PYTEST_ARGS); s=$$?; \
 	  [ $$s -eq 0 ] || [ $$s -eq 5 ] || exit $$s; }
 
 bench: $(BUILT)

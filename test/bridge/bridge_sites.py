@@ -3,7 +3,7 @@ processes, Zenoh sessions for intruders. The fixtures that use them are in conft
 
 DDS domains: each module that runs bridges takes domains no other test takes (the root
 conftest hands out 100..232; Fast DDS refuses domains above 232, whose port numbers would
-not fit): test_bridge_node 81, 82; test_router 83, 84; test_cli 85.
+not fit): test_bridge_node 81, 82; test_router 83, 84; test_bridge_cli 85.
 """
 
 from __future__ import annotations

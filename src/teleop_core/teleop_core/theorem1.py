@@ -29,9 +29,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from numba import njit
 from scipy.optimize import minimize
 
 from .errors import ScenarioError
@@ -117,24 +119,84 @@ def _margins(pb: GainProblem, lam: Arr, qm: Arr, qs: Arr, joint: int) -> Arr:
     return np.minimum(g, np.minimum(pm, ps))
 
 
+@njit(cache=True, error_model='numpy')
+def _k_grid(k1, sk1, km, ks, skm, sks, p2, d_m, d_s, lambdas, q, worst, at):
+    """:func:`_margins` over the grid lambdas x q x q, for every joint, in the same operations
+    (the same numbers): per lambda, the worst joint's best margin (``worst``) and where each
+    joint's best lies (``at[i, j]`` = indices of q_m, q_s; the first of equal ones, as
+    np.argmax)."""
+    nq, n = q.size, km.size
+    dm_q, ds_q = d_m / q, d_s / q
+    dm_qm = np.empty((n, nq))  # K_m - d_m q_m, K_s - d_s q_s per joint
+    ds_qs = np.empty((n, nq))
+    for j in range(n):
+        for a in range(nq):
+            dm_qm[j, a] = km[j] - d_m * q[a]
+            ds_qs[j, a] = ks[j] - d_s * q[a]
+    top = np.empty(n)
+    ta = np.zeros(n, dtype=np.int64)
+    tb = np.zeros(n, dtype=np.int64)
+    cm = np.empty(n)
+    cs = np.empty(n)
+    for i in range(lambdas.size):
+        lam = lambdas[i]
+        one_lam = 1 - lam
+        for j in range(n):
+            cm[j] = d_s / (4 * lam) * p2[j]
+            cs[j] = d_m / (4 * lam) * p2[j]
+        first = True
+        for a in range(nq):
+            qm = q[a]
+            for b in range(nq):
+                qs = q[b]
+                g = (k1 - (ds_q[b] + dm_q[a]) / one_lam) / sk1
+                for j in range(n):
+                    pm = (dm_qm[j, a] - cm[j] / qs) / skm[j]
+                    ps = (ds_qs[j, b] - cs[j] / qm) / sks[j]
+                    m = pm if (pm != pm or pm < ps) else ps  # np.minimum: NaN wins
+                    m = g if (g != g or g < m) else m
+                    if first or m > top[j] or (m != m and top[j] == top[j]):
+                        top[j], ta[j], tb[j] = m, a, b
+                first = False
+        w = math.inf
+        for j in range(n):
+            at[i, j, 0], at[i, j, 1] = ta[j], tb[j]
+            if top[j] < w:
+                w = top[j]
+        worst[i] = w
+
+
+def _margin_at(pb: GainProblem, scales: tuple[Any, ...], lam: float, qm: float, qs: float,
+               joint: int) -> float:
+    """:func:`_margins` at one point, in floats (the same operations: the same number),
+    for the local search; ``scales``: :func:`_scales` as floats and lists."""
+    sk1, skm, sks = scales
+    k1 = pb.k1_m + pb.k1_s
+    p2 = float(pb.stiffness[joint]) ** 2
+    g = (k1 - (pb.d_s / qs + pb.d_m / qm) / (1 - lam)) / sk1
+    pm = (float(pb.damping_m[joint]) - pb.d_m * qm - pb.d_s / (4 * lam) * p2 / qs) / skm[joint]
+    ps = (float(pb.damping_s[joint]) - pb.d_s * qs - pb.d_m / (4 * lam) * p2 / qm) / sks[joint]
+    return min(g, pm, ps)
+
+
 def search_margin(pb: GainProblem, lambdas: Arr = _LAMBDAS, logq: Arr = _LOGQ,
                   refine: bool = True) -> tuple[float, float, Arr, Arr]:
     """The largest Theorem 1 margin over the grid of lambda and log q (refined around the best
     point unless ``refine`` is False): (margin, lambda, q_m, q_s)."""
     n = len(pb.stiffness)
     q = np.exp(logq)
-    qm = q[:, None]
-    qs = q[None, :]
     best = (-math.inf, 0.5, np.ones(n), np.ones(n))
-    for lam in lambdas:
-        worst, wq_m, wq_s = math.inf, np.empty(n), np.empty(n)
-        for j in range(n):
-            mg = _margins(pb, lam, qm, qs, j)
-            a, b = np.unravel_index(np.argmax(mg), mg.shape)
-            wq_m[j], wq_s[j] = q[a], q[b]
-            worst = min(worst, float(mg[a, b]))
-        if worst > best[0]:
-            best = (worst, float(lam), wq_m.copy(), wq_s.copy())
+    sk1, skm, sks = _scales(pb)
+    lam_all = np.ascontiguousarray(lambdas, dtype=np.float64)
+    worst = np.empty(lam_all.size)
+    at = np.empty((lam_all.size, n, 2), dtype=np.int64)
+    _k_grid(float(pb.k1_m + pb.k1_s), float(sk1), np.asarray(pb.damping_m, dtype=np.float64),
+            np.asarray(pb.damping_s, dtype=np.float64), skm, sks,
+            np.asarray(pb.stiffness, dtype=np.float64) ** 2, float(pb.d_m), float(pb.d_s),
+            lam_all, q, worst, at)
+    for i in range(lam_all.size):  # the first lambda with the largest worst margin
+        if worst[i] > best[0]:
+            best = (float(worst[i]), float(lam_all[i]), q[at[i, :, 0]], q[at[i, :, 1]])
     if not refine:
         return best
     margin, lam0, qm0, qs0 = best
@@ -143,8 +205,10 @@ def search_margin(pb: GainProblem, lambdas: Arr = _LAMBDAS, logq: Arr = _LOGQ,
         lam = 1.0 / (1.0 + math.exp(-x[0]))
         if not 0.0 < lam < 1.0:
             return math.inf
-        qmv, qsv = np.exp(x[1:1 + n]), np.exp(x[1 + n:])
-        return -min(float(_margins(pb, lam, qmv[j], qsv[j], j)) for j in range(n))
+        qmv, qsv = np.exp(x[1:1 + n]).tolist(), np.exp(x[1 + n:]).tolist()
+        return -min(_margin_at(pb, scales, lam, qmv[j], qsv[j], j) for j in range(n))
+
+    scales = tuple(float(v) if np.ndim(v) == 0 else v.tolist() for v in _scales(pb))
 
     x0 = np.concatenate([[math.log(lam0 / (1 - lam0))], np.log(qm0), np.log(qs0)])
     res = minimize(neg, x0, method='Nelder-Mead',
