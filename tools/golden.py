@@ -3,7 +3,7 @@ batch of the planar laws, to the last bit. ``python tools/golden.py --write`` re
 test/data/golden.json; test/core/test_golden.py computes them again and requires equality, so a
 change of structure that keeps the numbers keeps every hash.
 
-Each run is shortened to ``DURATION_S`` (the numbers of a shorter run are a prefix of the longer
+Each run is shortened to ``DURATION_S`` (``TASK_DURATION_S`` for a task-space law; the numbers of a shorter run are a prefix of the longer
 one's: the same code, step by step). A run is summarised by the SHA-256 of its time series'
 bytes (t, both arms' q, qdot, tau, F_h, F_e, the estimate norms, the ports' aux series) and a
 few metrics in exact hex floats, for a reader who wants to see what changed.
@@ -23,6 +23,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / 'test' / 'data' / 'golden.json'
 DURATION_S = 2.0
+#: the task-space cells' (a device and a URDF arm in a Python loop: slower per second)
+TASK_DURATION_S = 0.5
 #: the planar scenarios' batch (sweep) cells: the laws the batch kernel runs
 BATCH_OFFSETS = (0.1, 0.3, 0.6)
 
@@ -43,8 +45,20 @@ def run_cell(scenario: str, law: str) -> dict[str, Any]:
     """One built-in scenario with one law, monolithic."""
     from teleop_core.scenario import load_scenario
     from teleop_core.simulation import simulate
-    scn = load_scenario(scenario, [f'controller.name={law}', f'duration_s={DURATION_S}'])
+    from teleop_core.controllers import CONTROLLERS
+    from teleop_core.controllers.taskspace import is_task_law
+    task = is_task_law(CONTROLLERS[law])
+    scn = load_scenario(scenario, [f'controller.name={law}',
+                                   f'duration_s={TASK_DURATION_S if task else DURATION_S}'])
     r = simulate(scn)
+    if task:  # the tips in the slave's base frame: what the law couples
+        x_m, x_s = r.extra['x_m'], r.extra['x_s']
+        return {'series_sha256': _hash(r.t, r.q_m, r.qd_m, r.tau_m, r.q_s, r.qd_s, r.tau_s,
+                                       r.f_h, r.f_e, r.norms, r.aux_m, r.aux_s, x_m, x_s),
+                'final_q_m': [float(v).hex() for v in r.q_m[-1]],
+                'final_q_s': [float(v).hex() for v in r.q_s[-1]],
+                'max_abs_error': [float(v).hex() for v in np.max(np.abs(x_m - x_s), axis=0)],
+                'saturations': list(r.saturations)}
     e = r.q_m - r.q_s
     return {'series_sha256': _hash(r.t, r.q_m, r.qd_m, r.tau_m, r.q_s, r.qd_s, r.tau_s, r.f_h,
                                    r.f_e, r.norms, r.aux_m, r.aux_s),
@@ -67,14 +81,24 @@ def run_batch(law: str) -> dict[str, Any]:
 
 
 def cells() -> list[tuple[str, str]]:
+    """Every built-in scenario with every law of its space: a scenario whose own law couples
+    task spaces (a device and an arm) with every task-space law, the others with every
+    joint-space law."""
     from teleop_core.controllers import CONTROLLERS
-    from teleop_core.scenario import scenario_names
-    return [(s, law) for s in scenario_names() for law in sorted(CONTROLLERS)]
+    from teleop_core.controllers.taskspace import is_task_law
+    from teleop_core.scenario import load_scenario, scenario_names
+    out = []
+    for s in scenario_names():
+        task = is_task_law(CONTROLLERS[load_scenario(s).controller.name])
+        out += [(s, law) for law in sorted(CONTROLLERS)
+                if is_task_law(CONTROLLERS[law]) == task]
+    return out
 
 
 def batch_laws() -> list[str]:
-    from teleop_core.controllers import CONTROLLERS
-    return sorted(CONTROLLERS)
+    """The laws the batch kernel runs (the compiled ones)."""
+    from teleop_core.controllers import CONTROLLERS, compiled
+    return sorted(name for name, law in CONTROLLERS.items() if compiled(law))
 
 
 def compute(progress: bool = False) -> dict[str, Any]:

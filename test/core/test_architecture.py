@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import teleop_core
-from teleop_core.controllers import CONTROLLERS, _dispatch
+from teleop_core.controllers import CONTROLLERS, _dispatch, compiled
 from teleop_core.controllers.base import NEEDS_GRAVITY, NEEDS_REGRESSOR, Controller
 from teleop_core.models.planar import ArmParams, PlanarArm
 
@@ -65,7 +65,7 @@ def test_a_law_imports_neither_a_model_nor_the_dispatch(law):
     assert not bad, bad
 
 
-@pytest.mark.parametrize('name', sorted(CONTROLLERS))
+@pytest.mark.parametrize('name', sorted(n for n, law in CONTROLLERS.items() if compiled(law)))
 @pytest.mark.parametrize('n', [2, 3])
 def test_the_dispatch_runs_each_laws_own_kernel(name, n):
     """The fused entry point and Controller.step give the same torque and state, to the bit."""

@@ -246,7 +246,8 @@ def test_every_kind_runs_end_to_end(name):
     side's joint names, wrench frame and torque limits resolved by it) and its first 50 ms
     simulate alike in the monolithic run and the node objects' stepping."""
     kind = ARM_KINDS[name]
-    scenarios = [s for s in scenario_names() if load_scenario(s).master.model == name]
+    scenarios = [s for s in scenario_names()
+                 if load_scenario(s).master.model == load_scenario(s).slave.model == name]
     assert scenarios or kind.example, f'no built-in scenario and no example of the arm kind {name}'
     scn = (load_scenario(scenarios[0], ['duration_s=0.05']) if scenarios
            else load_scenario('paper', [*kind.example, 'duration_s=0.05']))

@@ -183,7 +183,8 @@ def test_measured_positions_are_whole_counts_of_the_resolution(free, pushed):
 def test_the_overrides_and_the_checks_name_their_key():
     """Mass, damping, peak and resolution override the catalogue; a start outside the
     workspace, a per-axis limit above the peak, friction keys a device does not have, a
-    2-axis device and an engine the kind does not list are errors naming the key."""
+    2-axis device with a 3-axis initial state and an engine the kind does not list are errors
+    naming the key."""
     arm = DEVICE.make_arm(_side_cfg(['master.device_mass_kg=[0.5]',
                                      'master.device_damping_n_s_m=[1, 2, 3]',
                                      'master.device_force_peak_n=6.0']), _ctx())
@@ -193,7 +194,8 @@ def test_the_overrides_and_the_checks_name_their_key():
     cases = [('master.q0_rad=[0.2, 0.0, 0.0]', r'master\.q0_rad: .*inside the omega3'),
              ('master.torque_limit_nm=[20, 20, 20]', r'master\.torque_limit_nm: .*<= the peak'),
              ('master.viscous_friction=[1.0]', r'master\.viscous_friction: .*device_damping'),
-             ('master.device=planar2', r"master\.device: got 'planar2'"),
+             ('master.device=planar2', r'master\.q0_rad: got \[0\.0, 0\.0, 0\.0\], expected a list '
+              r'of 2 numbers'),
              ('master.device_mass_kg=[1, 2]', r'master\.device_mass_kg: .*one per axis'),
              ('plant.engine=builtin', r'plant\.engine: .*generic for device arms')]
     for override, match in cases:

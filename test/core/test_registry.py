@@ -14,6 +14,7 @@ import pytest
 
 from teleop_apps import benchmark, tune
 from teleop_core.controllers import CONTROLLERS, compiled
+from teleop_core.controllers.taskspace import is_task_law
 from teleop_core.controllers.base import CERTIFICATES, Controller, register
 from teleop_core.scenario import ControllerConfig, load_scenario
 from teleop_core.simulation import simulate, simulate_stepwise
@@ -39,7 +40,11 @@ def test_every_law_describes_itself_and_is_everywhere(name):
     assert ('theorem1' in cons) == ('theorem1' in law.certificates)
 
 
-@pytest.mark.parametrize('name', LAWS)
+JOINT_LAWS = [n for n in LAWS if not is_task_law(CONTROLLERS[n])]
+TASK_LAWS = [n for n in LAWS if is_task_law(CONTROLLERS[n])]
+
+
+@pytest.mark.parametrize('name', JOINT_LAWS)
 def test_every_law_runs_fused_and_stepwise_alike(name):
     """0.2 s of the paper scenario: the fused kernel (its dispatch) and the node objects give
     the same trajectory."""
@@ -48,6 +53,20 @@ def test_every_law_runs_fused_and_stepwise_alike(name):
     assert compiled(CONTROLLERS[name])
     np.testing.assert_allclose(a.q_m, b.q_m, rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.q_s, b.q_s, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize('name', TASK_LAWS)
+def test_every_task_law_runs_monolithic_and_stepwise_alike(name):
+    """0.2 s of the planar device at the master, the planar arm at the slave: the monolithic
+    run (the delays chosen up front) and the node objects' stepping (the relays' delay lines)
+    give the same trajectory, and the two sides have different kinds."""
+    scn = load_scenario('device_planar', [f'controller.name={name}', 'duration_s=0.2',
+                                          'operator.path.start_s=0'])
+    a, b = simulate(scn), simulate_stepwise(scn)
+    assert scn.master.model == 'device' and scn.slave.model == 'planar'
+    np.testing.assert_array_equal(a.q_m, b.q_m)
+    np.testing.assert_array_equal(a.q_s, b.q_s)
+    assert np.abs(a.q_m[-1]).max() > 0.0  # the device moved
 
 
 def test_the_docs_table_of_laws_is_the_registry_s():

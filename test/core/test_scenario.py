@@ -53,7 +53,7 @@ def test_paper_values(paper):
     ('noequals', r"--set: got 'noequals', expected key=value"),
     ('delay.forward.kind=trace', r'delay\.forward\.trace_file'),
     ('operator.force.amplitude_n=[1]', r'operator\.force\.amplitude_n: got \[1\], expected a list of at least 2'),
-    ('operator.force.amplitude_n=[1,1,1]', r'operator\.force\.amplitude_n: got \[1.0, 1.0, 1.0\], expected 2 numbers \(one per task axis of a planar arm\)'),
+    ('operator.force.amplitude_n=[1,1,1]', r'operator\.force\.amplitude_n: got \[1.0, 1.0, 1.0\], expected 2 numbers \(one per task axis of the master, a planar arm\)'),
     ('environment.rest_point_m=[0,0,1]', r'environment\.rest_point_m: got \[0.0, 0.0, 1.0\], expected 2 numbers'),
     ('plant.engine=pinocchio', r'plant\.engine: got .pinocchio., expected builtin for planar arms'),
     ('master.model=urdf', r'master\.urdf: got .., expected a URDF path or a robot name'),
@@ -79,7 +79,7 @@ def test_malformed_yaml_and_missing_file(tmp_path):
         load_scenario(p)
     with pytest.raises(ScenarioError, match='an existing YAML file'):
         load_scenario(tmp_path / 'nope.yaml')
-    with pytest.raises(ScenarioError, match='one of: panda, panda_wall, paper, ur5'):
+    with pytest.raises(ScenarioError, match='one of: device_panda, device_panda_wall, device_planar, device_ur5, panda, panda_wall, paper, ur5'):
         load_scenario('nope')
 
 

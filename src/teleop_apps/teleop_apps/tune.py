@@ -91,7 +91,7 @@ def default_gains(controller: str) -> list[Gain]:
     out = []
     for name, f in _gain_fields(controller).items():
         info = f.metadata.get('info')
-        if info is None or info.unit not in ('N m/rad', 'N m s/rad'):
+        if info is None or info.unit not in ('N m/rad', 'N m s/rad', 'N/m', 'N s/m'):
             continue
         d = f.default[0] if isinstance(f.default, tuple) else f.default
         if isinstance(d, (int, float)) and d > 0:

@@ -89,6 +89,10 @@
     operator.force.t_rise_end_s: 3.0
     operator.force.t_fall_start_s: 7.0
     operator.force.t_fall_end_s: 8.0
+    operator.path.amplitude_m: []
+    operator.path.frequency_hz: []
+    operator.path.phase_rad: []
+    operator.path.start_s: 0.0
     environment.stiffness_n_per_m: 10.0
     environment.damping_n_s_per_m: 2.5
     environment.rest_point_m:
@@ -204,8 +208,73 @@
     - 5.0
     controller.fourchannel.force_gain: 1.0
     controller.fourchannel.gravity_compensation: true
+    controller.ts_pd.damping:
+    - 20.0
+    controller.ts_pd.stiffness:
+    - 200.0
+    controller.ts_pd.gravity_compensation: true
+    controller.ts_adaptive.error_damping: 0.1
+    controller.ts_adaptive.damping:
+    - 20.0
+    controller.ts_adaptive.stiffness:
+    - 200.0
+    controller.ts_adaptive.lambda_w: 1.0
+    controller.ts_adaptive.lambda_b: 1.0
+    controller.ts_adaptive.leak_w: 1.0
+    controller.ts_adaptive.leak_b: 1.0
+    controller.ts_adaptive.kappa: smooth
+    controller.ts_adaptive.kappa_eps: 0.01
+    controller.ts_adaptive.rbf_nodes: 7
+    controller.ts_adaptive.rbf_span: 1.0
+    controller.ts_adaptive.rbf_width: 0.5
+    controller.ts_adaptive.force_compensation: as_printed
+    controller.ts_adaptive.gravity_compensation: true
+    controller.ts_wave.impedance:
+    - 20.0
+    controller.ts_wave.damping:
+    - 0.0
+    controller.ts_wave.delay_rate_scaling: true
+    controller.ts_wave.max_wave_gain: 1.0
+    controller.ts_wave.wave_filter_hz: 20.0
+    controller.ts_wave.drift_gain: 0.0
+    controller.ts_wave.gravity_compensation: true
+    controller.ts_tdpa.stiffness:
+    - 200.0
+    controller.ts_tdpa.coupling_damping:
+    - 20.0
+    controller.ts_tdpa.damping:
+    - 1.0
+    controller.ts_tdpa.passivity_controller: true
+    controller.ts_tdpa.gravity_compensation: true
+    controller.ts_fourchannel.stiffness:
+    - 200.0
+    controller.ts_fourchannel.coupling_damping:
+    - 20.0
+    controller.ts_fourchannel.damping:
+    - 5.0
+    controller.ts_fourchannel.force_gain: 1.0
+    controller.ts_fourchannel.gravity_compensation: true
     controller.master: '{}'
     controller.slave: '{}'
+    mapping.position_scale: 1.0
+    mapping.rotation_rpy_rad:
+    - 0.0
+    - 0.0
+    - 0.0
+    mapping.offset_m: []
+    mapping.force_scale: 1.0
+    mapping.clutch_released_s: []
+    taskspace.orientation: hold
+    taskspace.orientation_stiffness_nm_rad: 50.0
+    taskspace.orientation_damping_nm_s_rad: 5.0
+    taskspace.posture_stiffness_nm_rad: 10.0
+    taskspace.posture_damping_nm_s_rad: 2.0
+    taskspace.dls_lambda_max: 0.05
+    taskspace.dls_manipulability: 0.001
+    taskspace.joint_limit_margin_rad: 0.1
+    taskspace.joint_limit_stiffness_nm_rad: 100.0
+    taskspace.velocity_limit_fraction: 0.9
+    taskspace.velocity_limit_damping_nm_s_rad: 10.0
     metrics.settling_band_rad: 0.01
     metrics.settling_band_m: 0.01
     metrics.steady_state_window_s: 5.0

@@ -17,7 +17,7 @@ import numpy.typing as npt
 
 from .errors import ScenarioError
 
-__all__ = ['Trapezoid', 'SpringDamper']
+__all__ = ['Trapezoid', 'HandPath', 'SpringDamper']
 
 Arr = npt.NDArray[np.float64]
 
@@ -46,6 +46,31 @@ class Trapezoid:
         """f(t): shape (d,) for scalar t, (len(t), d) for an array [N]."""
         env = self.shape(t)
         return env[..., None] * self.amp
+
+
+class HandPath(Trapezoid):
+    """The trapezoid ``f(t)`` plus a hand whose set point traces a path: with the spring k_h
+    [N/m] pulling towards ``x0 + p(t)``, ``p_i(t) = A_i (sin(2 pi f_i (t - t0) + phi_i) -
+    sin(phi_i))`` for t >= t0 (0 before), the force gains ``-k_h p(t)`` [N]."""
+
+    def __init__(self, base: Trapezoid, stiffness: float, amplitude_m: npt.ArrayLike,
+                 frequency_hz: npt.ArrayLike, phase_rad: npt.ArrayLike, start_s: float) -> None:
+        super().__init__(base.amp, base.t0, base.t1, base.t2, base.t3)
+        d = self.amp.size
+        self.k = float(stiffness)
+        self.a = np.broadcast_to(np.asarray(amplitude_m, dtype=np.float64), (d,)).copy()
+        self.f = np.broadcast_to(np.asarray(frequency_hz, dtype=np.float64), (d,)).copy()
+        self.phi = np.broadcast_to(np.asarray(phase_rad, dtype=np.float64), (d,)).copy()
+        self.start = float(start_s)
+
+    def offset(self, t: npt.ArrayLike) -> Arr:
+        """p(t) [m]: (d,) for scalar t, (len(t), d) for an array."""
+        t = np.asarray(t, dtype=np.float64)
+        tt = np.maximum(t - self.start, 0.0)[..., None]
+        return self.a * (np.sin(2.0 * np.pi * self.f * tt + self.phi) - np.sin(self.phi))
+
+    def __call__(self, t: npt.ArrayLike) -> Arr:
+        return super().__call__(t) - self.k * self.offset(t)
 
 
 class SpringDamper:

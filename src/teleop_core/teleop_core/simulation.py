@@ -76,10 +76,13 @@ class Plant:
         self.qs = np.array(scn.slave.q0_rad, dtype=np.float64)
         self.qds = np.array(scn.slave.qd0_rad_s, dtype=np.float64)
         self.k = 0
-        name = plant_engine(scn)
-        self.engine_name = name
-        self.master = _engine(name, setup, 'master', self.dt)
-        self.slave = _engine(name, setup, 'slave', self.dt)
+        names = {side: setup.side(side).engine or plant_engine(scn, side)
+                 for side in ('master', 'slave')}
+        #: the engine of the slave (both sides' unless a task-space pair's differ)
+        self.engine_name = names['slave']
+        self.engine_names = names
+        self.master = _engine(names['master'], setup, 'master', self.dt)
+        self.slave = _engine(names['slave'], setup, 'slave', self.dt)
         self.master.reset(self.qm, self.qdm)
         self.slave.reset(self.qs, self.qds)
         self._zero = np.zeros(setup.environment.x0.shape)
@@ -211,19 +214,22 @@ def delay_indices(scn: Scenario, setup: Setup, t: Arr) -> tuple[Any, Any]:
 
 
 def _alloc(setup: Setup, K: int) -> dict[str, Arr]:
-    n, dim = setup.master_arm.n, setup.master_arm.task_dim
     rows = K + 1
-    names = ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s')
-    rec = {k: np.full((rows, n), np.nan) for k in names}
-    rec['f_h'] = np.full((rows, dim), np.nan)
-    rec['f_e'] = np.full((rows, dim), np.nan)
+    rec: dict[str, Arr] = {}
     rec['norms'] = np.full((rows, 4), np.nan)
-    for side, c in (('m', setup.master_controller), ('s', setup.slave_controller)):
-        rec['aux_' + side] = np.full((rows, n + AUX_EXTRA), np.nan)
-        pay = np.full((rows + 1, c.payload_width(n)), np.nan)
-        arm = getattr(setup.scenario, 'master' if side == 'm' else 'slave')
-        pay[0] = c.initial_payload(arm.q0_rad, arm.qd0_rad_s)
-        rec['payload_' + side] = pay
+    for side, r, f in (('master', 'm', 'f_h'), ('slave', 's', 'f_e')):
+        c, arm = setup.side(side).controller, setup.side(side).arm
+        for k in ('q_', 'qd_', 'tau_'):
+            rec[k + r] = np.full((rows, arm.n), np.nan)
+        rec[f] = np.full((rows, arm.task_dim), np.nan)
+        rec['aux_' + r] = np.full((rows, c.aux.size), np.nan)
+        pay = np.full((rows + 1, c.initial_payload(np.zeros(arm.n), np.zeros(arm.n)).size),
+                      np.nan)
+        cfg = getattr(setup.scenario, side)
+        pay[0] = c.initial_payload(cfg.q0_rad, cfg.qd0_rad_s)
+        rec['payload_' + r] = pay
+        if setup.task_space:  # the tips in the slave's base frame (the master's mapped)
+            rec['x_' + r] = np.full((rows, arm.task_dim), np.nan)
     return rec
 
 
@@ -373,6 +379,7 @@ def _run_objects(setup: Setup, K: int, channel: type[_Precomputed] | type[_Lines
     sides = (('master', setup.master_controller, plant.qm, plant.qdm, '_m'),
              ('slave', setup.slave_controller, plant.qs, plant.qds, '_s'))
     per_chunk = max(1, int(round(chunk_s / tc)))
+    task = setup.task_space
     start = time.perf_counter()
     for k in range(K + 1):
         tk = t[k]
@@ -391,6 +398,8 @@ def _run_objects(setup: Setup, K: int, channel: type[_Precomputed] | type[_Lines
         for (side, c, q, qd, r), f in zip(sides, forces):
             taus.append(c.step(q, qd, ch.deliver(side, k, tk), f))
             rec['aux' + r][k] = c.aux
+            if task:
+                rec['x' + r][k] = c.port.x
         for (side, c, q, qd, r), f in zip(sides, forces):
             if c.lag:
                 rec['payload' + r][k + 1] = pay = c.emit(q, qd, f)
@@ -409,8 +418,11 @@ def _run_objects(setup: Setup, K: int, channel: type[_Precomputed] | type[_Lines
                                                     'q_s': plant.qs.tolist()})
     wall = time.perf_counter() - start
     cm, cs = setup.master_controller, setup.slave_controller
+    extra: dict[str, Any] = {'engine': plant.engine_name}
+    if task:
+        extra.update(x_m=rec['x_m'], x_s=rec['x_s'], engines=plant.engine_names)
     return _result(setup, t, rec, ch.idx_f, ch.idx_b, (cm.saturations, cs.saturations), wall,
-                   {'engine': plant.engine_name})
+                   extra)
 
 
 def _simulate_engines(setup: Setup, progress: Progress | None, chunk_s: float) -> SimResult:

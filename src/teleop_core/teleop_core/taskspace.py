@@ -47,8 +47,10 @@ import numpy.typing as npt
 from numba import njit
 
 from .errors import ScenarioError
+from .models.base import ArmModel, JointLimits
 
-__all__ = ['manipulability', 'dls_damping', 'dls_inverse', 'dynamically_consistent_inverse',
+__all__ = ['TaskAxes', 'PortOptions', 'TaskPort', 'rpy_matrix', 'manipulability', 'dls_damping',
+           'dls_inverse', 'dynamically_consistent_inverse',
            'nullspace_torque_projector', 'plain_nullspace_projector', 'rotation_error',
            'pose_error', 'taskspace_torque', 'DeviceMap', 'Clutch',
            # compiled kernels, public so that a controller's compiled loop can call them
@@ -375,3 +377,195 @@ class Clutch:
         """The force for the device [N]: the mapped robot force while engaged, else zero."""
         f = self.mapping.force_to_device(f_robot)
         return f if self.engaged else np.zeros_like(f)
+
+
+# -- task ports (the task-space laws' side of a pair: teleop_core.controllers.taskspace) ---
+
+def rpy_matrix(rpy: tuple[float, ...]) -> Vec:
+    """R = Rz(yaw) Ry(pitch) Rx(roll) for (roll, pitch, yaw) [rad] (the URDF's convention)."""
+    r, p, y = (float(v) for v in rpy)
+    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), \
+        math.cos(y), math.sin(y)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+class TaskAxes(ArmModel):
+    """The inner law's arm: d task axes as joints (identity kinematics, no gravity), so a
+    joint-space law's packing, state and kernels run unchanged on task coordinates."""
+
+    def __init__(self, d: int) -> None:
+        self.n = self.task_dim = d
+        self.gravity = 0.0
+        self.joint_names = ('x', 'y', 'z')[:d]
+        self.limits = JointLimits.unlimited(d)
+
+    def jtf(self, q: npt.ArrayLike, force: npt.ArrayLike) -> Vec:
+        return np.asarray(force, dtype=np.float64)
+
+    def gravity_torque(self, q: npt.ArrayLike) -> Vec:
+        return np.zeros(self.n)
+
+    def gravity_regressor(self, q: npt.ArrayLike) -> Vec:
+        return np.zeros((self.n, 1))
+
+    def gravity_parameters(self) -> Vec:
+        return np.zeros(1)
+
+    def fk(self, q: npt.ArrayLike) -> Vec:
+        return np.asarray(q, dtype=np.float64).copy()
+
+    def jacobian(self, q: npt.ArrayLike) -> Vec:
+        return np.eye(self.n)
+
+
+@dataclass(frozen=True)
+class PortOptions:
+    """What a task port needs of the scenario (``taskspace`` and, at the master, ``mapping``;
+    built by the scenario's builder)."""
+
+    side: str
+    q0: tuple[float, ...]
+    mapping: DeviceMap | None = None
+    clutch_released_s: tuple[float, ...] = ()
+    orientation: str = 'hold'
+    orientation_stiffness: float = 50.0
+    orientation_damping: float = 5.0
+    posture_stiffness: float = 10.0
+    posture_damping: float = 2.0
+    dls_lambda_max: float = 0.05
+    dls_w0: float = 1e-3
+    joint_limit_margin: float = 0.1
+    joint_limit_stiffness: float = 100.0
+    velocity_limit_fraction: float = 0.9
+    velocity_limit_damping: float = 10.0
+
+
+class TaskPort:
+    """One side's task port: its tip's state in B, the measured force in B, and the joint
+    torque for a task force (see the module docstring)."""
+
+    def __init__(self, arm: ArmModel, opts: PortOptions, control_period_s: float,
+                 model_gravity: bool) -> None:
+        self.arm, self.opts = arm, opts
+        self.dt = float(control_period_s)
+        self.d = arm.task_dim
+        self.model_gravity = model_gravity
+        q0 = np.asarray(opts.q0, dtype=np.float64)
+        self.q0 = q0.copy()
+        self.k = 0
+        self.map = opts.mapping
+        self.clutch = Clutch(self.map, arm.fk(q0)) if self.map is not None else None
+        self.released = tuple(zip(opts.clutch_released_s[0::2], opts.clutch_released_s[1::2]))
+        # the slave's tip holds its orientation; a master's is the operator's
+        self.orient = (opts.side == 'slave' and opts.orientation == 'hold'
+                       and hasattr(arm, 'tip_pose') and hasattr(arm, 'spatial_jacobian'))
+        self.r0 = arm.tip_pose(q0)[1] if self.orient else None
+        rows = self.d + (3 if self.orient else 0)
+        self.redundant = arm.n > rows
+        self.device_like = hasattr(arm, 'saturate')
+        lim = arm.limits
+        self.q_lo, self.q_hi, self.v_max = lim.position_lo, lim.position_hi, lim.velocity
+        self.clipped = 0
+        #: the last control period's tip state in B [m, m/s] and whether the clutch held
+        self.x = self.map_state(q0, np.zeros(arm.n))[0]
+        self.xd = np.zeros(self.d)
+
+    # -- state --------------------------------------------------------------------------------
+    def engaged(self, t: float) -> bool:
+        return not any(a <= t < b for a, b in self.released)
+
+    def map_state(self, q: Vec, qd: Vec) -> tuple[Vec, Vec]:
+        """(x, xdot) of the tip in B [m, m/s], without advancing the clutch."""
+        x, xd = self.arm.fk(q), self.arm.jacobian(q) @ qd
+        if self.map is None:
+            return x, xd
+        assert self.clutch is not None
+        return self.map.to_robot(x, self.clutch.offset), self.map.velocity_to_robot(xd)
+
+    def state(self, q: Vec, qd: Vec, advance: bool) -> tuple[Vec, Vec]:
+        """(x, xdot) in B now; ``advance``: this is the control period's step (the clutch
+        moves on; the period's count goes up)."""
+        if self.map is None:
+            x, xd = self.arm.fk(q), self.arm.jacobian(q) @ qd
+        else:
+            assert self.clutch is not None
+            dev = self.arm.fk(q)
+            t = self.k * self.dt
+            if advance:
+                x = self.clutch.update(dev, self.engaged(t))
+            else:
+                x = self.clutch.target if not self.clutch.engaged else \
+                    self.map.to_robot(dev, self.clutch.offset)
+            xd = (self.map.velocity_to_robot(self.arm.jacobian(q) @ qd) if self.clutch.engaged
+                  else np.zeros(self.d))
+        if advance:
+            self.x, self.xd = x.copy(), xd.copy()
+        return x, xd
+
+    def force_in_b(self, q: Vec, force: Vec) -> Vec:
+        """The measured tip force in B [N] (the master's through the map: R f / k_f, the
+        force whose power at the task port is the device's)."""
+        f = np.asarray(force, dtype=np.float64)
+        if self.map is None:
+            return f.copy()
+        kf = self.map.force_scale
+        return (self.map.matrix @ f) / kf if kf > 0.0 else np.zeros(self.d)
+
+    # -- torque -------------------------------------------------------------------------------
+    def torque(self, q: Vec, qd: Vec, force_b: Vec, limit: Vec) -> Vec:
+        """The joint torque [N m] (a device's motor force [N]) for the task force ``force_b``
+        [N] in B; advances the period's count."""
+        arm, o = self.arm, self.opts
+        self.k += 1
+        jv = arm.jacobian(q)
+        if self.map is not None:  # the master: the force through the map and the clutch
+            assert self.clutch is not None
+            force = self.clutch.feedback(force_b)
+            if self.device_like:  # the device's rating holds the force's norm, exactly
+                held = arm.saturate(force)  # type: ignore[attr-defined]
+                if not np.array_equal(held, force):
+                    self.clipped += 1
+                    force = held
+        else:
+            force = force_b
+        if self.orient:
+            rot = arm.tip_pose(q)[1]  # type: ignore[attr-defined]
+            j6 = arm.spatial_jacobian(q)  # type: ignore[attr-defined]
+            moment = (o.orientation_stiffness * k_rotation_error(self.r0, rot)
+                      - o.orientation_damping * (j6[3:] @ qd))
+            jac, wrench = j6, np.concatenate([force, moment])
+        else:
+            jac, wrench = jv, force
+        tau = jac.T @ wrench
+        if arm.gravity:
+            grav = arm.gravity_torque(q)
+        if self.redundant:
+            lam2 = k_dls_damping(k_manipulability(jac), o.dls_lambda_max, o.dls_w0)
+            proj = k_torque_projector(np.ascontiguousarray(jac), arm.inertia(q), lam2)
+            tau = tau + proj @ (-o.posture_stiffness * (q - self.q0) - o.posture_damping * qd)
+            if arm.gravity:
+                tau = tau + (grav if self.model_gravity else proj @ grav)
+        elif arm.gravity and self.model_gravity:
+            tau = tau + grav
+        if not self.device_like:
+            tau = tau + self._limit_torque(q, qd)
+        return self._clip(tau, limit)
+
+    def _limit_torque(self, q: Vec, qd: Vec) -> Vec:
+        o = self.opts
+        out = np.zeros(q.shape)
+        lo_gap = q - (self.q_lo + o.joint_limit_margin)
+        hi_gap = q - (self.q_hi - o.joint_limit_margin)
+        out = np.where(np.isfinite(self.q_lo) & (lo_gap < 0.0),
+                       -o.joint_limit_stiffness * lo_gap, out)
+        out = np.where(np.isfinite(self.q_hi) & (hi_gap > 0.0),
+                       -o.joint_limit_stiffness * hi_gap, out)
+        fast = np.isfinite(self.v_max) & (np.abs(qd) > o.velocity_limit_fraction * self.v_max)
+        return out - np.where(fast, o.velocity_limit_damping * qd, 0.0)
+
+    def _clip(self, tau: Vec, limit: Vec) -> Vec:
+        out = np.clip(tau, -limit, limit)
+        self.clipped += int(np.count_nonzero(out != tau))
+        return out

@@ -43,8 +43,9 @@ the laws see the exact q; :meth:`DeviceArm.measured` gives the position the devi
 :func:`~teleop_core.devices.quantize_position` of fk(q) at the resolution, for whoever models
 the sensor.
 
-Keys of a side (``<side>.*``): ``device`` (a 3-axis catalogue device: the kind's task space
-has one dimension, so the 2-axis ``planar2`` is not one of them), and the overrides
+Keys of a side (``<side>.*``): ``device`` (a catalogue device: the 3-axis ones have a 3-D task
+space, the planar ``planar2`` a 2-D one, x and y, :meth:`DeviceKind.side_task_dim`; the kind's
+``task_dim`` is the 3-axis ones'), and the overrides
 ``device_mass_kg``, ``device_damping_n_s_m`` (empty: the catalogue's; one value: every axis),
 ``device_force_peak_n`` (0: the catalogue's) and ``device_resolution_m`` (empty: the
 catalogue's; ``[0]``: exact). The every-arm keys read as metres here: ``q0_rad`` [m] and
@@ -80,8 +81,8 @@ Vec = npt.NDArray[np.float64]
 
 #: the joints' names, one per axis of the device frame
 AXES = ('x', 'y', 'z')
-#: the catalogue's devices this kind takes: the 3-axis ones (its task space is 3-D)
-DEVICE_NAMES = tuple(name for name, d in DEVICES.items() if d.dof == len(AXES))
+#: the catalogue's devices this kind takes: every one (3 axes, or 2 for a planar device)
+DEVICE_NAMES = tuple(DEVICES)
 
 
 class DeviceArm(ArmModel):
@@ -203,8 +204,8 @@ class DeviceKeys:
     """The keys of a side that a device reads (besides the initial state)."""
 
     device: str = param('generic3', '', 'model device: the haptic device of the catalogue '
-                        '(teleop_core.devices, docs/devices.md) whose handle the side is (3-axis '
-                        'devices only)', choices=DEVICE_NAMES)
+                        '(teleop_core.devices, docs/devices.md) whose handle the side is (a '
+                        'planar one has 2 axes, x and y)', choices=DEVICE_NAMES)
     device_mass_kg: tuple[float, ...] = param((), 'kg', "model device: apparent mass per axis "
                                               "(empty: the catalogue's; one value: every axis)",
                                               lo=0.0, lo_open=True)
@@ -241,7 +242,20 @@ class DeviceKind(ArmKind):
                'controller.nuno.gravity_compensation=false')
 
     def joint_count(self, cfg: ArmKeys, ctx: ArmContext) -> int:
-        return len(AXES)
+        return self._base(cfg, ctx).dof
+
+    def side_task_dim(self, cfg: ArmKeys, ctx: ArmContext) -> int:
+        """The device's axes: 3, or 2 for a planar device (its plane, the x, y of the
+        device frame)."""
+        return self._base(cfg, ctx).dof
+
+    def _base(self, cfg: ArmKeys, ctx: ArmContext) -> HapticDevice:
+        keys: DeviceKeys = self.keys(cfg)
+        try:
+            return get_device(keys.device)
+        except ScenarioError:
+            raise ScenarioError(ctx.key('device'), keys.device,
+                                'one of ' + ', '.join(DEVICE_NAMES)) from None
 
     @staticmethod
     def _per_axis(ctx: ArmContext, key: str, value: tuple[float, ...],
@@ -258,14 +272,7 @@ class DeviceKind(ArmKind):
     def device(self, cfg: ArmKeys, ctx: ArmContext) -> HapticDevice:
         """The side's catalogue device with its overrides applied."""
         keys: DeviceKeys = self.keys(cfg)
-        try:
-            base = get_device(keys.device)
-        except ScenarioError:
-            raise ScenarioError(ctx.key('device'), keys.device,
-                                'one of ' + ', '.join(DEVICE_NAMES)) from None
-        if base.dof != len(AXES):
-            raise ScenarioError(ctx.key('device'), keys.device, 'a 3-axis device (the kind\'s '
-                                'task space is 3-D): one of ' + ', '.join(DEVICE_NAMES))
+        base = self._base(cfg, ctx)
         if len(keys.device_resolution_m) > 1:
             raise ScenarioError(ctx.key('device_resolution_m'), list(keys.device_resolution_m),
                                 'an empty list or one resolution [m]')

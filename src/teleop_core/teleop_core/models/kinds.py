@@ -156,6 +156,11 @@ class ArmKind:
         """Controlled joints (default: the model's, so the model is made)."""
         return self.make_arm(cfg, ctx).n
 
+    def side_task_dim(self, cfg: ArmKeys, ctx: ArmContext) -> int:
+        """Task-space axes of this side's arm (default: the kind's ``task_dim``; a kind whose
+        arms differ, e.g. a device of 2 or 3 axes, says per arm)."""
+        return self.task_dim
+
     def count_value(self, cfg: ArmKeys, ctx: ArmContext) -> Any:
         """What ``count_key`` holds, as an error shows it."""
         return list(getattr(cfg, self.count_key))

@@ -278,6 +278,13 @@ class UrdfArm(ArmModel):
                                             self.pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         return np.array(jac[:3])
 
+    def spatial_jacobian(self, q: npt.ArrayLike) -> Vec:
+        """The tip frame's Jacobian, (6, n): linear [m/rad] then angular [1] velocity rows,
+        in the base frame's axes at the tip (Pinocchio's LOCAL_WORLD_ALIGNED)."""
+        jac = self.pin.computeFrameJacobian(self.model, self.data, self.config(q), self.fid,
+                                            self.pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return np.array(jac)
+
     def jtf(self, q: npt.ArrayLike, force: npt.ArrayLike) -> Vec:
         return self.jacobian(q).T @ self._f(force)
 

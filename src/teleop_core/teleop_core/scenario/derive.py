@@ -39,30 +39,35 @@ def arm_context(scn: Scenario, side: str) -> ArmContext:
     return ArmContext(side, scn.gravity_m_s2, scn.base_dir)
 
 
-def plant_engine(scn: Scenario) -> str:
-    """The engine that integrates the arms (``plant.engine``, with ``auto`` resolved: the arm
-    kind's first engine); one the kind does not list is an error naming the ones it does."""
-    engine, kind = scn.plant.engine, arm_kind(scn)
+def plant_engine(scn: Scenario, side: str = 'slave') -> str:
+    """The engine that integrates ``side``'s arm (``plant.engine``, with ``auto`` resolved: the
+    arm kind's first engine). A pair of two kinds (a task-space law's) runs each side on
+    ``plant.engine`` where its kind lists it and on its kind's first engine where only the
+    other's does; an engine neither kind lists is an error naming the ones they do."""
+    engine, kind = scn.plant.engine, arm_kind(scn, side)
     if engine == 'auto':
         return kind.engines[0]
-    if engine not in kind.engines:
-        others = [k.name for k in ARM_KINDS.values() if engine in k.engines]
-        does = (f'{engine} integrates {" and ".join(others)} arms only' if others
-                else f'no registered arm kind lists {engine}')
-        raise ScenarioError('plant.engine', engine,
-                            f'{" or ".join(kind.engines)} for {kind.name} arms ({does})')
-    return engine
+    if engine in kind.engines:
+        return engine
+    other = arm_kind(scn, 'master' if side == 'slave' else 'slave')
+    if other is not kind and engine in other.engines:
+        return kind.engines[0]
+    others = [k.name for k in ARM_KINDS.values() if engine in k.engines]
+    does = (f'{engine} integrates {" and ".join(others)} arms only' if others
+            else f'no registered arm kind lists {engine}')
+    raise ScenarioError('plant.engine', engine,
+                        f'{" or ".join(kind.engines)} for {kind.name} arms ({does})')
 
 
-def joint_count(scn: Scenario) -> int:
-    """Controlled joints per side (the kind's count: a URDF arm's from its model)."""
-    return arm_kind(scn).joint_count(scn.master, arm_context(scn, 'master'))
+def joint_count(scn: Scenario, side: str = 'master') -> int:
+    """Controlled joints of a side (the kind's count: a URDF arm's from its model)."""
+    return arm_kind(scn, side).joint_count(getattr(scn, side), arm_context(scn, side))
 
 
-def task_dim(scn: Scenario) -> int:
-    """Task-space axes: the arm kind's (2 for planar arms, their plane; 3 for URDF arms, the
-    base frame)."""
-    return arm_kind(scn).task_dim
+def task_dim(scn: Scenario, side: str = 'master') -> int:
+    """Task-space axes of a side: its kind's (2 for planar arms, their plane; 3 for URDF arms,
+    the base frame; a device's, its own)."""
+    return arm_kind(scn, side).side_task_dim(getattr(scn, side), arm_context(scn, side))
 
 
 def make_arm(scn: Scenario, side: str) -> ArmModel:
@@ -85,7 +90,7 @@ def torque_limits(scn: Scenario, side: str, arm: ArmModel | None = None) -> tupl
 def engine_options(scn: Scenario, side: str) -> dict[str, Any]:
     """Options of the engine of one side: the engine's own (the environment MuJoCo models for
     the slave) and what the side's kind gives it (an MJCF)."""
-    engine = plant_engine(scn)
+    engine = plant_engine(scn, side)
     extra = arm_kind(scn, side).engine_options(getattr(scn, side), arm_context(scn, side),
                                                engine)
     if engine == 'pinocchio':

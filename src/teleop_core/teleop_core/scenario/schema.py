@@ -24,7 +24,8 @@ from ..schema import param, section
 __all__ = ['Scenario', 'ArmConfig', 'PlantConfig', 'MujocoConfig', 'TrapezoidConfig',
            'OperatorConfig', 'WallConfig', 'EnvironmentConfig', 'DelayProfileConfig',
            'PacketConfig', 'DelayConfig', 'ControllerConfig', 'MetricsConfig', 'SafetyConfig',
-           'GraphConfig', 'ENGINES', 'DELAY_KINDS', 'MODELS', 'PI']
+           'GraphConfig', 'HandPathConfig', 'MappingConfig', 'TaskSpaceConfig', 'ENGINES',
+           'DELAY_KINDS', 'MODELS', 'PI']
 
 PI = math.pi
 
@@ -142,6 +143,21 @@ class TrapezoidConfig:
 
 
 @dataclass(frozen=True)
+class HandPathConfig:
+    """A path the operator's hand traces: the set point moves as
+    x_m0(t) = rest_point_m + A (sin(2 pi f (t - t_0) + phi) - sin(phi)) per axis from
+    t_0 = start_s (a Lissajous curve; it starts at the rest point, so nothing jumps)."""
+
+    amplitude_m: tuple[float, ...] = param((), 'm', 'A per task axis of the master (empty: no '
+                                           'path)')
+    frequency_hz: tuple[float, ...] = param((), 'Hz', 'f per task axis (one value: every '
+                                            'axis)', lo=0.0)
+    phase_rad: tuple[float, ...] = param((), 'rad', 'phi per task axis (empty: 0; one value: '
+                                         'every axis)')
+    start_s: float = param(0.0, 's', 't_0: the hand starts moving', lo=0.0)
+
+
+@dataclass(frozen=True)
 class OperatorConfig:
     stiffness_n_per_m: float = param(10.0, 'N/m', 'k_h', lo=0.0)
     damping_n_s_per_m: float = param(2.0, 'N s/m', 'b_h (acts on Xdot_m)', lo=0.0)
@@ -154,6 +170,8 @@ class OperatorConfig:
                                                   'stiff hand that drives the master and lets '
                                                   'go; one value per task axis; empty: fixed)')
     force: TrapezoidConfig = section(TrapezoidConfig, 'external operator force f_h(t)')
+    path: HandPathConfig = section(HandPathConfig, 'a path the hand\'s set point traces (a '
+                                   'stiff hand moves the master along it)')
 
 
 @dataclass(frozen=True)
@@ -247,6 +265,59 @@ def _controller_config() -> type:
 
 
 ControllerConfig = _controller_config()
+
+
+@dataclass(frozen=True)
+class MappingConfig:
+    """Task-space laws: the map from the master's task frame (a device's) to the slave's base
+    frame B, ``x_B = o + s R x_dev``, and the force back, ``f_dev = k_f R^T F_B``
+    (teleop_core.taskspace.DeviceMap)."""
+
+    position_scale: float = param(1.0, '1', 's: robot metres per device metre', lo=0.0,
+                                  lo_open=True)
+    rotation_rpy_rad: tuple[float, ...] = param((0.0, 0.0, 0.0), 'rad', 'R: roll, pitch, yaw '
+                                                'of the device frame in B (R = Rz Ry Rx; a '
+                                                'planar pair uses yaw only)', length=3)
+    offset_m: tuple[float, ...] = param((), 'm', 'o: the point of B the device origin maps to '
+                                        "(empty: chosen so that the master's initial tip maps "
+                                        "onto the slave's: no jump at the start)")
+    force_scale: float = param(1.0, '1', 'k_f: device newtons per task newton; the map scales '
+                               'power by k_f / s (passive for k_f <= s)', lo=0.0)
+    clutch_released_s: tuple[float, ...] = param((), 's', 'the clutch (indexing): released '
+                                                 'from t_1 to t_2, t_3 to t_4, ... (pairs, '
+                                                 'increasing); released, the command holds '
+                                                 'and the device feels no force; re-engaged, '
+                                                 'the command goes on from where it held')
+
+
+@dataclass(frozen=True)
+class TaskSpaceConfig:
+    """Task-space laws: what the slave arm does besides following the tip command
+    (teleop_core.controllers.taskspace)."""
+
+    orientation: str = param('hold', '', "hold: the slave's tip keeps its initial orientation "
+                             '(URDF arms); free: the tip position alone is commanded',
+                             choices=('hold', 'free'))
+    orientation_stiffness_nm_rad: float = param(50.0, 'N m/rad', 'K_o of the orientation hold',
+                                                lo=0.0)
+    orientation_damping_nm_s_rad: float = param(5.0, 'N m s/rad', 'D_o of the orientation hold',
+                                                lo=0.0)
+    posture_stiffness_nm_rad: float = param(10.0, 'N m/rad', 'K_0: null-space posture task '
+                                            'towards the initial joints (redundant arms)',
+                                            lo=0.0)
+    posture_damping_nm_s_rad: float = param(2.0, 'N m s/rad', 'D_0 of the posture task', lo=0.0)
+    dls_lambda_max: float = param(0.05, '1', 'damped least squares: the largest damping of the '
+                                  'null-space projector near a singularity', lo=0.0)
+    dls_manipulability: float = param(1e-3, '1', 'damped least squares: the manipulability '
+                                      'sqrt(det(J J^T)) below which damping starts', lo=0.0,
+                                      lo_open=True)
+    joint_limit_margin_rad: float = param(0.1, 'rad', 'a joint closer than this to a position '
+                                          'limit is pushed back', lo=0.0)
+    joint_limit_stiffness_nm_rad: float = param(100.0, 'N m/rad', 'stiffness of that push',
+                                                lo=0.0)
+    velocity_limit_fraction: float = param(0.9, '1', 'a joint faster than this fraction of its '
+                                           'velocity limit is damped', lo=0.0, lo_open=True)
+    velocity_limit_damping_nm_s_rad: float = param(10.0, 'N m s/rad', 'that damping', lo=0.0)
 
 
 @dataclass(frozen=True)
@@ -386,6 +457,10 @@ class Scenario:
     environment: EnvironmentConfig = section(EnvironmentConfig, 'environment force on the slave')
     delay: DelayConfig = section(DelayConfig, 'communication delays')
     controller: ControllerConfig = section(ControllerConfig, 'control law and gains')
+    mapping: MappingConfig = section(MappingConfig, 'task-space laws: the device-to-robot map '
+                                     'and the clutch')
+    taskspace: TaskSpaceConfig = section(TaskSpaceConfig, 'task-space laws: orientation, '
+                                         'posture and limits of the slave arm')
     metrics: MetricsConfig = section(MetricsConfig, 'metric settings')
     safety: SafetyConfig = section(SafetyConfig, 'limits, input validation, watchdog (the '
                                    'torque limit applies everywhere; the rest to the ROS graph)')
