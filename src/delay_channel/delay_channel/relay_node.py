@@ -25,8 +25,9 @@ wake-up per incoming state would buy nothing. L = 0 (zero delay): one step at a 
 Real time: a wall-clock timer at twice the control rate forwards each sample when it becomes
 visible.
 
-A law that sends more than its arm's state (wave variables, TDPA, four-channel) has its
-controller publish ``channel/from_<side>``; the relay then delays that instead, through the
+A law that sends more than its arm's state (wave variables, TDPA, four-channel), and every
+task-space law (its payload is in task coordinates), has its controller publish
+``channel/from_<side>``; the relay then delays that instead, through the
 same DelayLine (:mod:`teleop_ros.channel` documents the fields). A computed payload (``lag``
 1) counts as sent one control period after its stamp: in lock-step the message of step k
 yields the one visible at t_k+1 (step 0's is the initial payload, which the receiver has).
@@ -80,7 +81,6 @@ class Relay(Node):
         setup = build(scn)
         self.tc = scn.control_period_s
         self.mode = scn.graph.mode
-        n = setup.master_arm.n
         self.names = {side: side_joint_names(setup, side) for side in ('master', 'slave')}
         self.guard = InputGuard(self, setup)
         self.laws = {'master': setup.master_controller, 'slave': setup.slave_controller}
@@ -122,9 +122,9 @@ class Relay(Node):
             law = self.laws[src]
             # the line holds the bytes as they came (and the initial sample serialized): the
             # relay forwards what it was sent
-            if sends_state(law):
+            if sends_state(law):  # (the sender's own joint count: a pair's two may differ)
                 initial = joint_state_bytes(self.names[src], 0.0, arm.q0_rad, arm.qd0_rad_s,
-                                            [0.0] * n)
+                                            [0.0] * len(self.names[src]))
             else:
                 initial = payload_bytes(law, self.names[src], 0.0,
                                         law.initial_payload(arm.q0_rad, arm.qd0_rad_s))

@@ -134,8 +134,8 @@ class RealTimeClock:
 
     def __init__(self, node: ClockedNode) -> None:
         self.node = node
-        n = node.core.n
-        self.latest = {s: np.zeros(n) for s in node.core.limits}  # the held commands [N m]
+        n = node.core.n  # each side's joint count
+        self.latest = {s: np.zeros(n[s]) for s in node.core.limits}  # the held commands [N m]
         self.last_command_wall = {s: 0.0 for s in node.core.limits}
         self.stale = {s: False for s in node.core.limits}
         self.tick_times: deque[float] = deque(maxlen=1_000_000)  # an endless run: the newest

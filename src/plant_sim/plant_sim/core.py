@@ -31,7 +31,9 @@ class PlantCore:
         self.plant = Plant(setup)
         self.plant.warm_up()
         self.simulated = simulated
-        self.n = setup.master_arm.n
+        #: each side's joint count (a task-space pair's two arms may differ: a 3-axis device
+        #: and a 7-joint Panda)
+        self.n = {s: setup.side(s).arm.n for s in SIDES}
         self.damping = scn.safety.safe_damping_nm_s_rad
         self.limits = {s: np.array(setup.side(s).torque_limits) for s in SIDES}
         self.saturations = {s: 0 for s in SIDES}
@@ -39,8 +41,9 @@ class PlantCore:
         #: real time: how often a side's commands fell silent (safety.command_timeout_s)
         self.command_timeouts = {s: 0 for s in SIDES}
         #: the torques held over the last period (the joint states' effort)
-        self.applied = {s: np.zeros(self.n) for s in SIDES}
-        self._zero = np.zeros(self.n)  # the torque of an arm not integrated here
+        self.applied = {s: np.zeros(self.n[s]) for s in SIDES}
+        #: the torque of an arm not integrated here
+        self._zero = {s: np.zeros(self.n[s]) for s in SIDES}
 
     def clip(self, side: str, tau: Arr) -> Arr:
         """``tau`` [N m] within the side's limits."""
@@ -52,12 +55,13 @@ class PlantCore:
         """The safe torque -b qdot [N m] for the side's arm now."""
         self.safe_commands[side] += 1
         qd = self.plant.qdm if side == 'master' else self.plant.qds
-        return safe_torque(qd, self.damping, self.limits[side], self.n)
+        return safe_torque(qd, self.damping, self.limits[side], self.n[side])
 
     def advance(self, taus: dict[str, Arr], sides: tuple[str, ...]) -> None:
         """Hold ``taus`` [N m] (by side; a side missing: zero) for one control period,
         integrating the arms of ``sides``."""
-        tau_m, tau_s = taus.get('master', self._zero), taus.get('slave', self._zero)
+        tau_m = taus.get('master', self._zero['master'])
+        tau_s = taus.get('slave', self._zero['slave'])
         self.plant.advance(tau_m, tau_s, sides)
         self.applied = {'master': tau_m, 'slave': tau_s}
 

@@ -135,7 +135,8 @@ class PlantSim(Node):
         # its links named <side>/<link> as the graph's frames are (both arms may be one robot)
         self.pub_description = {}
         for s in self.simulated:
-            text = self.setup.kind.source_description(self.setup.side(s).arm)
+            side = self.setup.side(s)
+            text = (side.kind or self.setup.kind).source_description(side.arm)
             if text:
                 pub = self.create_publisher(String, topics.robot_description(s), qos.LATCHED)
                 pub.publish(String(data=prefixed_urdf(text, f'{s}/')))

@@ -16,9 +16,17 @@ from teleop_core.simulation import SimResult
 __all__ = ['result_metrics', 'write_timeseries', 'write_run', 'timeseries_columns']
 
 
+def _task_run(res: SimResult) -> bool:
+    """A task-space law's run: its tips are the result (teleop_apps.taskreport)."""
+    return 'x_m' in res.extra
+
+
 def result_metrics(res: SimResult) -> dict[str, Any]:
     scn = res.scenario
     setup = build(scn)
+    if _task_run(res):
+        from .taskreport import task_result_metrics
+        return task_result_metrics(res, setup)
     x_m = task_positions(setup.master_arm, res.q_m)
     x_s = task_positions(setup.slave_arm, res.q_s)
     m = compute_metrics(res.t, res.q_m, res.q_s, res.tau_m, res.tau_s, x_m, x_s, res.norms,
@@ -88,6 +96,10 @@ def _field_series(res: SimResult) -> np.ndarray:
 
 
 def write_timeseries(res: SimResult, path: Path) -> None:
+    if _task_run(res):
+        from .taskreport import write_task_timeseries
+        write_task_timeseries(res, path)
+        return
     n = res.q_m.shape[1]
     data = np.column_stack([res.t, res.q_m, res.qd_m, res.tau_m, res.q_s, res.qd_s, res.tau_s,
                             res.d_m, res.d_s, res.applied_forward, res.applied_backward,
@@ -105,6 +117,10 @@ def write_run(res: SimResult, out: str | Path, title: str | None = None) -> dict
     write_timeseries(res, out / 'timeseries.csv')
     dump_scenario(res.scenario, out / 'scenario.yaml')
     setup = build(res.scenario)
+    if _task_run(res):
+        from .taskreport import plot_task_run
+        plot_task_run(out, res, setup, title or f'{res.scenario.name} / {res.controller}')
+        return metrics
     x_m = task_positions(setup.master_arm, res.q_m)
     x_s = task_positions(setup.slave_arm, res.q_s)
     links_m = (setup.master_arm.link_points(res.q_m[0]), setup.master_arm.link_points(res.q_m[-1]))

@@ -15,7 +15,8 @@ What is added (every field in SI units):
   ``world`` -> ``<side>/remote/<link>`` come with each message the side received on
   ``channel/to_<side>/joint_states`` (its first n positions: the remote joint angles
   [rad]), stamped in lock-step with the step it was used (the k-th message answers step k),
-  in real time with its receive time. The slave's base stands ``side_offset_m`` from the
+  in real time with its receive time; none for a task-space law, whose channel carries the
+  remote tip in task coordinates. The slave's base stands ``side_offset_m`` from the
   master's along the world's y axis.
 
 tf2_msgs is not in the PyPI wheels: its messages are serialised with rosbags' typestore,
@@ -102,7 +103,8 @@ def side_bases(side_offset_m: float = SIDE_OFFSET_M) -> dict[str, np.ndarray]:
 def _description(setup: Any, side: str) -> str:
     """``side``'s robot description, as its arm kind gives it (a URDF arm: the text its model
     was built from; a planar arm: the generated URDF)."""
-    return setup.kind.robot_description(setup.side(side).arm, side)
+    s = setup.side(side)
+    return (s.kind or setup.kind).robot_description(s.arm, side)
 
 
 LATCHED_QOS = [qos_dict(depth=1, durability='transient_local')]
@@ -132,7 +134,11 @@ class Annotator:
         scenario = setup.scenario
         self.ts = get_typestore(Stores.ROS2_JAZZY)
         self.arms = {'master': setup.master_arm, 'slave': setup.slave_arm}
-        self.n = setup.master_arm.n
+        #: each arm's joint count (a task-space pair's two may differ)
+        self.n = {side: arm.n for side, arm in self.arms.items()}
+        #: a task-space law's channel carries the remote tip in task coordinates, not its
+        #: joint angles: no ghost is posed from it
+        self.ghosts = not setup.task_space
         self.base = side_bases(side_offset_m)
         self.lockstep = scenario.graph.mode == 'lockstep'
         self.tc = scenario.control_period_s
@@ -152,7 +158,8 @@ class Annotator:
                     string(data=text), 'std_msgs/msg/String'))))
         #: the description topics plant_sim publishes itself (its URDF arms, prefixed alike)
         self.from_graph = {f'/{side}/robot_description' for side in SIDES
-                           if setup.kind.source_description(self.arms[side])}
+                           if (setup.side(side).kind or setup.kind)
+                           .source_description(self.arms[side])}
 
     @property
     def tf_definition(self) -> str:
@@ -196,6 +203,8 @@ class Annotator:
         if route is None:
             return None
         side, remote = route
+        if remote and not self.ghosts:
+            return None
         if not remote:
             prefix, arm = f'{side}/', self.arms[side]
             stamp = cdr_stamp_ns(data)  # the joint state's own stamp
@@ -209,10 +218,10 @@ class Annotator:
             return None
         try:
             msg = self.ts.deserialize_cdr(bytes(data), 'sensor_msgs/msg/JointState')
-            q = np.asarray(msg.position[:self.n], dtype=np.float64)
+            q = np.asarray(msg.position[:arm.n], dtype=np.float64)
         except Exception:  # noqa: BLE001  bytes that are not a joint state: no transform
             return None
-        if q.size != self.n or not np.all(np.isfinite(q)):
+        if q.size != arm.n or not np.all(np.isfinite(q)):
             return None
         return stamp, tf_message(self.ts, stamp, prefix, arm, q, self.base[side])
 

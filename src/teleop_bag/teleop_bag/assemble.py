@@ -6,6 +6,11 @@ so the live collector and the offline bag analysis assemble a run the same way.
 Lock-step rows are steps (stamp / control period). Real-time rows are the plant's ticks in the
 order they arrived, at their own stamps; the torque applied over a tick is the effort the plant
 reports at the next one.
+
+Each side has its own joint count and force axes (a task-space pair: a 3-axis device and a
+7-joint Panda). A task-space run's result also holds the two tips in the slave's base frame
+(``extra['x_m']``, ``extra['x_s']``, as the monolithic run's), replayed through fresh task
+ports from the recorded states.
 """
 
 from __future__ import annotations
@@ -15,10 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from teleop_core.scenario import Scenario, build, joint_count, task_dim
+from teleop_core.scenario import Scenario, Setup, build, joint_count, task_dim
 from teleop_core.simulation import SimResult
 
-__all__ = ['RunAssembler', 'stamp_s']
+__all__ = ['RunAssembler', 'stamp_s', 'task_tips']
 
 SIDES = ('master', 'slave')
 
@@ -30,6 +35,26 @@ def _finite(values: Any) -> bool:
 
 def stamp_s(stamp: Any) -> float:
     return (int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)) * 1e-9
+
+
+def task_tips(setup: Setup, data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """A task-space run's tips in the slave's base frame B [m], ``x_m`` and ``x_s`` (one row
+    per row of ``data``'s ``q_m``, ``qd_m``, ``q_s``, ``qd_s``), as the monolithic run records
+    them: each side's task port (fresh, from ``setup``: build one per call) advanced step by
+    step through the recorded states, so the master's clutch re-takes its offset as it did in
+    the run. A row whose state is missing (NaN) gives NaN, and leaves the port as it was."""
+    out = {}
+    for side, tag in (('master', 'm'), ('slave', 's')):
+        port = setup.side(side).controller.port  # type: ignore[attr-defined]
+        q, qd = data[f'q_{tag}'], data[f'qd_{tag}']
+        x = np.full((q.shape[0], port.d), np.nan)
+        for k in range(q.shape[0]):
+            if np.isfinite(q[k]).all() and np.isfinite(qd[k]).all():
+                port.k = k  # the period the port is in at step k (its torque() counts them)
+                port.state(q[k], qd[k], advance=True)
+                x[k] = port.x
+        out[f'x_{tag}'] = x
+    return out
 
 
 class RunAssembler:
@@ -47,12 +72,13 @@ class RunAssembler:
             self.steps = int(rows) - 1
         self.lockstep = scenario.graph.mode == 'lockstep'
         rows = self.steps + 1
-        n = joint_count(scenario)
-        self.n = n
-        self.dim = task_dim(scenario)
-        self.data = {k: np.full((rows, n), np.nan) for k in
-                     ('q_m', 'qd_m', 'tau_m', 'q_s', 'qd_s', 'tau_s')}
-        self.data.update({k: np.full((rows, self.dim), np.nan) for k in ('f_h', 'f_e')})
+        #: each side's joint count and force axes (a task-space pair's two may differ)
+        self.n = {s: joint_count(scenario, s) for s in SIDES}
+        self.dim = {s: task_dim(scenario, s) for s in SIDES}
+        self.data = {f'{k}_{s[0]}': np.full((rows, self.n[s]), np.nan)
+                     for s in SIDES for k in ('q', 'qd', 'tau')}
+        self.data.update({k: np.full((rows, self.dim[s]), np.nan)
+                          for k, s in (('f_h', 'master'), ('f_e', 'slave'))})
         self.data['norms'] = np.full((rows, 4), np.nan)
         self.stamp_f = np.full(rows, np.nan)
         self.stamp_b = np.full(rows, np.nan)
@@ -81,7 +107,8 @@ class RunAssembler:
 
     def on_state(self, side: str, msg: Any) -> None:
         tag = 'm' if side == 'master' else 's'
-        if len(msg.position) != self.n or len(msg.velocity) != self.n or \
+        n = self.n[side]
+        if len(msg.position) != n or len(msg.velocity) != n or \
                 not (_finite(msg.position) and _finite(msg.velocity)):
             self.ignored += 1
             return
@@ -101,7 +128,7 @@ class RunAssembler:
         replayed = side == 'master' and self.master_replayed
         if not self.lockstep or replayed:
             self.rt_rows[side][t] = k
-            if k > 0 and len(msg.effort) == self.n:  # the torque applied over the last step
+            if k > 0 and len(msg.effort) == n:  # the torque applied over the last step
                 self.data[f'tau_{tag}'][k - 1] = msg.effort
         self.latest_step = max(self.latest_step, k)
 
@@ -111,14 +138,14 @@ class RunAssembler:
             return
         k = self._row(msg.header.stamp)
         key = f'tau_{"m" if side == "master" else "s"}'
-        if k is not None and len(msg.effort) == self.n and self._free(key, k, msg.effort):
+        if k is not None and len(msg.effort) == self.n[side] and self._free(key, k, msg.effort):
             self.data[key][k] = msg.effort
 
     def on_wrench(self, side: str, msg: Any) -> None:
         k = (self._row(msg.header.stamp) if self.lockstep
              else self.rt_rows[side].get(stamp_s(msg.header.stamp)))
         key = 'f_h' if side == 'master' else 'f_e'
-        f = (msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z)[:self.dim]
+        f = (msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z)[:self.dim[side]]
         if k is not None and k >= 0 and (not self.lockstep or self._free(key, k, f)):
             self.data[key][k] = f
 
@@ -204,12 +231,16 @@ class RunAssembler:
         idx_f = np.where(np.isfinite(self.stamp_f), np.round(self.stamp_f / self.tc), -1).astype(np.int64)
         idx_b = np.where(np.isfinite(self.stamp_b), np.round(self.stamp_b / self.tc), -1).astype(np.int64)
         ctrl = setup.master_controller
+        extra: dict[str, Any] = {'state_times': self.state_times,
+                                 'rows_missing': self.steps + 1 - rows,
+                                 'delay_pairs': self.delay_pairs}
+        if setup.task_space:
+            extra.update(task_tips(setup, data))
         return SimResult(self.scenario, self.scenario.controller.name, t, data['q_m'],
                          data['qd_m'], data['tau_m'], data['q_s'], data['qd_s'], data['tau_s'],
                          data['f_h'], data['f_e'], setup.forward_delay(t), setup.backward_delay(t),
                          idx_f[:rows], idx_b[:rows], norms, (0, 0), 0.0, ctrl.estimate_labels,
-                         {'state_times': self.state_times, 'rows_missing': self.steps + 1 - rows,
-                          'delay_pairs': self.delay_pairs})
+                         extra)
 
     def _realtime_rows(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """Real time: a row per master state received, on its stamp (t from the first), with

@@ -20,7 +20,7 @@ from .models.planar import PlanarArm
 
 __all__ = ['settling_time', 'compute_metrics', 'write_metrics', 'format_table', 'METRIC_UNITS',
            'channel_energy', 'aligned_error', 'perceived_stiffness', 'field_metrics',
-           'FIELD_METRICS', 'tail_oscillation']
+           'FIELD_METRICS', 'TASK_METRICS', 'task_metrics', 'tail_oscillation']
 
 Arr = npt.NDArray[np.float64]
 
@@ -239,6 +239,81 @@ def field_metrics(res: Any, x_m: Arr, x_s: Arr, wall: Arr | None, *, observer: b
     return out
 
 
+#: the metrics of a task-space run (a device and an arm; teleop_core.controllers.taskspace):
+#: name -> (unit, better, description), as FIELD_METRICS
+TASK_METRICS: dict[str, tuple[str, str, str]] = {
+    'ee_error_rms_m': ('m', 'low', 'RMS over the run of |x_m(t) - x_s(t)|: the master\'s tip '
+                       "(mapped into the slave's base frame) against the slave's"),
+    'ee_error_max_m': ('m', 'low', 'max over the run of |x_m(t) - x_s(t)|'),
+    'ee_aligned_error_rms_m': ('m', 'low', 'RMS over the run of |x_m(t - d_m(t)) - x_s(t)|: '
+                               'the command the slave had, against where it was'),
+    'ee_aligned_error_max_m': ('m', 'low', 'max over the run of |x_m(t - d_m(t)) - x_s(t)|'),
+    'ee_final_error_m': ('m', 'low', '|x_m - x_s| at the end'),
+    'force_error_rms_n': ('N', 'low', 'RMS in contact of |F_h,B(t) - F_e(t - d_s(t))|: the '
+                          "operator's force mapped into B against the environment's, delayed"),
+    'force_ratio': ('1', 'one', "in contact, the operator's force over the environment's "
+                    '(least squares; 1: the operator feels the environment, scaled)'),
+    'perceived_stiffness_n_m': ('N/m', 'one', "in contact with the wall: dF/dx of the "
+                                "operator's force (in B) against the master's mapped tip along "
+                                'the wall normal (least squares)'),
+    'stiffness_ratio': ('1', 'one', 'perceived stiffness over the wall stiffness (ideal 1)'),
+    'channel_energy_j': ('J', 'high', 'energy the two task ports put into the channel over '
+                         'the run (< 0: the channel generated energy)'),
+    'channel_energy_min_j': ('J', 'high', 'the minimum over the run of that energy'),
+    'po_violations': ('1', 'low', 'control periods in which a passivity observer saw W < 0 '
+                      'before its controller acted (both sides)'),
+    'device_force_peak_n': ('N', 'low', "the largest |force| the master's motors applied"),
+    'saturations': ('1', 'low', 'control periods (or joints) at a force or torque limit, '
+                    'master and slave'),
+}
+
+
+def task_metrics(t: Arr, x_m: Arr, x_s: Arr, d_m: Arr, d_s: Arr, f_h_b: Arr, f_e: Arr,
+                 port_m: Arr | None, port_s: Arr | None, observed: Arr | None,
+                 tau_m: Arr, saturations: tuple[int, int],
+                 wall: Arr | None = None) -> dict[str, Any]:
+    """:data:`TASK_METRICS` of one task-space run: the tips ``x_m``, ``x_s`` [m] in the slave's
+    base frame B, the operator's force mapped into B ``f_h_b`` and the environment's ``f_e``
+    [N], the two ports' task forces [N] (the laws' ``aux``), the observers' violation flags
+    (or None), the master's motor forces [N] and the packed wall (or None)."""
+    e = x_m - x_s
+    al = aligned_error(t, x_m, x_s, d_m)
+    en = np.linalg.norm(e, axis=1)
+    aln = np.linalg.norm(al, axis=1)
+    out: dict[str, Any] = {
+        'ee_error_rms_m': float(np.sqrt(np.mean(en ** 2))),
+        'ee_error_max_m': float(np.max(en)),
+        'ee_aligned_error_rms_m': float(np.sqrt(np.mean(aln ** 2))),
+        'ee_aligned_error_max_m': float(np.max(aln)),
+        'ee_final_error_m': float(en[-1]),
+    }
+    contact = np.linalg.norm(f_e, axis=1) > 0.0
+    back = np.clip(t - d_s, t[0], None)
+    f_e_al = np.column_stack([np.interp(back, t, f_e[:, i]) for i in range(f_e.shape[1])])
+    out['force_error_rms_n'] = out['force_ratio'] = None
+    if np.any(contact):
+        ef = -f_h_b[contact] - f_e_al[contact]
+        out['force_error_rms_n'] = float(np.sqrt(np.mean(np.sum(ef ** 2, axis=1))))
+        fe = f_e_al[contact].ravel()
+        out['force_ratio'] = (_dot(fe, -f_h_b[contact].ravel()) / _dot(fe, fe)
+                              if _dot(fe, fe) > 0.0 else None)
+    out['perceived_stiffness_n_m'] = out['stiffness_ratio'] = None
+    if wall is not None and wall[0] > 0.0:
+        dim = x_m.shape[1]
+        k = perceived_stiffness(x_m, f_h_b, wall[2 + dim:2 + 2 * dim], contact)
+        out['perceived_stiffness_n_m'] = k
+        out['stiffness_ratio'] = None if k is None else k / float(wall[0])
+    out['channel_energy_j'] = out['channel_energy_min_j'] = None
+    if port_m is not None and port_s is not None:
+        energy = channel_energy(x_m, x_s, port_m, port_s)
+        out['channel_energy_j'] = float(energy[-1])
+        out['channel_energy_min_j'] = float(np.min(energy))
+    out['po_violations'] = None if observed is None else int(np.sum(observed))
+    out['device_force_peak_n'] = float(np.max(np.linalg.norm(tau_m, axis=1)))
+    out['saturations'] = list(saturations)
+    return out
+
+
 def tail_oscillation(t: Arr, qd: Arr, window_s: float, speed: float, cycles: int,
                      sustain: float = 0.7) -> dict[str, Any]:
     """A sustained oscillation over the last ``window_s`` [s] of joint speeds ``qd`` (K, m)
@@ -279,9 +354,9 @@ def write_metrics(metrics: dict[str, Any], path: str | Path) -> None:
     Path(path).write_text(json.dumps(json_safe(metrics), indent=2) + '\n')
 
 
-def _fmt(v: Any, digits: int = 4) -> str:
+def _fmt(v: Any, digits: int = 4, none: str = 'not settled') -> str:
     if v is None:
-        return 'not settled'
+        return none
     if isinstance(v, float):
         return f'{v:.{digits}g}'
     return str(v)
@@ -289,6 +364,16 @@ def _fmt(v: Any, digits: int = 4) -> str:
 
 def format_table(rows: list[tuple[str, dict[str, Any]]]) -> str:
     """A plain-text table of the main metrics, one column per run (label, metrics)."""
+    if rows and all('ee_error_rms_m' in m for _, m in rows):
+        keys = [('ee_error_rms_m', 'tip error RMS [m]'), ('ee_error_max_m', 'tip error max [m]'),
+                ('ee_aligned_error_rms_m', 'tip error, delay-aligned, RMS [m]'),
+                ('ee_final_error_m', 'final tip error [m]'),
+                ('force_error_rms_n', 'force error in contact, RMS [N]'),
+                ('channel_energy_min_j', 'channel energy, min [J]'),
+                ('device_force_peak_n', 'master force peak [N]'),
+                ('peak_torque_nm', 'peak |tau| master [N], slave [N m]'),
+                ('saturations', 'saturations master, slave')]
+        return _table(rows, keys, 'n/a')
     keys = [('settling_time_s', 'settling time [s]'),
             ('steady_state_rms_rad', 'steady-state RMS [rad]'),
             ('max_abs_error_rad', 'max |e| [rad]'),
@@ -296,13 +381,19 @@ def format_table(rows: list[tuple[str, dict[str, Any]]]) -> str:
             ('task_steady_state_rms_m', 'task steady-state RMS [m]'),
             ('peak_torque_nm', 'peak |tau| master, slave [N m]'),
             ('final_error_rad', 'final e [rad]')]
+    return _table(rows, keys)
+
+
+def _table(rows: list[tuple[str, dict[str, Any]]], keys: list[tuple[str, str]],
+           none: str = 'not settled') -> str:
     header = ['metric'] + [label for label, _ in rows]
     lines = [header]
     for key, title in keys:
         cells = [title]
         for _, m in rows:
             v = m.get(key)
-            cells.append(', '.join(_fmt(x) for x in v) if isinstance(v, list) else _fmt(v))
+            cells.append(', '.join(_fmt(x, none=none) for x in v) if isinstance(v, list)
+                         else _fmt(v, none=none))
         lines.append(cells)
     widths = [max(len(r[i]) for r in lines) for i in range(len(header))]
     text = []

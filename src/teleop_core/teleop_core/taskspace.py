@@ -440,6 +440,7 @@ class PortOptions:
     joint_limit_stiffness: float = 100.0
     velocity_limit_fraction: float = 0.9
     velocity_limit_damping: float = 10.0
+    posture: tuple[float, ...] = ()
 
 
 class TaskPort:
@@ -453,7 +454,8 @@ class TaskPort:
         self.d = arm.task_dim
         self.model_gravity = model_gravity
         q0 = np.asarray(opts.q0, dtype=np.float64)
-        self.q0 = q0.copy()
+        #: the posture task's target [rad] (the initial joints unless the scenario gives one)
+        self.q0 = np.asarray(opts.posture or opts.q0, dtype=np.float64).copy()
         self.k = 0
         self.map = opts.mapping
         self.clutch = Clutch(self.map, arm.fk(q0)) if self.map is not None else None

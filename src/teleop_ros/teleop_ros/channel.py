@@ -29,6 +29,13 @@ fourchannel    J^T F, the arm's measured tip force in joint    (none)
 A computed payload (wave, tdpa: ``lag`` 1) leaves after the law ran; the relay treats it as
 sent one control period after its stamp, so the graph computes what the monolithic
 simulation does.
+
+A task-space law (``ts_*``: :mod:`teleop_core.controllers.taskspace`) always sends a payload,
+ts_pd too: it is in task coordinates, the tip in the slave's base frame B (the master's through
+the device map and its clutch, which only the sender knows), not its arm's joint state, and
+the two sides' joint counts may differ. Its per-joint entries are then the task axes, named
+``task/x``, ``task/y`` (, ``task/z``): position x [m], velocity xdot [m/s], effort the inner
+law's per-axis signal (the four-channel's F in B [N], the wave's w_out).
 """
 
 from __future__ import annotations
@@ -41,17 +48,29 @@ import numpy as np
 from sensor_msgs.msg import JointState
 
 from teleop_core.controllers.base import Controller
+from teleop_core.controllers.taskspace import is_task_law
 
 from . import topics
 from .conversions import stamp_parts
 from .wire import encode_joint_state
 
-__all__ = ['sends_state', 'input_topic', 'payload_names', 'payload_bytes', 'decode_payload']
+__all__ = ['sends_state', 'input_topic', 'payload_axes', 'payload_names', 'payload_bytes',
+           'decode_payload']
 
 
 def sends_state(ctrl: Controller | type[Controller]) -> bool:
-    """A law whose payload is its arm's state (the P+d family): the relay reads plant_sim."""
-    return ctrl.channel_signal is None and not ctrl.channel_scalars and ctrl.lag == 0
+    """A law whose payload is its arm's state (the P+d family in joint space): the relay reads
+    plant_sim. A task-space law's payload is in task coordinates: its controller sends it."""
+    return (ctrl.channel_signal is None and not ctrl.channel_scalars and ctrl.lag == 0
+            and not is_task_law(ctrl))
+
+
+def payload_axes(ctrl: Controller, joint_names: list[str]) -> list[str]:
+    """The names of a payload's per-joint entries: the sender's joint names, or for a
+    task-space law its task axes (``task/x`` ..., one per axis of B)."""
+    if is_task_law(ctrl):
+        return [f'task/{a}' for a in ctrl.axes.joint_names]  # type: ignore[attr-defined]
+    return list(joint_names)
 
 
 def input_topic(ctrl: Controller | type[Controller], side: str, lockstep_input: bool = False
@@ -63,15 +82,17 @@ def input_topic(ctrl: Controller | type[Controller], side: str, lockstep_input: 
     return topics.lockstep_input(side) if lockstep_input else topics.joint_states(side)
 
 
-def payload_names(ctrl: Controller | type[Controller], joint_names: list[str]) -> list[str]:
-    return list(joint_names) + [f'channel/{name}' for name, _ in ctrl.channel_scalars]
+def payload_names(ctrl: Controller, joint_names: list[str]) -> list[str]:
+    """The JointState names of ``ctrl``'s payload: :func:`payload_axes`, then the scalars."""
+    return payload_axes(ctrl, joint_names) + [f'channel/{name}'
+                                              for name, _ in ctrl.channel_scalars]
 
 
-def payload_bytes(ctrl: Controller | type[Controller], joint_names: list[str], t: float,
+def payload_bytes(ctrl: Controller, joint_names: list[str], t: float,
                   payload: np.ndarray) -> bytes:
     """The serialized JointState (:mod:`teleop_ros.wire`) carrying ``payload`` (layout:
     controllers.base) stamped t [s]: what a controller publishes."""
-    n = len(joint_names)
+    n = len(payload_axes(ctrl, joint_names))
     m = len(ctrl.channel_scalars)
     vals = [float(v) for v in payload]
     scalars = vals[len(vals) - m:] if m else []
@@ -83,8 +104,10 @@ def payload_bytes(ctrl: Controller | type[Controller], joint_names: list[str], t
 def decode_payload(guard: Any, topic: str, msg: JointState, ctrl: Controller,
                    joint_names: list[str], side: str) -> np.ndarray | None:
     """The payload of a channel message of ``side``'s law, or None (rejected and counted:
-    wrong names or counts, non-finite values, joint states outside the limits)."""
-    n = len(joint_names)
+    wrong names or counts, non-finite values, joint states outside the limits; a task-space
+    payload is held to the scalar bounds only, not to the arm's joint limits)."""
+    axes = payload_axes(ctrl, joint_names)
+    n = len(axes)
     names = payload_names(ctrl, joint_names)
     m = len(names) - n
     if list(msg.name) != names or len(msg.position) != n + m or len(msg.velocity) != n + m:
@@ -97,7 +120,7 @@ def decode_payload(guard: Any, topic: str, msg: JointState, ctrl: Controller,
         return None
     joint = SimpleNamespace(name=list(msg.name[:n]), position=list(msg.position[:n]),
                             velocity=list(msg.velocity[:n]))
-    arr = guard.joint_values(topic, joint, joint_names, side)
+    arr = guard.joint_values(topic, joint, axes, None if is_task_law(ctrl) else side)
     if arr is None:
         return None
     extra = list(msg.position[n:]) + (list(msg.effort[:n]) if signal else [])

@@ -4,8 +4,9 @@
 Inputs: ``<side>/joint_states`` and ``<side>/wrench`` from plant_sim (in lock-step both in one
 message, ``<side>/lockstep_input``: :mod:`teleop_ros.lockstep_input`), and
 ``channel/to_<side>/joint_states`` (the other side's state, or its law's payload, delayed by the
-relay). A law that sends more than its state (wave, TDPA, four-channel) publishes its payload
-on ``channel/from_<side>`` once per step (:mod:`teleop_ros.channel`): a measured one as soon as
+relay). A law that sends more than its state (wave, TDPA, four-channel), and every task-space
+law (a payload in task coordinates), publishes its payload on ``channel/from_<side>`` once per
+step (:mod:`teleop_ros.channel`): a measured one as soon as
 the step's state and wrench are in, a computed one after the law ran. Output:
 ``<side>/effort_command`` (JointState with name and effort [N m], stamped with the step it
 answers), and optionally ``<side>_effort_controller/commands`` (std_msgs/Float64MultiArray, the

@@ -149,7 +149,8 @@ def port_options(scn: Scenario, side: str) -> PortOptions:
                        t.orientation_damping_nm_s_rad, t.posture_stiffness_nm_rad,
                        t.posture_damping_nm_s_rad, t.dls_lambda_max, t.dls_manipulability,
                        t.joint_limit_margin_rad, t.joint_limit_stiffness_nm_rad,
-                       t.velocity_limit_fraction, t.velocity_limit_damping_nm_s_rad)
+                       t.velocity_limit_fraction, t.velocity_limit_damping_nm_s_rad,
+                       () if master else tuple(t.posture_rad))
 
 
 def _side(scn: Scenario, kind: ArmKind, side: str, engine: str) -> SideSetup:

@@ -306,6 +306,8 @@ class TaskSpaceConfig:
                                             'towards the initial joints (redundant arms)',
                                             lo=0.0)
     posture_damping_nm_s_rad: float = param(2.0, 'N m s/rad', 'D_0 of the posture task', lo=0.0)
+    posture_rad: tuple[float, ...] = param((), 'rad', "q_0: the slave's posture (empty: its "
+                                           'initial joints, slave.q0_rad)')
     dls_lambda_max: float = param(0.05, '1', 'damped least squares: the largest damping of the '
                                   'null-space projector near a singularity', lo=0.0)
     dls_manipulability: float = param(1e-3, '1', 'damped least squares: the manipulability '

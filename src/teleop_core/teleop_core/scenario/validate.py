@@ -145,6 +145,8 @@ def checked(scn: Scenario) -> Checked:
                                 'origin lies behind this plane, inside the wall)')
     for side in SIDES:
         kinds[side].check(getattr(scn, side), arm_context(scn, side), engines[side])
+    if scn.taskspace.posture_rad:
+        _check_len('taskspace.posture_rad', scn.taskspace.posture_rad, counts['slave'])
     m = scn.mapping
     if m.offset_m and len(m.offset_m) != dim_s:
         raise ScenarioError('mapping.offset_m', list(m.offset_m), f'{dim_s} numbers [m] (a '
