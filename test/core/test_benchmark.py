@@ -38,6 +38,31 @@ def test_a_small_grid_writes_every_file(tmp_path):
     assert (out / 'energy_fourchannel_wall@200_const-0.png').exists()
 
 
+def test_task_space_cells_rank_the_task_laws_on_their_own_metrics(tmp_path):
+    """The task-space grid's cells (here the planar device -> planar arm, two laws, two delay
+    cells, 0.3 s): each row has the tips' errors in m and the channel energy, the leaderboard
+    ranks the task laws on them, and no planar-wall search runs for them."""
+    out = tmp_path / 't'
+    rc = main(['--taskspace', '--controllers', 'ts_pd', 'ts_tdpa', '--scenarios',
+               'device_planar', '--delays', 'const:0', 'paper:1', '--set', 'duration_s=0.3',
+               '--set', 'operator.path.start_s=0', '--jobs', '1', '--out', str(out)])
+    assert rc == 0
+    data = json.loads((out / 'results.json').read_text())
+    assert len(data['cells']) == 4 and data['limits'] == []
+    assert data['units']['ee_aligned_error_rms_m'] == 'm'
+    for cell in data['cells']:
+        assert 0.0 < cell['ee_error_rms_m'] < 0.05 and cell['channel_energy_min_j'] is not None
+    board = (out / 'leaderboard.md').read_text()
+    assert '## device_planar' in board and 'ee_aligned_error_rms_m [m]' in board
+    assert '| ts_pd |' in board and '| ts_tdpa |' in board
+
+
+def test_a_task_law_on_a_joint_scenario_is_a_named_error(tmp_path):
+    p = subprocess.run([BENCH, '--controllers', 'ts_pd', '--scenarios', 'free', '--no-bisect',
+                        '--out', str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and 'a task-space scenario' in p.stderr and 'ts_pd' in p.stderr
+
+
 def test_a_diverging_cell_is_a_result():
     row = run_cell(Cell('nuno', 'free', 'const:0.5', extra=('controller.nuno.stiffness=[3000]',)))
     assert row['diverged'] is True and 0.0 < row['diverged_at_s'] < 20.0

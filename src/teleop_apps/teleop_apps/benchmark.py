@@ -4,7 +4,12 @@ A run of the suite is a grid: controllers x scenarios x delay cells, every cell 
 seeds, operator, arms and each law's documented default gains (no per-cell tuning).
 
 Scenarios: ``free`` (the paper's free motion) and ``wall@K`` (the ``wall`` scenario, the slave
-pushed into a unilateral wall of stiffness K [N/m] and released).
+pushed into a unilateral wall of stiffness K [N/m] and released), for the joint-space laws;
+the task-space grid (``--taskspace``, :data:`TASKSPACE`) runs the ``ts_*`` laws on
+``device_panda`` and ``device_panda_wall`` (an omega.3 moving a Panda; docs/taskspace.md), its
+cells ranked on :data:`teleop_core.metrics.TASK_METRICS` (the tips' error in m, the force
+error in N, the channel energy, the device's peak force), without the planar wall's stability
+searches.
 
 Delay cells (one name each, both directions unless said):
 
@@ -47,17 +52,21 @@ from teleop_core.controllers import CONTROLLERS
 from .campaign import (Progress, ResultStore, Runner, Task, campaign_options, interrupted,
                        run_all)
 from teleop_core.errors import CampaignIncomplete, ScenarioError, SimulationDiverged, TeleopError
-from teleop_core.metrics import FIELD_METRICS, json_safe
+from teleop_core.controllers.taskspace import is_task_law
+from teleop_core.metrics import FIELD_METRICS, TASK_METRICS, json_safe
 
 __all__ = ['Cell', 'parse_delay', 'parse_scenario', 'cell_overrides', 'run_cell', 'run_suite',
            'bisect_delay', 'bisect_stiffness', 'stable', 'write_results', 'leaderboard', 'main',
-           'FULL', 'QUICK']
+           'FULL', 'QUICK', 'TASKSPACE', 'TASK_SCENARIOS', 'is_task_cell']
 
 #: each law's family, as the law says it (the registry: plug-ins too)
 FAMILY = {name: law.family for name, law in CONTROLLERS.items()}
 
+#: the laws that couple joint spaces (the planar grid) and task spaces (the device grid)
+JOINT_LAWS = sorted(n for n, law in CONTROLLERS.items() if not is_task_law(law))
+TASK_LAWS = sorted(n for n, law in CONTROLLERS.items() if is_task_law(law))
 FULL = {
-    'controllers': sorted(CONTROLLERS),
+    'controllers': JOINT_LAWS,
     'scenarios': ['free', 'wall@100', 'wall@1000', 'wall@10000'],
     'delays': ['const:0', 'const:0.01', 'const:0.05', 'const:0.2', 'const:0.5', 'const:1',
                'paper:1', 'jitter:0.02', 'loss:0.05', 'loss:0.2'],
@@ -67,6 +76,15 @@ QUICK = {
     'scenarios': ['free', 'wall@1000'],
     'delays': ['const:0', 'const:0.2', 'paper:1', 'loss:0.2'],
 }
+#: the task-space grid (``--taskspace``): an omega.3 at the master, a Panda at the slave, in
+#: free motion and against a MuJoCo wall; each cell the scenario's own run (20 s, 10 s)
+TASKSPACE = {
+    'controllers': TASK_LAWS,
+    'scenarios': ['device_panda', 'device_panda_wall'],
+    'delays': ['const:0', 'const:0.05', 'const:0.2', 'paper:1', 'jitter:0.02', 'loss:0.2'],
+}
+#: a task-space scenario of the benchmark: a built-in one whose own law is a task-space law
+TASK_SCENARIOS = ('device_panda', 'device_panda_wall', 'device_ur5', 'device_planar')
 #: the tracking metrics of metrics.json a cell reports besides FIELD_METRICS
 TRACKING = ('steady_state_rms_rad', 'max_abs_error_rad')
 
@@ -120,17 +138,30 @@ def parse_scenario(spec: str) -> tuple[str, list[str]]:
     """(scenario name, overrides) of a benchmark scenario name."""
     if spec == 'free':
         return 'paper', []
+    if spec in TASK_SCENARIOS:
+        return spec, []
     name, _, k = spec.partition('@')
     if name == 'wall':
         stiffness = _number(k or '2000', f'scenario {spec!r} (wall stiffness [N/m])', 1e-9, 1e9)
         return 'wall', [f'environment.wall.stiffness_n_per_m={stiffness}']
-    raise ScenarioError('scenario', spec, "free or wall@K (K the wall's stiffness [N/m])")
+    raise ScenarioError('scenario', spec, "free, wall@K (K the wall's stiffness [N/m]) or a "
+                        'task-space scenario (' + ', '.join(TASK_SCENARIOS) + ')')
+
+
+def is_task_cell(cell: Cell) -> bool:
+    """A cell of the task-space grid (a device at the master)."""
+    return cell.scenario in TASK_SCENARIOS
 
 
 def cell_overrides(cell: Cell) -> tuple[str, list[str]]:
     if cell.controller not in CONTROLLERS:
         raise ScenarioError('controller', cell.controller, 'one of ' + ', '.join(sorted(CONTROLLERS)))
     name, over = parse_scenario(cell.scenario)
+    task = is_task_law(CONTROLLERS[cell.controller])
+    if task != is_task_cell(cell):
+        want = ('a task-space scenario (' + ', '.join(TASK_SCENARIOS) + ')' if task
+                else 'free or wall@K (a task-space scenario needs a ts_* law)')
+        raise ScenarioError('scenario', cell.scenario, f'{want} for {cell.controller}')
     return name, [f'controller.name={cell.controller}', f'delay.packet.seed={cell.seed}'] \
         + over + parse_delay(cell.delay) + list(cell.extra)
 
@@ -152,11 +183,18 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     try:
         res = simulate(scn)
     except SimulationDiverged as exc:
-        row.update({k: None for k in FIELD_METRICS})
+        row.update({k: None for k in (TASK_METRICS if is_task_cell(cell) else FIELD_METRICS)})
         row.update({'diverged': True, 'diverged_at_s': exc.t})
         row['run_s'] = time.perf_counter() - start
         return row
     m = result_metrics(res)
+    if is_task_cell(cell):
+        for k in TASK_METRICS:
+            row[k] = m.get(k)
+        row['diverged'] = False
+        row['diverged_at_s'] = None
+        row['run_s'] = time.perf_counter() - start
+        return row
     for k in FIELD_METRICS:
         row[k] = m.get(k)
     for k in TRACKING:
@@ -267,7 +305,8 @@ def run_suite(controllers: Iterable[str], scenarios: Iterable[str], delays: Iter
     tasks = [Task(f'cells/{c0}', _cells, (cells[c0:c0 + chunk],), size=len(cells[c0:c0 + chunk]),
                   params='cells ' + ', '.join(c.name for c in cells[c0:c0 + chunk]))
              for c0 in starts]
-    names = sorted({c.controller for c in cells})
+    # the stability searches are the planar wall's (wall@1000, the Z-width): joint laws only
+    names = sorted({c.controller for c in cells if not is_task_cell(c)})
     if bisect:
         for c in names:
             tasks.append(Task(f'delay/{c}', _delay_limit, (c, tuple(extra)),
@@ -292,12 +331,23 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def _info(metric: str) -> tuple[str, str, str]:
+    return FIELD_METRICS.get(metric) or TASK_METRICS[metric]
+
+
 def _score(metric: str, v: float) -> float:
-    better = FIELD_METRICS[metric][1]
+    better = _info(metric)[1]
     return v if better == 'low' else (-v if better == 'high' else abs(v - 1.0))
 
 
 RANKED = ('aligned_error_rms_rad', 'force_error_rms_n', 'stiffness_ratio', 'channel_energy_min_j')
+#: a task-space scenario's ranked metrics (the tips in the slave's base frame)
+RANKED_TASK = ('ee_aligned_error_rms_m', 'ee_error_rms_m', 'force_error_rms_n',
+               'channel_energy_min_j')
+
+
+def ranked(scenario: str) -> tuple[str, ...]:
+    return RANKED_TASK if scenario in TASK_SCENARIOS else RANKED
 
 
 def leaderboard(rows: list[dict[str, Any]], limits: list[dict[str, Any]]) -> str:
@@ -315,36 +365,39 @@ def leaderboard(rows: list[dict[str, Any]], limits: list[dict[str, Any]]) -> str
     total: dict[str, list[int]] = {c: [] for c in controllers}
     for scn in scenarios:
         lines += [f'## {scn}', '']
-        header = ['controller', 'stable cells'] + [f'{m} [{FIELD_METRICS[m][0]}]' for m in RANKED]
+        metrics = ranked(scn)
+        header = ['controller', 'stable cells'] + [f'{m} [{_info(m)[0]}]' for m in metrics]
         table = []
-        for c in controllers:
+        here = [c for c in controllers if any(r['controller'] == c and r['scenario'] == scn
+                                              for r in rows)]
+        for c in here:
             mine = [r for r in rows if r['controller'] == c and r['scenario'] == scn]
             ok = [r for r in mine if stable(r)]
             med = {}
-            for m in RANKED:
+            for m in metrics:
                 vals = [r[m] for r in ok if r.get(m) is not None]
                 med[m] = float(np.median(vals)) if vals else None
             table.append((c, len(ok), len(mine), med))
-        ranks: dict[str, dict[str, int]] = {c: {} for c in controllers}
+        ranks: dict[str, dict[str, int]] = {c: {} for c in here}
         # stability first (more stable cells is better); a controller with none is last in
         # every metric the others are ranked in
         by_ok = sorted(table, key=lambda x: -x[1] / max(x[2], 1))
         for c, ok, n, _ in table:
             ranks[c]['stable'] = 1 + sum(1 for _, o2, n2, _ in by_ok if o2 / max(n2, 1) > ok / max(n, 1))
-        for m in RANKED:
+        for m in metrics:
             have = [(c, med[m]) for c, _, _, med in table if med[m] is not None]
             for i, (c, _) in enumerate(sorted(have, key=lambda x: _score(m, x[1]))):
                 ranks[c][m] = i + 1
             if have:
                 for c, ok, _, _ in table:
                     if ok == 0:
-                        ranks[c][m] = len(controllers)
+                        ranks[c][m] = len(here)
         rows_md = []
         for c, ok, n, med in table:
             cells = [c, f'{ok}/{n} ({ranks[c]["stable"]})'] + [
-                f'{_fmt(med[m])} ({ranks[c].get(m, "-")})' for m in RANKED]
+                f'{_fmt(med[m])} ({ranks[c].get(m, "-")})' for m in metrics]
             rows_md.append(cells)
-            got = [ranks[c][m] for m in ('stable',) + RANKED if m in ranks[c]]
+            got = [ranks[c][m] for m in ('stable',) + metrics if m in ranks[c]]
             if got:
                 total[c].append(float(np.mean(got)))
         lines += _md_table(header, rows_md) + ['']
@@ -377,9 +430,10 @@ def write_results(out: Path, suite: dict[str, Any], figures: bool = True) -> lis
         w.writeheader()
         for r in rows:
             w.writerow({k: ('' if r.get(k) is None else r[k]) for k in keys})
-    units = {k: v[0] for k, v in FIELD_METRICS.items()}
+    known = {**FIELD_METRICS, **TASK_METRICS}
+    units = {k: v[0] for k, v in known.items()}
     (out / 'results.json').write_text(json.dumps(json_safe({
-        'units': units, 'descriptions': {k: v[2] for k, v in FIELD_METRICS.items()},
+        'units': units, 'descriptions': {k: v[2] for k, v in known.items()},
         'overrides': suite.get('overrides', []), 'cells': rows, 'limits': suite['limits']}),
         indent=1) + '\n')
     (out / 'leaderboard.md').write_text(leaderboard(rows, suite['limits']))
@@ -502,6 +556,9 @@ def main(argv: list[str] | None = None) -> int:
     add_common_args(ap, 'set', 'out', 'quiet', out='benchmark')
     ap.set_defaults(out=Path('benchmark'))
     ap.add_argument('--quick', action='store_true', help='the reduced grid (under 2 minutes)')
+    ap.add_argument('--taskspace', action='store_true', help='the task-space grid: the ts_* '
+                    'laws on ' + ' and '.join(TASKSPACE['scenarios']) + ' (an omega.3 moving a '
+                    'Panda, free and against a MuJoCo wall)')
     ap.add_argument('--controllers', nargs='+', help='laws, of ' + ', '.join(law_names())
                     + ' (default: all)')
     ap.add_argument('--scenarios', nargs='+', help='free, wall@K (default: ' + ' '.join(FULL['scenarios']) + ')')
@@ -521,14 +578,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--no-figures', action='store_true', help='no heat maps')
     campaign_options(ap)
     args = ap.parse_args(argv)
-    grid = QUICK if args.quick else FULL
+    grid = TASKSPACE if args.taskspace else QUICK if args.quick else FULL
     store = None
     try:
         if args.gains:
             args.overrides = gain_overrides(args.gains) + args.overrides
         for m in args.metrics or []:
-            if m not in FIELD_METRICS:
-                raise ScenarioError('--metrics', m, 'one of ' + ', '.join(FIELD_METRICS))
+            known = TASK_METRICS if args.taskspace else FIELD_METRICS
+            if m not in known:
+                raise ScenarioError('--metrics', m, 'one of ' + ', '.join(known))
         if args.graph:
             worst = 0.0
             for text in args.graph:
@@ -567,21 +625,25 @@ def main(argv: list[str] | None = None) -> int:
         if store is not None:
             store.close()
     rows = suite['rows']
-    shown = args.metrics or ['aligned_error_rms_rad', 'stiffness_ratio', 'channel_energy_min_j']
+    shown = args.metrics or (['ee_aligned_error_rms_m', 'force_error_rms_n',
+                              'channel_energy_min_j'] if args.taskspace else
+                             ['aligned_error_rms_rad', 'stiffness_ratio', 'channel_energy_min_j'])
     diverged = sum(1 for r in rows if r['diverged'])
     oscillating = sum(1 for r in rows if r.get('oscillating'))
     print(f'{len(rows)} cells ({diverged} diverged, {oscillating} oscillating) in '
           f'{time.perf_counter() - start:.1f} s wall on {runner.describe()}')
     for scn in dict.fromkeys(r['scenario'] for r in rows):
         print(f'\n{scn}: median over stable cells')
-        print('  ' + 'controller'.ljust(12) + ''.join(f'{m} [{FIELD_METRICS[m][0]}]'.rjust(30) for m in shown))
+        print('  ' + 'controller'.ljust(15) + ''.join(f'{m} [{_info(m)[0]}]'.rjust(30)
+                                                  for m in shown))
         for c in dict.fromkeys(r['controller'] for r in rows):
             mine = [r for r in rows if r['controller'] == c and r['scenario'] == scn and stable(r)]
             vals = []
             for m in shown:
                 v = [r[m] for r in mine if r.get(m) is not None]
                 vals.append(_fmt(float(np.median(v))) if v else '-')
-            print('  ' + c.ljust(12) + ''.join(v.rjust(30) for v in vals))
+            if mine:
+                print('  ' + c.ljust(15) + ''.join(v.rjust(30) for v in vals))
     print('\nwrote ' + ', '.join(str(p) for p in written) + f', {args.out}/campaign.json(l)')
     return 0
 
