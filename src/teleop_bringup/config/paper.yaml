@@ -269,6 +269,7 @@
     taskspace.orientation_damping_nm_s_rad: 5.0
     taskspace.posture_stiffness_nm_rad: 10.0
     taskspace.posture_damping_nm_s_rad: 2.0
+    taskspace.posture_rad: []
     taskspace.dls_lambda_max: 0.05
     taskspace.dls_manipulability: 0.001
     taskspace.joint_limit_margin_rad: 0.1

@@ -242,7 +242,8 @@ TASK_LAWS = (
     task_law(ProposedController, 'ts_adaptive', "the paper's adaptive P+d with RBF "
              'compensation carried to task space (docs/taskspace.md: what of Theorem 1 holds)',
              'Bao et al. 2022 eq. (7), (10) in operational space (Khatib 1987)',
-             {**_PD, 'rbf_span': 1.0, 'rbf_width': 0.5}),
+             # the measured force is not cancelled: at a device it is the operator's hand
+             {**_PD, 'rbf_span': 1.0, 'rbf_width': 0.5, 'force_compensation': 'none'}),
     task_law(WaveController, 'ts_wave', 'wave variables per Cartesian axis, with the received '
              "wave scaled by sqrt(1 - d') for a time-varying delay", 'Niemeyer & Slotine 1991, '
              '2004; Lozano, Chopra & Spong 2002', {'impedance': (20.0,)}, ('passivity',)),
@@ -252,6 +253,6 @@ TASK_LAWS = (
              {'stiffness': (200.0,), 'coupling_damping': (20.0,)}, ('passivity',)),
     task_law(FourChannelController, 'ts_fourchannel', 'four-channel (Lawrence) in task '
              'space: position, velocity and force channels between the tips', 'Lawrence 1993; '
-             'Hashtrudi-Zaad & Salcudean 2002', {'stiffness': (200.0,),
+             'Hashtrudi-Zaad & Salcudean 2001', {'stiffness': (200.0,),
                                                  'coupling_damping': (20.0,)}),
 )

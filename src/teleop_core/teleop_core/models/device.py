@@ -227,7 +227,7 @@ class DeviceKind(ArmKind):
     name = 'device'
     description = ("a haptic device's handle (`device`, from the catalogue): a point mass on "
                    'x, y, z prismatic joints, gravity-compensated, end stops at its workspace '
-                   '(task space 3-D, the device frame)')
+                   '(task space 3-D, the device frame; 2-D, x and y, for a planar device)')
     section = DeviceKeys
     engines = ('generic',)
     task_dim = 3
