@@ -147,27 +147,17 @@ def plot_task_run(out: Path, res: SimResult, setup: Setup, title: str) -> list[P
     fig.suptitle(title)
     fig.tight_layout()
     written.append(_save(fig, out / 'taskspace_paths.png'))
-    fig, ax = plt.subplots(figsize=(9, 3.5))
     e = np.linalg.norm(x_m - x_s, axis=1)
     al = np.linalg.norm(aligned_error(t, x_m, x_s, res.d_m), axis=1)
-    ax.plot(t, e * 1e3, label='|x_m(t) - x_s(t)|')
-    ax.plot(t, al * 1e3, label='|x_m(t - d_m(t)) - x_s(t)| (delay-aligned)')
-    ax.set_xlabel('t [s]')
-    ax.set_ylabel('tip error [mm]')
-    ax.legend(fontsize=8)
-    ax.set_title(title)
-    fig.tight_layout()
-    written.append(_save(fig, out / 'taskspace_error.png'))
-    fig, ax = plt.subplots(figsize=(9, 3.5))
-    ax.plot(t, np.linalg.norm(res.f_h, axis=1), label="|F_h|: the operator's hand on the handle")
-    ax.plot(t, np.linalg.norm(res.tau_m, axis=1), label="|f_dev|: the master's motors")
-    ax.plot(t, np.linalg.norm(res.f_e, axis=1), label='|F_e|: the environment on the slave tip')
-    ax.set_xlabel('t [s]')
-    ax.set_ylabel('force [N]')
-    ax.legend(fontsize=8)
-    ax.set_title(title)
-    fig.tight_layout()
-    written.append(_save(fig, out / 'taskspace_forces.png'))
+    written.append(_lines(out / 'taskspace_error.png', t, title, 'tip error [mm]',
+                          [(e * 1e3, '|x_m(t) - x_s(t)|'),
+                           (al * 1e3, '|x_m(t - d_m(t)) - x_s(t)| (delay-aligned)')]))
+    written.append(_lines(out / 'taskspace_forces.png', t, title, 'force [N]',
+                          [(np.linalg.norm(res.f_h, axis=1),
+                            "|F_h|: the operator's hand on the handle"),
+                           (np.linalg.norm(res.tau_m, axis=1), "|f_dev|: the master's motors"),
+                           (np.linalg.norm(res.f_e, axis=1),
+                            '|F_e|: the environment on the slave tip')]))
     if res.aux_m is not None and res.aux_s is not None:
         fig, ax = plt.subplots(figsize=(9, 3.5))
         ax.plot(t, channel_energy(x_m, x_s, res.aux_m[:, :d], res.aux_s[:, :d]))
@@ -178,6 +168,21 @@ def plot_task_run(out: Path, res: SimResult, setup: Setup, title: str) -> list[P
         fig.tight_layout()
         written.append(_save(fig, out / 'taskspace_energy.png'))
     return written
+
+
+def _lines(path: Path, t: Arr, title: str, ylabel: str,
+           series: list[tuple[Arr, str]]) -> Path:
+    """One figure of time series (value, label) against t [s]."""
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    for y, label in series:
+        ax.plot(t, y, label=label)
+    ax.set_xlabel('t [s]')
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    return _save(fig, path)
 
 
 def _equal(ax: Any, pts: Arr) -> None:

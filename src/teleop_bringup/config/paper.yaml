@@ -227,7 +227,7 @@
     controller.ts_adaptive.rbf_nodes: 7
     controller.ts_adaptive.rbf_span: 1.0
     controller.ts_adaptive.rbf_width: 0.5
-    controller.ts_adaptive.force_compensation: as_printed
+    controller.ts_adaptive.force_compensation: none
     controller.ts_adaptive.gravity_compensation: true
     controller.ts_wave.impedance:
     - 20.0

@@ -20,7 +20,8 @@ from .models.planar import PlanarArm
 
 __all__ = ['settling_time', 'compute_metrics', 'write_metrics', 'format_table', 'METRIC_UNITS',
            'channel_energy', 'aligned_error', 'perceived_stiffness', 'field_metrics',
-           'FIELD_METRICS', 'TASK_METRICS', 'task_metrics', 'tail_oscillation']
+           'FIELD_METRICS', 'TASK_METRICS', 'task_metrics', 'force_metrics',
+           'tail_oscillation']
 
 Arr = npt.NDArray[np.float64]
 
@@ -180,6 +181,35 @@ def perceived_stiffness(x_m: Arr, f_h: Arr, normal: Arr, contact: npt.NDArray[np
     return _slope(_project(x_m[contact], u), _project(-f_h[contact], u))
 
 
+def force_metrics(t: Arr, d_s: Arr, f_h: Arr, f_e: Arr, x_m: Arr, wall: Arr | None,
+                  ramp: npt.NDArray[np.bool_] | None = None) -> dict[str, Any]:
+    """Force tracking where the environment pushes back (``f_e`` not zero): the RMS error of
+    the operator's force against the environment's delayed by d_s [N], their ratio, and with a
+    packed wall the perceived stiffness [N/m] (fitted on the contact samples, those of
+    ``ramp`` only if given) and its ratio to the wall's."""
+    out: dict[str, Any] = {}
+    contact = np.linalg.norm(f_e, axis=1) > 0.0
+    back = np.clip(t - d_s, t[0], None)
+    f_e_al = np.column_stack([np.interp(back, t, f_e[:, i]) for i in range(f_e.shape[1])])
+    if np.any(contact):
+        ef = -f_h[contact] - f_e_al[contact]
+        out['force_error_rms_n'] = float(np.sqrt(np.mean(np.sum(ef ** 2, axis=1))))
+        fe = f_e_al[contact].ravel()
+        out['force_ratio'] = (_dot(fe, -f_h[contact].ravel()) / _dot(fe, fe)
+                              if _dot(fe, fe) > 0.0 else None)
+    else:
+        out['force_error_rms_n'] = None
+        out['force_ratio'] = None
+    out['perceived_stiffness_n_m'] = out['stiffness_ratio'] = None
+    if wall is not None and wall[0] > 0.0:
+        dim = x_m.shape[1]
+        normal = wall[2 + dim:2 + 2 * dim]
+        k = perceived_stiffness(x_m, f_h, normal, contact if ramp is None else contact & ramp)
+        out['perceived_stiffness_n_m'] = k
+        out['stiffness_ratio'] = None if k is None else k / float(wall[0])
+    return out
+
+
 def field_metrics(res: Any, x_m: Arr, x_s: Arr, wall: Arr | None, *, observer: bool = False,
                   speed_bound: float = 20.0, ramp: npt.NDArray[np.bool_] | None = None,
                   tail_s: float = 3.0, tail_speed: float = 0.1, tail_cycles: int = 1,
@@ -197,27 +227,7 @@ def field_metrics(res: Any, x_m: Arr, x_s: Arr, wall: Arr | None, *, observer: b
         'aligned_error_max_rad': float(np.max(np.linalg.norm(al, axis=1))),
         'error_rms_rad': float(np.sqrt(np.mean(np.sum(e ** 2, axis=1)))),
     }
-    # force tracking where the environment pushes back
-    contact = np.linalg.norm(res.f_e, axis=1) > 0.0
-    back = np.clip(t - res.d_s, t[0], None)
-    f_e_al = np.column_stack([np.interp(back, t, res.f_e[:, i]) for i in range(res.f_e.shape[1])])
-    if np.any(contact):
-        ef = -res.f_h[contact] - f_e_al[contact]
-        out['force_error_rms_n'] = float(np.sqrt(np.mean(np.sum(ef ** 2, axis=1))))
-        fe = f_e_al[contact].ravel()
-        out['force_ratio'] = (_dot(fe, -res.f_h[contact].ravel()) / _dot(fe, fe)
-                              if _dot(fe, fe) > 0.0 else None)
-    else:
-        out['force_error_rms_n'] = None
-        out['force_ratio'] = None
-    out['perceived_stiffness_n_m'] = out['stiffness_ratio'] = None
-    if wall is not None and wall[0] > 0.0:
-        dim = x_m.shape[1]
-        normal = wall[2 + dim:2 + 2 * dim]
-        k = perceived_stiffness(x_m, res.f_h, normal,
-                                contact if ramp is None else contact & ramp)
-        out['perceived_stiffness_n_m'] = k
-        out['stiffness_ratio'] = None if k is None else k / float(wall[0])
+    out.update(force_metrics(t, res.d_s, res.f_h, res.f_e, x_m, wall, ramp))
     aux_m, aux_s = getattr(res, 'aux_m', None), getattr(res, 'aux_s', None)
     if aux_m is not None and aux_s is not None:
         energy = channel_energy(res.q_m, res.q_s, aux_m[:, :n], aux_s[:, :n])
@@ -287,22 +297,7 @@ def task_metrics(t: Arr, x_m: Arr, x_s: Arr, d_m: Arr, d_s: Arr, f_h_b: Arr, f_e
         'ee_aligned_error_max_m': float(np.max(aln)),
         'ee_final_error_m': float(en[-1]),
     }
-    contact = np.linalg.norm(f_e, axis=1) > 0.0
-    back = np.clip(t - d_s, t[0], None)
-    f_e_al = np.column_stack([np.interp(back, t, f_e[:, i]) for i in range(f_e.shape[1])])
-    out['force_error_rms_n'] = out['force_ratio'] = None
-    if np.any(contact):
-        ef = -f_h_b[contact] - f_e_al[contact]
-        out['force_error_rms_n'] = float(np.sqrt(np.mean(np.sum(ef ** 2, axis=1))))
-        fe = f_e_al[contact].ravel()
-        out['force_ratio'] = (_dot(fe, -f_h_b[contact].ravel()) / _dot(fe, fe)
-                              if _dot(fe, fe) > 0.0 else None)
-    out['perceived_stiffness_n_m'] = out['stiffness_ratio'] = None
-    if wall is not None and wall[0] > 0.0:
-        dim = x_m.shape[1]
-        k = perceived_stiffness(x_m, f_h_b, wall[2 + dim:2 + 2 * dim], contact)
-        out['perceived_stiffness_n_m'] = k
-        out['stiffness_ratio'] = None if k is None else k / float(wall[0])
+    out.update(force_metrics(t, d_s, f_h_b, f_e, x_m, wall))
     out['channel_energy_j'] = out['channel_energy_min_j'] = None
     if port_m is not None and port_s is not None:
         energy = channel_energy(x_m, x_s, port_m, port_s)
