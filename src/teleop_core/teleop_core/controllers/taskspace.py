@@ -40,8 +40,6 @@ master port adds no energy. docs/taskspace.md gives each law's equations and sou
 from __future__ import annotations
 
 import dataclasses
-import math
-from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -163,9 +161,6 @@ class TaskSpaceController(Controller):
             if self.port.clutch is not None:
                 self.port.clutch.offset, self.port.clutch.engaged = offset, engaged
                 self.port.clutch._target = target
-
-    def warm_up_state(self) -> tuple[Vec, Vec]:
-        return np.asarray(self.port.opts.q0), np.zeros(self.arm.n)
 
     def estimate_norms(self) -> tuple[float, float]:
         return self.law_.estimate_norms()
