@@ -7,7 +7,7 @@ from __future__ import annotations
 import random
 
 import pytest
-from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped, Vector3Stamped, WrenchStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -119,6 +119,57 @@ def _stamped_vectors_and_clock() -> None:
     assert wire.decode_clock(serialize_message(c)).clock.nanosec == c.clock.nanosec
 
 
+def test_pose_and_twist_both_ways():
+    """PoseStamped and TwistStamped (plant_sim's tips in a task-space run): what we encode
+    deserializes with rclpy to the message (rclpy's own bytes differ in their padding, which
+    it does not zero), and rclpy's bytes decode to its fields bit for bit; a planar arm's 2
+    values get z = 0; the same length and frame id as a wrench's does
+    not confuse the learnt layouts (a twist is a header and 6 doubles too)."""
+    for _ in range(100):
+        m = PoseStamped()
+        m.header.stamp.sec, m.header.stamp.nanosec = RNG.randrange(2**31), RNG.randrange(10**9)
+        m.header.frame_id = _name()
+        p, o = _values(3), _values(4)
+        m.pose.position.x, m.pose.position.y, m.pose.position.z = p
+        m.pose.orientation.x, m.pose.orientation.y, m.pose.orientation.z, \
+            m.pose.orientation.w = o
+        data = wire.encode_pose_stamped(m.header.frame_id, m.header.stamp.sec,
+                                        m.header.stamp.nanosec, p, o)
+        assert deserialize_message(data, PoseStamped) == m
+        v = wire.decode_pose_stamped(serialize_message(m))
+        assert (v.header.stamp.sec, v.header.stamp.nanosec, v.header.frame_id) == \
+            (m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id)
+        got = (v.pose.position.x, v.pose.position.y, v.pose.position.z, v.pose.orientation.x,
+               v.pose.orientation.y, v.pose.orientation.z, v.pose.orientation.w)
+        assert [x.hex() for x in got] == [float(x).hex() for x in (*p, *o)]
+
+        t = TwistStamped()
+        t.header = m.header
+        lin, ang = _values(3), _values(3)
+        t.twist.linear.x, t.twist.linear.y, t.twist.linear.z = lin
+        t.twist.angular.x, t.twist.angular.y, t.twist.angular.z = ang
+        data = wire.encode_twist_stamped(t.header.frame_id, t.header.stamp.sec,
+                                         t.header.stamp.nanosec, lin, ang)
+        assert deserialize_message(data, TwistStamped) == t
+        for decoded in (wire.decode_twist_stamped(serialize_message(t)),
+                        wire.decode_twist_stamped(data)):
+            got = (decoded.twist.linear.x, decoded.twist.linear.y, decoded.twist.linear.z,
+                   decoded.twist.angular.x, decoded.twist.angular.y, decoded.twist.angular.z)
+            assert [x.hex() for x in got] == [float(x).hex() for x in (*lin, *ang)]
+            assert decoded.header.frame_id == t.header.frame_id
+        # a wrench of the same frame id and length reads as a wrench
+        w = wire.decode_wrench(wire.encode_wrench(t.header.frame_id, 1, 2, ang, lin))
+        assert (w.wrench.force.x, w.wrench.torque.z) == (ang[0], lin[2])
+    planar = deserialize_message(wire.encode_pose_stamped('slave/base', 3, 4, (1.5, -2.0),
+                                                          (0.0, 0.0, 0.6, 0.8)), PoseStamped)
+    assert (planar.pose.position.x, planar.pose.position.y, planar.pose.position.z,
+            planar.pose.orientation.w) == (1.5, -2.0, 0.0, 0.8)
+    twist = deserialize_message(wire.encode_twist_stamped('slave/base', 3, 4, (0.25, 0.5)),
+                                TwistStamped)
+    assert (twist.twist.linear.x, twist.twist.linear.y, twist.twist.linear.z,
+            twist.twist.angular.z) == (0.25, 0.5, 0.0, 0.0)
+
+
 def test_a_learnt_wrench_layout_reads_what_a_full_parse_reads(monkeypatch):
     """After one wrench (or Vector3Stamped) of a length and frame id, the next ones are read
     with the learnt layout (no parse of the header), equal to rclpy's reading; one of the same
@@ -179,7 +230,8 @@ def test_big_endian_and_trailing_bytes():
                                   b'\x00\x01\x00\x00\xff\xff\xff\x7f' * 3,
                                   b'\x00\x01\x00\x00' + bytes(8) + b'\xff\xff\xff\xff'])
 def test_junk_raises_wire_error(data):
-    for decode in (wire.decode_joint_state, wire.decode_wrench, wire.decode_vector3_stamped):
+    for decode in (wire.decode_joint_state, wire.decode_wrench, wire.decode_vector3_stamped,
+                   wire.decode_pose_stamped, wire.decode_twist_stamped):
         with pytest.raises(wire.WireError):
             decode(data)
 

@@ -10,6 +10,13 @@ relay read ``<side>/lockstep_input``, the state and wrench of a step in one mess
 (:mod:`teleop_ros.lockstep_input`), and the joint states and wrenches go to their subscribers
 only (observers: recorders, Foxglove, a collector).
 
+In a task-space run (``setup.task_space``) it also publishes each side's tip, per step and
+stamped as the step's joint state: ``<side>/ee_pose`` (geometry_msgs/PoseStamped) and
+``<side>/ee_twist`` (geometry_msgs/TwistStamped), in the side's base frame
+``<side>/<base link>`` (:mod:`plant_sim.tip`), to their subscribers only (an observer's reader
+matches before the step that needs it: the recorder subscribes to them before the joint states
+plant_sim waits for). A joint-space run has neither topic.
+
 It takes its first step once every reader and writer the graph's node list
 (:mod:`teleop_ros.graph`) gives for its topics has matched, and the ``graph.expected_observers``
 on the topics observers read; until ``graph.startup_timeout_s``, then it stops with status 1
@@ -36,7 +43,7 @@ import time
 from typing import Any, Sequence
 
 import numpy as np
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
@@ -51,11 +58,13 @@ from teleop_ros.lockstep_input import input_bytes
 from teleop_ros.params import ParameterError, declare_scenario
 from teleop_ros.runner import delivered, run_node
 from teleop_ros.validation import InputGuard
-from teleop_ros.wire import decode_joint_state, encode_clock, encode_joint_state, encode_wrench
+from teleop_ros.wire import (decode_joint_state, encode_clock, encode_joint_state,
+                             encode_pose_stamped, encode_twist_stamped, encode_wrench)
 
 from .clocks import LockStepClock, RealTimeClock
 from .core import SIDES, PlantCore
 from .replay import ReplaySource, open_source
+from .tip import tips
 
 __all__ = ['PlantSim', 'side_plant', 'main']
 
@@ -95,6 +104,8 @@ class PlantSim(Node):
         self.writers = graph.plant_writers(self.setup, self.sides)
         self.done, self.exit_code, self.started = False, 0, False
         self.published = 0  # steps published (each: the joint states and wrenches of a side)
+        #: task-space runs: the steps whose tip (ee_pose, ee_twist) each side published
+        self.published_ee = {s: 0 for s in self.tips}
         self.t_created = time.monotonic()
         self.t_first_wall = self.t_end_wall = 0.0
         self.clock = (LockStepClock if self.mode == 'lockstep' else RealTimeClock)(self)
@@ -131,6 +142,11 @@ class PlantSim(Node):
                         for s in self.simulated} if self.combined else {})
         self.pub_clock = (self.create_publisher(Clock, topics.CLOCK, q)
                           if self.mode == 'lockstep' and 'master' in self.simulated else None)
+        # a task-space run: each side's tip, pose and twist (none in joint space)
+        self.tips = tips(self.setup, self.simulated)
+        self.pub_ee = {s: (self.create_publisher(PoseStamped, topics.ee_pose(s), q),
+                           self.create_publisher(TwistStamped, topics.ee_twist(s), q))
+                       for s in self.tips}
         # each URDF arm's description, as robot_state_publisher publishes it (a bag carries it),
         # its links named <side>/<link> as the graph's frames are (both arms may be one robot)
         self.pub_description = {}
@@ -176,6 +192,7 @@ class PlantSim(Node):
         out: dict[str, object] = {'step': self.plant.k}
         # the recorder expects this many messages on each state topic of a real-time run
         out.update({f'{s} published_steps': self.published for s in self.simulated})
+        out.update({f'{s} published_ee_steps': n for s, n in self.published_ee.items()})
         out.update(self.clock.status())
         for s in self.simulated:
             out[f'{s} torque_saturations'] = self.core.saturations[s]
@@ -252,6 +269,20 @@ class PlantSim(Node):
             pub.publish(src.lockstep_input(k) if src is not None else
                         input_bytes(self.names[s], self.frames[s], sec, nsec, q, qd,
                                     applied[s], f))
+        # the tips after the inputs: off the controllers' path, and only for a subscriber
+        for s, (pub_pose, pub_twist) in self.pub_ee.items():
+            if pub_pose.get_subscription_count() or pub_twist.get_subscription_count():
+                src = self.replayed.get(s)
+                if src is not None:  # the recorded state's tip
+                    js = decode_joint_state(src.joint_states(k))
+                    q, qd = js.position, js.velocity
+                else:
+                    q, qd, _ = state[s]
+                tip = self.tips[s]
+                p, quat, v, w = tip.state(q, qd)
+                pub_pose.publish(encode_pose_stamped(tip.frame_id, sec, nsec, p, quat))
+                pub_twist.publish(encode_twist_stamped(tip.frame_id, sec, nsec, v, w))
+                self.published_ee[s] += 1
         self.published += 1
 
     def on_command(self, side: str, data: bytes) -> None:
@@ -271,7 +302,7 @@ class PlantSim(Node):
         clock = () if self.pub_clock is None else (self.pub_clock,)
         self.guard.publish()  # the final counts (a recorder checks its bag against them)
         delivered((*self.pub_in.values(), *self.pub_js.values(), *self.pub_w.values(), *clock,
-                   self.guard.pub))
+                   *(p for pair in self.pub_ee.values() for p in pair), self.guard.pub))
         self.report()
         self.done = True
 

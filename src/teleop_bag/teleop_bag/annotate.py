@@ -18,6 +18,11 @@ What is added (every field in SI units):
   in real time with its receive time; none for a task-space law, whose channel carries the
   remote tip in task coordinates. The slave's base stands ``side_offset_m`` from the
   master's along the world's y axis.
+* In a task-space run, ``world`` -> ``slave/command`` (no rotation) with each message the
+  master sent on ``/channel/from_master``, stamped with it: the master's mapped tip command
+  (its entries ``task/x``, ``task/y``, ``task/z``, positions [m] in the slave's base frame;
+  a planar pair's z = 0) on the slave's base, so a 3-D viewer draws the command beside the
+  slave's tip (the command as sent: the slave receives it d_m(t) later).
 
 tf2_msgs is not in the PyPI wheels: its messages are serialised with rosbags' typestore,
 whose definition and RIHS01 hash the bag's schema and metadata carry.
@@ -48,12 +53,17 @@ from .reader import BagReader, cdr_stamp_ns
 from .writer import qos_dict
 
 __all__ = ['annotate_bag', 'planar_urdf', 'prefixed_urdf', 'link_poses', 'tf_message',
-           'side_bases', 'SIDE_OFFSET_M']
+           'command_tf_message', 'side_bases', 'SIDE_OFFSET_M', 'COMMAND_FRAME',
+           'COMMAND_TOPIC']
 
 #: how far the slave's base stands from the master's, along the world's y axis [m] (at least
 #: twice an arm's reach apart: planar arms of the paper reach 2 m)
 SIDE_OFFSET_M = 5.0
 SIDES = ('master', 'slave')
+#: a task-space run: the master's mapped tip command, as sent, and its frame on the slave's base
+COMMAND_TOPIC = '/channel/from_master'
+COMMAND_FRAME = 'slave/command'
+TASK_AXES = ('task/x', 'task/y', 'task/z')
 
 
 def prefixed_urdf(text: str, prefix: str) -> str:
@@ -95,6 +105,24 @@ def tf_message(ts: Any, stamp_ns: int, prefix: str, arm: Any, q: np.ndarray,
                                   'tf2_msgs/msg/TFMessage'))
 
 
+def command_tf_message(ts: Any, stamp_ns: int, position: np.ndarray,
+                       origin: np.ndarray) -> bytes:
+    """A tf2_msgs/TFMessage (CDR): ``world`` -> :data:`COMMAND_FRAME` at ``position`` [m] in
+    the slave's base frame, the base at ``origin`` [m], unrotated."""
+    T = ts.types
+    sec, nsec = divmod(int(stamp_ns), 1_000_000_000)
+    stamp = T['builtin_interfaces/msg/Time'](sec=sec, nanosec=nsec)
+    p = [float(position[i] + origin[i]) for i in range(3)]
+    transform = T['geometry_msgs/msg/TransformStamped'](
+        header=T['std_msgs/msg/Header'](stamp=stamp, frame_id='world'),
+        child_frame_id=COMMAND_FRAME,
+        transform=T['geometry_msgs/msg/Transform'](
+            translation=T['geometry_msgs/msg/Vector3'](x=p[0], y=p[1], z=p[2]),
+            rotation=T['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0)))
+    return bytes(ts.serialize_cdr(T['tf2_msgs/msg/TFMessage'](transforms=[transform]),
+                                  'tf2_msgs/msg/TFMessage'))
+
+
 def side_bases(side_offset_m: float = SIDE_OFFSET_M) -> dict[str, np.ndarray]:
     """Where each side's base stands in ``world`` [m]."""
     return {'master': np.zeros(3), 'slave': np.array([0.0, side_offset_m, 0.0])}
@@ -118,9 +146,11 @@ class Annotator:
     Foxglove server while it serves.
 
     :meth:`on_message` takes each message of ``/<side>/joint_states`` and
-    ``/channel/to_<side>/joint_states`` (CDR bytes, in the order they came) and returns the
+    ``/channel/to_<side>/joint_states``, and in a task-space run of ``/channel/from_master``
+    (CDR bytes, in the order they came; any other topic gives None) and returns the
     ``/tf`` message it gives (stamp [ns], CDR bytes) or None. ``tf_hz`` > 0 keeps at most that
-    many per second of stamps for each side and each ghost (0: one per joint state)."""
+    many per second of stamps for each side, each ghost and the command (0: one per
+    message)."""
 
     def __init__(self, scenario: Any, tf_hz: float = 0.0,
                  side_offset_m: float = SIDE_OFFSET_M) -> None:
@@ -139,6 +169,9 @@ class Annotator:
         #: a task-space law's channel carries the remote tip in task coordinates, not its
         #: joint angles: no ghost is posed from it
         self.ghosts = not setup.task_space
+        #: ... and the master's tip command (its payload's task/x..z, in the slave's base frame)
+        #: gets a frame of its own on the slave's base
+        self.command = setup.task_space
         self.base = side_bases(side_offset_m)
         self.lockstep = scenario.graph.mode == 'lockstep'
         self.tc = scenario.control_period_s
@@ -198,7 +231,25 @@ class Annotator:
         self.routes[topic] = route
         return route
 
+    def _command(self, data: bytes) -> tuple[int, bytes] | None:
+        """The /tf of the master's tip command in a payload it sent, stamped with it."""
+        stamp = cdr_stamp_ns(data)
+        if stamp is None or not self._due(COMMAND_FRAME, stamp):
+            return None
+        try:
+            msg = self.ts.deserialize_cdr(bytes(data), 'sensor_msgs/msg/JointState')
+            names = list(msg.name)
+            x = np.array([msg.position[names.index(a)] if a in names else 0.0
+                          for a in TASK_AXES], dtype=np.float64)
+        except Exception:  # noqa: BLE001  not a payload with the tip: no transform
+            return None
+        if not any(a in names for a in TASK_AXES) or not np.all(np.isfinite(x)):
+            return None
+        return stamp, command_tf_message(self.ts, stamp, x, self.base['slave'])
+
     def on_message(self, topic: str, data: bytes, recv_ns: int) -> tuple[int, bytes] | None:
+        if topic == COMMAND_TOPIC:
+            return self._command(data) if self.command else None
         route = self._route(topic)
         if route is None:
             return None
@@ -244,7 +295,8 @@ def annotate_bag(bag: str | Path, out: str | Path | None = None, scenario: str |
     added: list[tuple[int, str, bytes]] = []
     first_ns = None
     for raw in reader.raw(topics=[f'/{s}/joint_states' for s in SIDES]
-                          + [f'/channel/to_{s}/joint_states' for s in SIDES]):
+                          + [f'/channel/to_{s}/joint_states' for s in SIDES]
+                          + ([COMMAND_TOPIC] if ann.command else [])):
         first_ns = raw.log_time_ns if first_ns is None else first_ns
         tf = ann.on_message(raw.topic, raw.data, raw.log_time_ns)
         if tf is not None:

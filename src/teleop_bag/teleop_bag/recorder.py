@@ -9,6 +9,12 @@ newest /clock received before it (the node's clock with sim time when /clock is 
 recorded); publish_time is the sender's source timestamp. ``scenario_yaml`` (set by
 teleop-launch) is stored in the bag for analysis. SIGINT or SIGTERM finalises the bag, with
 every message that has arrived.
+
+With the scenario known, the law decides a few per-step topics: a law that sends a payload of
+its own adds ``/channel/from_<side>``; a task-space law (``ts_*``) also each side's tip,
+``/<side>/ee_pose`` and ``/<side>/ee_twist`` (plant_sim), subscribed before plant_sim's joint
+states so that plant_sim, which waits for its observers on those, cannot step before the tips
+are matched (:func:`law_topics`).
 """
 
 from __future__ import annotations
@@ -31,7 +37,7 @@ from .completeness import COMPLETENESS, RATE, completeness_lines
 from .reader import cdr_stamp_ns
 from .writer import BagWriter, qos_dict
 
-__all__ = ['Recorder', 'GRAPH_TOPICS']
+__all__ = ['Recorder', 'GRAPH_TOPICS', 'TIP_TOPICS', 'law_topics']
 
 SIDES = ('master', 'slave')
 #: Every topic of the graph with its type (recorded from the first message, no discovery wait).
@@ -59,22 +65,52 @@ PER_STEP = {t for t in GRAPH_TOPICS if 'diagnostics' not in t and '/controller/m
 #: every change must be in the bag: transient-local and reliable whatever the graph's QoS
 #: (the robots' descriptions too: published once, latched)
 EVENT_TOPICS = {t for t in GRAPH_TOPICS if '/controller/mode' in t or 'robot_description' in t}
+#: plant_sim's tips in a task-space run (per step there; a joint-space run has none)
+TIP_TOPICS = {f'/{_s}/{t}': mtype for _s in SIDES for t, mtype in
+              (('ee_pose', 'geometry_msgs/msg/PoseStamped'),
+               ('ee_twist', 'geometry_msgs/msg/TwistStamped'))}
 PLANT_TOPICS = {'/clock', '/master/joint_states', '/slave/joint_states', '/master/wrench',
-                '/slave/wrench', *LOCKSTEP_INPUTS}
+                '/slave/wrench', *LOCKSTEP_INPUTS, *TIP_TOPICS}
+
+
+def _law(scenario_yaml: str) -> Any:
+    """The recorded scenario's law (its class), or None."""
+    import yaml
+
+    from teleop_core.controllers import CONTROLLERS
+    try:
+        name = (yaml.safe_load(scenario_yaml) or {}).get('controller', {}).get('name', 'proposed')
+    except (yaml.YAMLError, AttributeError):
+        return None
+    return CONTROLLERS.get(name)
 
 
 def _sends_payload(scenario_yaml: str) -> bool:
     """Whether the recorded scenario's law sends a payload of its own (teleop_ros.channel)."""
-    import yaml
-
-    from teleop_core.controllers import CONTROLLERS
     from teleop_ros.channel import sends_state
-    try:
-        name = (yaml.safe_load(scenario_yaml) or {}).get('controller', {}).get('name', 'proposed')
-    except (yaml.YAMLError, AttributeError):
-        return False
-    law = CONTROLLERS.get(name)
+    law = _law(scenario_yaml)
     return law is not None and not sends_state(law)
+
+
+def _task_space(scenario_yaml: str) -> bool:
+    """Whether the recorded scenario's law couples the tips (a task-space law: plant_sim then
+    publishes the tips, ``<side>/ee_pose`` and ``<side>/ee_twist``)."""
+    from teleop_core.controllers.taskspace import is_task_law
+    law = _law(scenario_yaml)
+    return law is not None and is_task_law(law)
+
+
+def law_topics(scenario_yaml: str) -> dict[str, str]:
+    """The per-step topics the recorded scenario's law adds to :data:`GRAPH_TOPICS`, with their
+    types: ``/channel/from_<side>`` for a law that sends a payload, and the tips
+    (:data:`TIP_TOPICS`) for a task-space law; none for a joint-space law that sends its
+    state, or without a scenario."""
+    out: dict[str, str] = {}
+    if scenario_yaml and _sends_payload(scenario_yaml):
+        out.update({f'/channel/from_{side}': 'sensor_msgs/msg/JointState' for side in SIDES})
+    if scenario_yaml and _task_space(scenario_yaml):
+        out.update(TIP_TOPICS)
+    return out
 
 
 RECORD_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000,
@@ -159,13 +195,12 @@ class Recorder(Node):
             if 'best_effort' not in given:
                 self.best_effort = scn.graph.realtime_reliability == 'best_effort'
         self.waiting_for = set(sides)
-        # a law that sends more than its state: its controllers' payloads are per-step topics
+        # a law that sends more than its state: its controllers' payloads are per-step topics;
+        # a task-space law: the tips plant_sim publishes too
         self.graph_topics, self.per_step = dict(GRAPH_TOPICS), set(PER_STEP)
-        if scenario_yaml and _sends_payload(scenario_yaml):
-            for side in SIDES:
-                topic = f'/channel/from_{side}'
-                self.graph_topics[topic] = 'sensor_msgs/msg/JointState'
-                self.per_step.add(topic)
+        added = law_topics(scenario_yaml)
+        self.graph_topics.update(added)
+        self.per_step.update(added)
         self.writer = BagWriter(bag, compression=compression)
         if scenario_yaml:
             self.writer.add_metadata('teleop', {'scenario_yaml': scenario_yaml})
@@ -216,9 +251,9 @@ class Recorder(Node):
         self.create_timer(1.0, self.report, clock=self.wall)
         self.create_timer(0.5, self.check_fallback, clock=self.wall)
         # Phase 1: the relay's and the controllers' topics; phase 2, once those have matched
-        # their writers: plant_sim's lock-step inputs; phase 3, once those have: the rest of
-        # plant_sim's own. plant_sim waits for its observers on the last, so it cannot take
-        # step 0 before every topic it publishes is matched here.
+        # their writers: plant_sim's lock-step inputs and tips; phase 3, once those have: the
+        # rest of plant_sim's own. plant_sim waits for its observers on the last, so it cannot
+        # take step 0 before every topic it publishes is matched here.
         phase2: list[tuple[str, str]] = []
         phase3: list[tuple[str, str]] = []
         self.phases = [phase2, phase3]
@@ -227,7 +262,7 @@ class Recorder(Node):
             if self.chosen and topic not in self.chosen:
                 continue
             if topic in PLANT_TOPICS:
-                (phase2 if topic in self.per_step & LOCKSTEP_INPUTS
+                (phase2 if topic in self.per_step & LOCKSTEP_INPUTS or topic in TIP_TOPICS
                  else phase3).append((topic, mtype))
                 continue
             self._subscribe(topic, mtype)
@@ -372,10 +407,14 @@ class Recorder(Node):
             if 'ticks_per_s' in values:  # the end of a real-time run: how it held its rate
                 self.plant_rate[st.name.split(':')[0]] = values
             for side in SIDES:
-                count = values.get(f'{side} published_steps')
-                if count is not None and count.isdigit():
-                    for topic in (f'/{side}/joint_states', f'/{side}/wrench'):
-                        if not self.chosen or topic in self.chosen:
+                for key, names in (('published_steps', ('joint_states', 'wrench')),
+                                   ('published_ee_steps', ('ee_pose', 'ee_twist'))):
+                    count = values.get(f'{side} {key}')
+                    if count is None or not count.isdigit():
+                        continue
+                    for topic in (f'/{side}/{name}' for name in names):
+                        if (not self.chosen or topic in self.chosen) and \
+                                topic in self.graph_topics:
                             self.expected[topic] = int(count)
 
     def completeness(self) -> list[tuple[str, int, int]]:

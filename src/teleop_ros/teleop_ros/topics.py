@@ -20,6 +20,20 @@ def lockstep_input(side: str) -> str:
     return f'{side}/lockstep_input'
 
 
+def ee_pose(side: str) -> str:
+    """Task-space runs only: geometry_msgs/PoseStamped, the side's tip in its arm's base frame
+    (``<side>/<base link>``) [m], its orientation a unit quaternion; one per step, stamped as
+    the step's joint state (plant_sim; :mod:`plant_sim.tip`)."""
+    return f'{side}/ee_pose'
+
+
+def ee_twist(side: str) -> str:
+    """Task-space runs only: geometry_msgs/TwistStamped, the tip's velocity in the same frame:
+    linear J(q) qdot [m/s], angular from the arm's spatial Jacobian [rad/s] (zeros for an arm
+    without one: a device, a planar arm); one per step, with ``ee_pose``."""
+    return f'{side}/ee_twist'
+
+
 def effort_command(side: str) -> str:
     return f'{side}/effort_command'
 

@@ -21,7 +21,8 @@ that shape with one unpack, after checking those bytes and counts are the same (
 exactly what a full parse reads; a test holds it to rclpy's reading).
 
 Covered types (ROS 2 CDR, XCDR1 plain): ``sensor_msgs/JointState``,
-``geometry_msgs/WrenchStamped``, ``geometry_msgs/Vector3Stamped``, ``rosgraph_msgs/Clock``.
+``geometry_msgs/WrenchStamped``, ``geometry_msgs/Vector3Stamped``,
+``geometry_msgs/PoseStamped``, ``geometry_msgs/TwistStamped``, ``rosgraph_msgs/Clock``.
 Tested against rclpy's serialize/deserialize for random messages of every shape.
 """
 
@@ -31,9 +32,11 @@ import struct
 from typing import Iterable, Sequence
 
 __all__ = ['WireError', 'Time', 'Header', 'JointStateView', 'Vector3', 'Wrench',
-           'WrenchStampedView', 'Vector3StampedView', 'ClockView', 'decode_joint_state',
-           'decode_wrench', 'decode_vector3_stamped', 'decode_clock', 'encode_joint_state',
-           'encode_wrench', 'encode_vector3_stamped', 'encode_clock']
+           'WrenchStampedView', 'Vector3StampedView', 'Quaternion', 'Pose', 'PoseStampedView',
+           'Twist', 'TwistStampedView', 'ClockView', 'decode_joint_state', 'decode_wrench',
+           'decode_vector3_stamped', 'decode_pose_stamped', 'decode_twist_stamped',
+           'decode_clock', 'encode_joint_state', 'encode_wrench', 'encode_vector3_stamped',
+           'encode_pose_stamped', 'encode_twist_stamped', 'encode_clock']
 
 _LE = b'\x00\x01\x00\x00'
 _U32 = {'<': struct.Struct('<I'), '>': struct.Struct('>I')}
@@ -94,6 +97,41 @@ class Vector3StampedView:
 
     def __init__(self, header: Header, vector: Vector3) -> None:
         self.header, self.vector = header, vector
+
+
+class Quaternion:
+    __slots__ = ('x', 'y', 'z', 'w')
+
+    def __init__(self, x: float, y: float, z: float, w: float) -> None:
+        self.x, self.y, self.z, self.w = x, y, z, w
+
+
+class Pose:
+    __slots__ = ('position', 'orientation')
+
+    def __init__(self, position: Vector3, orientation: Quaternion) -> None:
+        self.position, self.orientation = position, orientation
+
+
+class PoseStampedView:
+    __slots__ = ('header', 'pose')
+
+    def __init__(self, header: Header, pose: Pose) -> None:
+        self.header, self.pose = header, pose
+
+
+class Twist:
+    __slots__ = ('linear', 'angular')
+
+    def __init__(self, linear: Vector3, angular: Vector3) -> None:
+        self.linear, self.angular = linear, angular
+
+
+class TwistStampedView:
+    __slots__ = ('header', 'twist')
+
+    def __init__(self, header: Header, twist: Twist) -> None:
+        self.header, self.twist = header, twist
 
 
 class ClockView:
@@ -273,6 +311,18 @@ def decode_vector3_stamped(data: bytes) -> Vector3StampedView:
     return Vector3StampedView(header, Vector3(*v))
 
 
+def decode_pose_stamped(data: bytes) -> PoseStampedView:
+    """A PoseStamped: a header, then the position (3 doubles) and orientation (x, y, z, w)."""
+    header, v = _stamped_values(data, 7, 'a pose')
+    return PoseStampedView(header, Pose(Vector3(*v[:3]), Quaternion(*v[3:])))
+
+
+def decode_twist_stamped(data: bytes) -> TwistStampedView:
+    """A TwistStamped: a header, then the linear and the angular velocity (3 doubles each)."""
+    header, v = _stamped_values(data, 6, 'a twist')
+    return TwistStampedView(header, Twist(Vector3(*v[:3]), Vector3(*v[3:])))
+
+
 def decode_clock(data: bytes) -> ClockView:
     end = _order(data)
     if len(data) < 12:
@@ -377,6 +427,22 @@ def encode_wrench(frame_id: str, sec: int, nanosec: int, force: Sequence[float],
 def encode_vector3_stamped(frame_id: str, sec: int, nanosec: int, x: float, y: float,
                            z: float) -> bytes:
     return _stamped(frame_id, sec, nanosec, (x, y, z))
+
+
+def encode_pose_stamped(frame_id: str, sec: int, nanosec: int, position: Sequence[float],
+                        orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0)) -> bytes:
+    """geometry_msgs/PoseStamped: ``position`` [m] of 2 (planar: z = 0) or 3 values,
+    ``orientation`` a quaternion (x, y, z, w)."""
+    p = tuple(position) + (0.0,) * (3 - len(position))
+    return _stamped(frame_id, sec, nanosec, (*p, *orientation))
+
+
+def encode_twist_stamped(frame_id: str, sec: int, nanosec: int, linear: Sequence[float],
+                         angular: Sequence[float] = (0.0, 0.0, 0.0)) -> bytes:
+    """geometry_msgs/TwistStamped: ``linear`` [m/s] of 2 (planar: z = 0) or 3 values,
+    ``angular`` [rad/s]."""
+    v = tuple(linear) + (0.0,) * (3 - len(linear))
+    return _stamped(frame_id, sec, nanosec, (*v, *angular))
 
 
 def encode_clock(sec: int, nanosec: int) -> bytes:
