@@ -212,3 +212,14 @@ def test_teleop_sim_writes_the_task_space_results(tmp_path, capsys):
     assert header == task_columns(2, 2, 2) and 'x_s_y_m' in header
     for name in ('paths', 'error', 'forces', 'energy'):
         assert (tmp_path / f'taskspace_{name}.png').stat().st_size > 10_000
+
+
+def test_a_mujoco_wall_is_the_metrics_wall_too():
+    """On MuJoCo the contact is the engine's, so the environment's spring has no wall; the task
+    metrics take the scenario's (for the perceived stiffness) instead of none."""
+    from teleop_apps.taskreport import metrics_wall
+    setup = build(load_scenario('device_panda_wall'))
+    assert setup.environment.wall[0] == 0.0
+    np.testing.assert_array_equal(metrics_wall(setup),
+                                  [5000.0, 50.0, 0.347, 0.0, 0.0, -1.0, 0.0, 0.0])
+    assert metrics_wall(build(load_scenario('device_panda'))) is None

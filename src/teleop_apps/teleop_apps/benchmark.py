@@ -343,7 +343,7 @@ def _score(metric: str, v: float) -> float:
 RANKED = ('aligned_error_rms_rad', 'force_error_rms_n', 'stiffness_ratio', 'channel_energy_min_j')
 #: a task-space scenario's ranked metrics (the tips in the slave's base frame)
 RANKED_TASK = ('ee_aligned_error_rms_m', 'ee_error_rms_m', 'force_error_rms_n',
-               'channel_energy_min_j')
+               'stiffness_ratio', 'channel_energy_min_j')
 
 
 def ranked(scenario: str) -> tuple[str, ...]:

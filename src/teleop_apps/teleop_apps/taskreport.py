@@ -17,7 +17,7 @@ from teleop_core.scenario import Setup, build
 from teleop_core.simulation import SimResult
 
 __all__ = ['task_result_metrics', 'write_task_timeseries', 'plot_task_run', 'task_columns',
-           'operator_force_in_b']
+           'metrics_wall', 'operator_force_in_b']
 
 Arr = np.ndarray
 
@@ -40,13 +40,27 @@ def _ports(setup: Setup, res: SimResult) -> tuple[Arr | None, Arr | None, Arr | 
     return res.aux_m[:, :d], res.aux_s[:, :d], observed
 
 
+def metrics_wall(setup: Setup) -> Arr | None:
+    """The scenario's wall packed as the metrics take it ([k, b, point, normal]), or None:
+    the spring-damper's, or on MuJoCo (whose contact is the engine's own, so the environment's
+    spring has none) the scenario's."""
+    if setup.environment.wall[0] > 0.0:
+        return setup.environment.wall
+    w = setup.scenario.environment.wall
+    if not w.enabled:
+        return None
+    n = np.asarray(w.normal, dtype=np.float64)
+    return np.concatenate([[w.stiffness_n_per_m, w.damping_n_s_per_m],
+                           np.asarray(w.point_m, dtype=np.float64), n / np.linalg.norm(n)])
+
+
 def task_result_metrics(res: SimResult, setup: Setup | None = None) -> dict[str, Any]:
     """metrics.json of a task-space run."""
     setup = setup or build(res.scenario)
     scn = res.scenario
     x_m, x_s = res.extra['x_m'], res.extra['x_s']
     port_m, port_s, observed = _ports(setup, res)
-    wall = setup.environment.wall
+    wall = metrics_wall(setup)
     m: dict[str, Any] = {'controller': res.controller, 'scenario': scn.name,
                          'duration_s': float(res.t[-1] - res.t[0]),
                          'master': f'{scn.master.model} ({setup.master_arm.n} joints)',
@@ -54,7 +68,7 @@ def task_result_metrics(res: SimResult, setup: Setup | None = None) -> dict[str,
     m.update(task_metrics(res.t, x_m, x_s, res.d_m, res.d_s,
                           operator_force_in_b(setup, res.f_h), res.f_e, port_m, port_s,
                           observed, res.tau_m, res.saturations,
-                          wall if wall[0] > 0.0 else None))
+                          wall))
     m['peak_torque_nm'] = [float(np.max(np.abs(res.tau_m))), float(np.max(np.abs(res.tau_s)))]
     m['peak_force_n'] = [float(np.nanmax(np.linalg.norm(res.f_h, axis=1))),
                          float(np.nanmax(np.linalg.norm(res.f_e, axis=1)))]
