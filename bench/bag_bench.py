@@ -198,8 +198,10 @@ def _replay_row(label: str, seconds: float, runs: list[tuple[dict, dict]]) -> di
 
 def replay_rows(bag: Path, topics: list[str], reps: int) -> list[dict[str, str]]:
     """The replay rows of a 10 s bag: rate 1 from the start, and from OFFSET_S with WAIT_S, each
-    run alternated with the bare peer's (their p99 follows the machine's hiccups)."""
-    n = max(3, reps // 2)
+    run alternated with the bare peer's (their p99 follows the machine's hiccups: one 10 s
+    run's p99 swings by 2x here from run to run for either player, so the medians are of at
+    least 5 runs)."""
+    n = max(5, reps)
     start = [(replay_at_subscriber(bag, topics, 10.0, 'ours'),
               replay_at_subscriber(bag, topics, 10.0, 'bare')) for _ in range(n)]
     rest = 10.0 - OFFSET_S
