@@ -23,8 +23,8 @@ Arr = np.ndarray
 
 
 def operator_force_in_b(setup: Setup, f_h: Arr) -> Arr:
-    """The operator's force on the master mapped into B [N] (``R f / k_f``: the force whose
-    power at the task port is the device's; zero for k_f = 0)."""
+    """The operator's force on the master mapped into B [N] (``R f / k_f``, the inverse of
+    the force feedback, as the master's law takes it; zero for k_f = 0)."""
     port = setup.master_controller.port  # type: ignore[attr-defined]
     return np.array([port.force_in_b(np.zeros(setup.master_arm.n), f) for f in f_h]) \
         if len(f_h) else np.zeros((0, setup.task_dim))

@@ -508,7 +508,8 @@ class TaskPort:
 
     def force_in_b(self, q: Vec, force: Vec) -> Vec:
         """The measured tip force in B [N] (the master's through the map: R f / k_f, the
-        force whose power at the task port is the device's)."""
+        inverse of the force feedback: the device renders k_f R^T F, so a force f at the
+        handle stands for R f / k_f at the robot)."""
         f = np.asarray(force, dtype=np.float64)
         if self.map is None:
             return f.copy()
