@@ -522,7 +522,6 @@ class TaskPort:
         [N] in B; advances the period's count."""
         arm, o = self.arm, self.opts
         self.k += 1
-        jv = arm.jacobian(q)
         if self.map is not None:  # the master: the force through the map and the clutch
             assert self.clutch is not None
             force = self.clutch.feedback(force_b)
@@ -540,7 +539,7 @@ class TaskPort:
                       - o.orientation_damping * (j6[3:] @ qd))
             jac, wrench = j6, np.concatenate([force, moment])
         else:
-            jac, wrench = jv, force
+            jac, wrench = arm.jacobian(q), force
         tau = jac.T @ wrench
         if arm.gravity:
             grav = arm.gravity_torque(q)
